@@ -1,0 +1,240 @@
+"""How a frame is drawn: one GL context, one program, many frames.
+
+The window, the headless capture and the animator all draw through :class:`Renderer`; they
+differ only in the framebuffer the frame goes to.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any, Iterator
+
+import moderngl
+import numpy as np
+
+from .camera import Camera
+from .context import create_context
+from .scene import Scene
+from .shaders import load_source
+from .surfaces import ParameterError
+from .uniforms import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, Tracing, frame_uniforms
+
+#: What ``render`` can return, and the array each gives.
+AOVS = ("color", "depth", "normal", "steps", "side")
+
+#: Largest tile drawn at once; bigger pictures are assembled from tiles, which bounds GPU
+#: memory and the time of one draw call.
+TILE = 1024
+
+MAX_SSAA = 8
+
+
+@dataclass
+class Buffers:
+    """Per-pixel data of one traced frame, row 0 at the top."""
+
+    depth: np.ndarray   # (H, W) float32, +inf on a miss
+    steps: np.ndarray   # (H, W) float32, evaluations of the field
+    side: np.ndarray    # (H, W) float32, +1 / -1 for f > 0 / f < 0 on the eye's side, 0 on a miss
+    normal: np.ndarray  # (H, W, 3) float32, grad f / |grad f|, NaN on a miss
+
+    @property
+    def hit(self) -> np.ndarray:
+        return np.isfinite(self.depth)
+
+
+class Renderer:
+    """Owns (or borrows) a moderngl context and the raymarching program.
+
+    Pass ``ctx`` to draw into a context someone else made (a window); otherwise a headless
+    context is created with ``backend`` and released with the renderer.
+    """
+
+    def __init__(self, ctx: moderngl.Context | None = None, backend: str = "auto", tracing: Tracing | None = None):
+        self._owns_context = ctx is None
+        self.ctx = create_context(backend) if ctx is None else ctx
+        self.tracing = tracing or Tracing()
+        self._targets: dict[tuple[int, int, str], moderngl.Framebuffer] = {}
+        self._entered = 0
+        try:
+            with self.current():
+                self.program = self.ctx.program(
+                    vertex_shader=load_source("fullscreen.vert"),
+                    fragment_shader=load_source("raymarch.frag"),
+                )
+                self.vao = self.ctx.vertex_array(self.program, [])
+                # Read while current: queries outside the context read zeros (and moderngl caches them).
+                info = self.ctx.info
+                self.renderer_name = str(info["GL_RENDERER"])
+                self._max_viewport = int(min(info["GL_MAX_VIEWPORT_DIMS"]))
+        except Exception:
+            if self._owns_context:
+                self.ctx.release()
+            raise
+
+    @contextmanager
+    def current(self) -> Iterator[moderngl.Context]:
+        """Make the context current for a block. Re-entrant: leaving an inner ``with ctx`` would
+        otherwise un-bind the context in the middle of the outer block's work."""
+        if self._entered:
+            self._entered += 1
+            try:
+                yield self.ctx
+            finally:
+                self._entered -= 1
+            return
+        with self.ctx:
+            self._entered = 1
+            try:
+                yield self.ctx
+            finally:
+                self._entered = 0
+
+    # -- limits -------------------------------------------------------------------------------
+    @property
+    def max_size(self) -> int:
+        """Largest width or height accepted: what one tile's viewport allows, times tiling."""
+        return self._max_viewport * 4
+
+    def check_size(self, size: tuple[int, int]) -> tuple[int, int]:
+        try:
+            width, height = (int(x) for x in size)
+        except (TypeError, ValueError):
+            raise ParameterError("size", f"{size!r} is not WIDTHxHEIGHT") from None
+        limit = self.max_size
+        if not (1 <= width <= limit and 1 <= height <= limit):
+            raise ParameterError("size", f"{width}x{height} is outside 1..{limit} pixels per side")
+        return width, height
+
+    # -- drawing ------------------------------------------------------------------------------
+    def set_uniforms(self, uniforms: dict[str, Any]) -> None:
+        for name, value in uniforms.items():
+            if name in self.program:  # the compiler drops uniforms a pass does not read
+                self.program[name].value = value
+
+    def draw(
+        self,
+        framebuffer: moderngl.Framebuffer,
+        scene: Scene,
+        camera: Camera,
+        size: tuple[int, int],
+        output: int = OUTPUT_COLOR,
+        ssaa: int = 1,
+        offset: tuple[int, int] = (0, 0),
+    ) -> None:
+        """Draw the image of ``size`` (or the part of it at ``offset``, in GL pixel coordinates
+        from the bottom left) into ``framebuffer``'s whole viewport."""
+        uniforms = frame_uniforms(scene, camera, size, self.tracing, output, ssaa)
+        uniforms["u_pixel_offset"] = (float(offset[0]), float(offset[1]))
+        with self.current():
+            self.set_uniforms(uniforms)
+            framebuffer.use()
+            self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def _target(self, width: int, height: int, kind: str) -> moderngl.Framebuffer:
+        key = (width, height, kind)
+        if key not in self._targets:
+            while len(self._targets) >= 4:  # tile sizes vary at the picture's edges
+                self._release_target(self._targets.pop(next(iter(self._targets))))
+            dtype = "f1" if kind == "color" else "f4"
+            texture = self.ctx.texture((width, height), 4, dtype=dtype)
+            self._targets[key] = self.ctx.framebuffer(color_attachments=[texture])
+        return self._targets[key]
+
+    def _pass(self, scene: Scene, camera: Camera, size: tuple[int, int], output: int, ssaa: int) -> np.ndarray:
+        """One pass over the whole picture in tiles: (H, W, 4), row 0 at the top."""
+        width, height = self.check_size(size)
+        kind = "color" if output == OUTPUT_COLOR else "data"
+        image = np.empty((height, width, 4), dtype=np.uint8 if kind == "color" else np.float32)
+        with self.current():
+            for y0 in range(0, height, TILE):
+                for x0 in range(0, width, TILE):
+                    tw, th = min(TILE, width - x0), min(TILE, height - y0)
+                    target = self._target(tw, th, kind)
+                    self.draw(target, scene, camera, (width, height), output, ssaa, offset=(x0, y0))
+                    raw = target.read(components=4, dtype="f1" if kind == "color" else "f4")
+                    image[y0 : y0 + th, x0 : x0 + tw] = np.frombuffer(raw, image.dtype).reshape(th, tw, 4)
+        return image[::-1]  # GL rows run bottom to top
+
+    def color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1) -> np.ndarray:
+        """The shaded picture: (H, W, 3) uint8 sRGB."""
+        if not (isinstance(ssaa, int) and 1 <= ssaa <= MAX_SSAA):
+            raise ParameterError("ssaa", f"{ssaa!r} is outside 1..{MAX_SSAA}")
+        return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR, ssaa)[..., :3])
+
+    def buffers(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> Buffers:
+        """Depth, steps, side and normal of the ray through each pixel's centre."""
+        data = self._pass(scene, camera, size, OUTPUT_DEPTH, 1)
+        normal = self._pass(scene, camera, size, OUTPUT_NORMAL, 1)
+        hit = data[..., 3] > 0.5
+        depth = np.where(hit, data[..., 0], np.float32(np.inf)).astype(np.float32)
+        nan = np.float32(np.nan)
+        return Buffers(
+            depth=depth,
+            steps=np.ascontiguousarray(data[..., 1]),
+            side=np.where(hit, data[..., 2], np.float32(0.0)).astype(np.float32),
+            normal=np.where(hit[..., None], normal[..., :3], nan).astype(np.float32),
+        )
+
+    def render(self, scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int = 1) -> np.ndarray:
+        """One picture or AOV as a numpy array (see :data:`AOVS`)."""
+        if aov == "color":
+            return self.color(scene, camera, size, ssaa)
+        if aov not in AOVS:
+            raise ParameterError("aov", f"unknown AOV {aov!r}; choose one of {', '.join(AOVS)}")
+        if aov == "normal":
+            data = self._pass(scene, camera, size, OUTPUT_NORMAL, 1)
+            hit = data[..., 3:4] > 0.5
+            return np.where(hit, data[..., :3], np.float32(np.nan)).astype(np.float32)
+        data = self._pass(scene, camera, size, OUTPUT_DEPTH, 1)
+        hit = data[..., 3] > 0.5
+        if aov == "depth":
+            return np.where(hit, data[..., 0], np.float32(np.inf)).astype(np.float32)
+        if aov == "steps":
+            return np.ascontiguousarray(data[..., 1])
+        return np.where(hit, data[..., 2], np.float32(0.0)).astype(np.float32)
+
+    # -- resources ----------------------------------------------------------------------------
+    @staticmethod
+    def _release_target(framebuffer: moderngl.Framebuffer) -> None:
+        # Releasing a framebuffer leaves its attachments alive; release them too.
+        attachments = list(framebuffer.color_attachments)
+        if framebuffer.depth_attachment is not None:
+            attachments.append(framebuffer.depth_attachment)
+        framebuffer.release()
+        for attachment in attachments:
+            attachment.release()
+
+    def release(self) -> None:
+        if self.ctx is None:
+            return
+        with self.current():
+            for target in self._targets.values():
+                self._release_target(target)
+            self._targets.clear()
+            self.vao.release()
+            self.program.release()
+        if self._owns_context:
+            self.ctx.release()
+        self.ctx = None  # type: ignore[assignment]
+
+    def __enter__(self) -> "Renderer":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def render(
+    scene: Scene | None = None,
+    camera: Camera | None = None,
+    size: tuple[int, int] = (800, 600),
+    aov: str = "color",
+    ssaa: int = 1,
+    backend: str = "auto",
+    tracing: Tracing | None = None,
+) -> np.ndarray:
+    """Render one picture (or AOV) with a fresh headless context, released afterwards."""
+    with Renderer(backend=backend, tracing=tracing) as renderer:
+        return renderer.render(scene or Scene(), camera or Camera(), size, aov, ssaa)

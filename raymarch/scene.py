@@ -1,0 +1,118 @@
+"""What is drawn: a surface, its parameters, how it is clipped, and its colours."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Union
+
+from .surfaces import PARAMETERS, ParameterError, Surface, get_surface
+
+Color = tuple[float, float, float]
+
+#: ``bounds`` may be this word (one period cell), a half-size B (the box [-B, B]^3) or None.
+CELL = "cell"
+Bounds = Union[float, str, None]
+
+
+def _check_color(option: str, value: Any) -> Color:
+    try:
+        rgb = tuple(float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ParameterError(option, f"{value!r} is not an R,G,B colour") from None
+    if len(rgb) != 3 or not all(0.0 <= x <= 1.0 for x in rgb):
+        raise ParameterError(option, f"{value!r} must be three numbers in [0, 1]")
+    return rgb  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A surface of the paper's family and how to show it.
+
+    Parameters a surface does not read are kept (so switching surfaces keeps them) but ignored.
+    Colours are sRGB in [0, 1].
+    """
+
+    surface: str = "schwarz"
+    c: float = 0.0
+    s: float = 1.0
+    r: float = math.pi
+    h: float = 1.0
+    p: float = 4.0
+    bounds: Bounds = CELL
+    color_positive: Color = (0.93, 0.55, 0.22)
+    color_negative: Color = (0.20, 0.52, 0.80)
+    sky_top: Color = (0.16, 0.19, 0.26)
+    sky_bottom: Color = (0.62, 0.64, 0.68)
+    fog: float = 0.0
+
+    def __post_init__(self) -> None:
+        get_surface(self.surface)
+        for name, parameter in PARAMETERS.items():
+            object.__setattr__(self, name, parameter.check(getattr(self, name)))
+        object.__setattr__(self, "bounds", _check_bounds(self.bounds))
+        for name in ("color_positive", "color_negative", "sky_top", "sky_bottom"):
+            object.__setattr__(self, name, _check_color(name.replace("_", "-"), getattr(self, name)))
+        fog = float(self.fog)
+        if not math.isfinite(fog) or fog < 0.0:
+            raise ParameterError("fog", f"{self.fog} is outside [0, inf)")
+        object.__setattr__(self, "fog", fog)
+
+    @property
+    def family(self) -> Surface:
+        return get_surface(self.surface)
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """The parameters this scene's surface reads, by name."""
+        return {name: getattr(self, name) for name in self.family.parameters}
+
+    def period(self) -> float | None:
+        return self.family.period({name: getattr(self, name) for name in PARAMETERS})
+
+    def clip_half_size(self) -> float | None:
+        """Half-size B of the clip box [-B, B]^3, or None when the surface is traced unbounded."""
+        if self.bounds == CELL:
+            period = self.period()
+            return None if period is None else period / 2.0
+        return self.bounds  # type: ignore[return-value]
+
+    def replace(self, **changes: Any) -> "Scene":
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        data = dataclasses.asdict(self)
+        if math.isinf(data["p"]):
+            data["p"] = "inf"
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "Scene":
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ParameterError("scene", f"unknown field(s) {', '.join(unknown)}")
+        return cls(**data)
+
+
+def _check_bounds(value: Bounds) -> Bounds:
+    if value is None or value == CELL:
+        return value
+    if isinstance(value, str):
+        text = value.strip().lower()
+        if text in ("none", "unbounded"):
+            return None
+        if text == CELL:
+            return CELL
+        try:
+            value = float(text)
+        except ValueError:
+            raise ParameterError("bounds", f"{value!r} is not a number, 'cell' or 'none'") from None
+    try:
+        half = float(value)
+    except (TypeError, ValueError):
+        raise ParameterError("bounds", f"{value!r} is not a number, 'cell' or 'none'") from None
+    if not math.isfinite(half) or half <= 0.0:
+        raise ParameterError("bounds", f"{value} is outside (0, inf); use 'none' for the unbounded lattice")
+    return half

@@ -1,0 +1,103 @@
+"""The surfaces raymarch can draw: their names, parameters, allowed ranges and periods.
+
+This is the host's description of each surface. The field itself lives in
+``shaders/lib/surfaces.glsl``; the ids below select it there.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Mapping
+
+
+class ParameterError(ValueError):
+    """A scene or camera value outside what it may be; ``option`` names it for the CLI."""
+
+    def __init__(self, option: str, message: str) -> None:
+        super().__init__(f"{option}: {message}")
+        self.option = option
+        self.detail = message
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One real parameter of a surface and the closed or open interval it lives in."""
+
+    name: str
+    meaning: str
+    low: float
+    high: float
+    low_open: bool = False
+    allow_infinity: bool = False
+
+    def describe_range(self) -> str:
+        low = f"({self.low:g}" if self.low_open else f"[{self.low:g}"
+        high = "inf]" if self.allow_infinity else ("inf)" if math.isinf(self.high) else f"{self.high:g}]")
+        return f"{low}, {high}"
+
+    def check(self, value: float) -> float:
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ParameterError(self.name, f"{value!r} is not a number; allowed {self.describe_range()}") from None
+        if math.isnan(value) or (math.isinf(value) and not (self.allow_infinity and value > 0)):
+            raise ParameterError(self.name, f"{value} is not allowed; {self.meaning} must be in {self.describe_range()}")
+        too_low = value <= self.low if self.low_open else value < self.low
+        if too_low or value > self.high:
+            raise ParameterError(
+                self.name, f"{value:g} is outside {self.describe_range()} (the {self.meaning})"
+            )
+        return value
+
+
+PARAMETERS: Mapping[str, Parameter] = MappingProxyType(
+    {
+        "c": Parameter("c", "level c of cos x + cos y + cos z = c", -3.0, 3.0),
+        "s": Parameter("s", "squareness s", 0.0, 1.0),
+        "r": Parameter("r", "size r", 0.0, math.inf, low_open=True),
+        "h": Parameter("h", "overshoot h", 0.0, 4.0),
+        "p": Parameter("p", "Lame power p", 1.0, math.inf, allow_infinity=True),
+    }
+)
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A family of implicit surfaces: which parameters it reads and how it repeats."""
+
+    name: str
+    shader_id: int
+    parameters: tuple[str, ...]
+    title: str
+
+    def period(self, values: Mapping[str, float]) -> float | None:
+        """Length of the period along each axis, or None for a surface that does not repeat."""
+        if self.name == "schwarz":
+            return 2.0 * math.pi
+        if self.name == "triple-cos":
+            s, r = values["s"], values["r"]
+            return 2.0 * r / s if s > 0.0 else None
+        return None
+
+
+SURFACES: Mapping[str, Surface] = MappingProxyType(
+    {
+        "schwarz": Surface("schwarz", 0, ("c",), "sham Schwarz surface cos x + cos y + cos z = c"),
+        "triple-cos": Surface(
+            "triple-cos",
+            1,
+            ("s", "r", "h"),
+            "triple cos surface cos kx + cos ky + cos kz = 2 + cos(s pi) - floor(s) h, k = s pi / r",
+        ),
+        "lame": Surface("lame", 2, ("p", "r"), "Lame surface |x|^p + |y|^p + |z|^p = r^p"),
+    }
+)
+
+
+def get_surface(name: str) -> Surface:
+    try:
+        return SURFACES[name]
+    except KeyError:
+        raise ParameterError("surface", f"unknown surface {name!r}; choose one of {', '.join(SURFACES)}") from None

@@ -1,0 +1,116 @@
+"""How a scene, a camera and the tracer's settings become the shader's uniforms.
+
+Everything that changes from frame to frame goes through here, so a parameter change is a
+uniform update and never a shader rebuild.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from .camera import Camera
+from .scene import Scene
+from .surfaces import ParameterError
+
+#: Ids of the step rules in shaders/lib/trace.glsl.
+TRACERS: Mapping[str, int] = {"hart": 0}
+
+#: What a pass writes, as in shaders/raymarch.frag.
+OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class Tracing:
+    """How rays are marched. ``tolerance`` is the hit tolerance relative to the eye distance."""
+
+    tracer: str = "hart"
+    max_steps: int = 1024
+    refine_steps: int = 6
+    tolerance: float = 2e-4
+
+    def __post_init__(self) -> None:
+        if self.tracer not in TRACERS:
+            raise ParameterError("tracer", f"unknown tracer {self.tracer!r}; choose one of {', '.join(TRACERS)}")
+        if not 1 <= int(self.max_steps) <= 1_000_000:
+            raise ParameterError("max-steps", f"{self.max_steps} is outside [1, 1000000]")
+        if not 0 <= int(self.refine_steps) <= 40:
+            raise ParameterError("refine-steps", f"{self.refine_steps} is outside [0, 40]")
+        if not (math.isfinite(self.tolerance) and 1e-7 <= self.tolerance <= 0.1):
+            raise ParameterError("tolerance", f"{self.tolerance} is outside [1e-07, 0.1]")
+
+
+def srgb_to_linear(color: tuple[float, float, float]) -> tuple[float, float, float]:
+    c = np.asarray(color, dtype=np.float64)
+    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    return tuple(float(x) for x in linear)  # type: ignore[return-value]
+
+
+def shader_eye(scene: Scene, camera: Camera) -> np.ndarray:
+    """The eye as the shader sees it: on the unbounded lattice it is moved, in float64, into the
+    period cell around the origin, which changes no pixel but keeps float32 exact far out."""
+    eye = np.asarray(camera.eye, dtype=np.float64)
+    period = scene.period()
+    if scene.clip_half_size() is None and period is not None:
+        eye = eye - period * np.round(eye / period)
+    return eye
+
+
+def scene_uniforms(scene: Scene) -> dict[str, Any]:
+    bounds = scene.clip_half_size()
+    return {
+        "u_surface": scene.family.shader_id,
+        "u_level": scene.c,
+        "u_squareness": scene.s,
+        "u_radius": scene.r,
+        "u_overshoot": scene.h,
+        "u_power": scene.p if math.isfinite(scene.p) else 1.0,
+        "u_power_inf": not math.isfinite(scene.p),
+        "u_bounds": -1.0 if bounds is None else bounds,
+        "u_color_positive": srgb_to_linear(scene.color_positive),
+        "u_color_negative": srgb_to_linear(scene.color_negative),
+        "u_sky_top": srgb_to_linear(scene.sky_top),
+        "u_sky_bottom": srgb_to_linear(scene.sky_bottom),
+        "u_fog": scene.fog,
+    }
+
+
+def camera_uniforms(scene: Scene, camera: Camera, size: tuple[int, int]) -> dict[str, Any]:
+    forward, right, up = camera.basis()
+    light = -0.55 * forward + 0.45 * right + 0.70 * up
+    return {
+        "u_resolution": (float(size[0]), float(size[1])),
+        "u_eye": tuple(shader_eye(scene, camera)),
+        "u_forward": tuple(forward),
+        "u_right": tuple(right),
+        "u_up": tuple(up),
+        "u_tan_half_fov": math.tan(math.radians(camera.fov) / 2.0),
+        "u_far": camera.far,
+        "u_light_dir": tuple(light / np.linalg.norm(light)),
+    }
+
+
+def tracing_uniforms(tracing: Tracing) -> dict[str, Any]:
+    return {
+        "u_tracer": TRACERS[tracing.tracer],
+        "u_max_steps": int(tracing.max_steps),
+        "u_refine_steps": int(tracing.refine_steps),
+        "u_tolerance": float(tracing.tolerance),
+    }
+
+
+def frame_uniforms(
+    scene: Scene, camera: Camera, size: tuple[int, int], tracing: Tracing, output: int, ssaa: int = 1
+) -> dict[str, Any]:
+    """All uniforms for one pass over an image of ``size`` = (width, height) pixels."""
+    return {
+        **scene_uniforms(scene),
+        **camera_uniforms(scene, camera, size),
+        **tracing_uniforms(tracing),
+        "u_output": output,
+        "u_ssaa": int(ssaa),
+        "u_pixel_offset": (0.0, 0.0),
+    }

@@ -1,0 +1,89 @@
+// The implicit surfaces, one function pair per surface: the field and its analytic gradient.
+// Each field is f = lhs - rhs of the paper's equation, up to a positive factor chosen so that
+// |f| is close to a distance near the surface; the signs follow the equations.
+// Surface ids are kept in step with raymarch/surfaces.py.
+#define SURFACE_SCHWARZ    0
+#define SURFACE_TRIPLE_COS 1
+#define SURFACE_LAME       2
+
+const float PI = 3.14159265358979;
+
+uniform int   u_surface;
+uniform float u_level;       // schwarz: the level c
+uniform float u_squareness;  // triple cos: s
+uniform float u_radius;      // triple cos and lame: r
+uniform float u_overshoot;   // triple cos: h, gated by floor(s)
+uniform float u_power;       // lame: p
+uniform bool  u_power_inf;   // lame: p = infinity, the cube
+
+// sin(a)/a, accurate for tiny a where GPU sin has only absolute accuracy.
+float sinc(float a) {
+    float a2 = a * a;
+    return abs(a) < 0.05 ? 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0) : sin(a) / a;
+}
+
+// ---- sham Schwarz: cos x + cos y + cos z = c
+float field_schwarz(vec3 p) {
+    return cos(p.x) + cos(p.y) + cos(p.z) - u_level;
+}
+vec3 gradient_schwarz(vec3 p) {
+    return -sin(p);
+}
+
+// ---- triple cos: cos kx + cos ky + cos kz = 2 + cos(s pi) - floor(s) h, k = s pi / r.
+// With cos a - 1 = -2 sin^2(a/2) and a division by k^2/2 the field becomes
+//   F = S(r)^2 - S(x)^2 - S(y)^2 - S(z)^2 + 2 floor(s) h / k^2,   S(u) = sin(k u / 2) / (k / 2),
+// which has no cancellation for small s and tends to r^2 - |p|^2 (the limit sphere) at s = 0.
+float triple_cos_k() { return u_squareness * PI / u_radius; }
+vec3 half_sines(vec3 p, float k) {
+    return p * vec3(sinc(0.5 * k * p.x), sinc(0.5 * k * p.y), sinc(0.5 * k * p.z));
+}
+float triple_cos_offset(float k) {
+    float sr = u_radius * sinc(0.5 * k * u_radius);
+    float gate = u_squareness >= 1.0 ? 1.0 : 0.0;
+    return sr * sr + (k > 0.0 ? 2.0 * gate * u_overshoot / (k * k) : 0.0);
+}
+float field_triple_cos(vec3 p) {
+    float k = triple_cos_k();
+    vec3 s = half_sines(p, k);
+    return triple_cos_offset(k) - dot(s, s);
+}
+vec3 gradient_triple_cos(vec3 p) {
+    float k = triple_cos_k();
+    return -2.0 * half_sines(p, k) * cos(0.5 * k * p);
+}
+
+// ---- Lame: |x|^p + |y|^p + |z|^p = r^p, traced as ||p||_p - r (a distance bound).
+// The norm is taken as m ||p/m||_p with m the largest |coordinate|, so big p cannot overflow.
+float field_lame(vec3 p) {
+    vec3 a = abs(p);
+    float m = max(a.x, max(a.y, a.z));
+    if (u_power_inf || m == 0.0) return m - u_radius;
+    vec3 q = max(a / m, vec3(1e-30));
+    vec3 qp = pow(q, vec3(u_power));
+    return m * pow(qp.x + qp.y + qp.z, 1.0 / u_power) - u_radius;
+}
+vec3 gradient_lame(vec3 p) {
+    vec3 a = abs(p);
+    float m = max(a.x, max(a.y, a.z));
+    if (u_power_inf) {
+        // The cube's normal: the axis of the largest coordinate.
+        vec3 axis = a.x >= max(a.y, a.z) ? vec3(1, 0, 0) : (a.y >= a.z ? vec3(0, 1, 0) : vec3(0, 0, 1));
+        return axis * sign(p);
+    }
+    if (m == 0.0) return vec3(0.0);
+    vec3 q = max(a / m, vec3(1e-30));
+    float norm = pow(dot(pow(q, vec3(u_power)), vec3(1.0)), 1.0 / u_power);
+    return sign(p) * pow(q / norm, vec3(u_power - 1.0));
+}
+
+float field(vec3 p) {
+    if (u_surface == SURFACE_SCHWARZ) return field_schwarz(p);
+    if (u_surface == SURFACE_TRIPLE_COS) return field_triple_cos(p);
+    return field_lame(p);
+}
+vec3 gradient(vec3 p) {
+    if (u_surface == SURFACE_SCHWARZ) return gradient_schwarz(p);
+    if (u_surface == SURFACE_TRIPLE_COS) return gradient_triple_cos(p);
+    return gradient_lame(p);
+}

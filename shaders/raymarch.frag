@@ -1,0 +1,72 @@
+#version 330 core
+// Sphere-traces one implicit surface per pixel. Depending on u_output the pixel is a shaded,
+// supersampled sRGB colour, or raw data for the AOVs (depth, steps, side, normal).
+
+#include "lib/surfaces.glsl"
+#include "lib/trace.glsl"
+#include "lib/shade.glsl"
+
+#define OUTPUT_COLOR  0
+#define OUTPUT_DEPTH  1   // (depth, evaluations, side, hit)
+#define OUTPUT_NORMAL 2   // (normal, hit)
+
+uniform vec2  u_resolution;    // full image size in pixels
+uniform vec2  u_pixel_offset;  // where this viewport sits in the full image (tiles)
+uniform vec3  u_eye;
+uniform vec3  u_forward;
+uniform vec3  u_right;
+uniform vec3  u_up;
+uniform float u_tan_half_fov;
+uniform float u_bounds;        // half-size of the clip box; negative for none
+uniform int   u_output;
+uniform int   u_ssaa;
+
+out vec4 frag;
+
+// Pixel coordinates (x right, y up from the bottom edge) to a unit ray direction.
+vec3 ray_direction(vec2 pixel) {
+    vec2 ndc = 2.0 * pixel / u_resolution - 1.0;
+    vec2 film = ndc * u_tan_half_fov * vec2(u_resolution.x / u_resolution.y, 1.0);
+    return normalize(u_forward + film.x * u_right + film.y * u_up);
+}
+
+Hit cast_ray(vec3 rd) {
+    vec2 span = vec2(0.0, u_far);
+    if (u_bounds >= 0.0) {
+        vec2 box = box_interval(u_eye, rd, u_bounds);
+        span = vec2(max(box.x, 0.0), min(box.y, u_far));
+    }
+    if (span.x >= span.y) return Hit(false, u_far, 0.0, 0);
+    return trace(u_eye, rd, span.x, span.y);
+}
+
+vec3 radiance(vec3 rd) {
+    vec3 sky = background(rd, u_up);
+    Hit hit = cast_ray(rd);
+    if (!hit.found) return sky;
+    vec3 n = normalize(gradient(u_eye + hit.t * rd));
+    return apply_fog(shade(rd, n, hit.side, u_up), sky, hit.t);
+}
+
+void main() {
+    vec2 pixel = gl_FragCoord.xy + u_pixel_offset;
+    if (u_output == OUTPUT_COLOR) {
+        vec3 sum = vec3(0.0);
+        for (int a = 0; a < u_ssaa; ++a)
+            for (int b = 0; b < u_ssaa; ++b) {
+                vec2 sub = (vec2(a, b) + 0.5) / float(u_ssaa) - 0.5;
+                sum += radiance(ray_direction(pixel + sub));
+            }
+        frag = vec4(linear_to_srgb(sum / float(u_ssaa * u_ssaa)), 1.0);
+        return;
+    }
+    vec3 rd = ray_direction(pixel);
+    Hit hit = cast_ray(rd);
+    float found = hit.found ? 1.0 : 0.0;
+    if (u_output == OUTPUT_DEPTH) {
+        frag = vec4(hit.t, float(hit.evals), hit.side, found);
+    } else {
+        vec3 n = hit.found ? normalize(gradient(u_eye + hit.t * rd)) : vec3(0.0);
+        frag = vec4(n, found);
+    }
+}
