@@ -94,8 +94,8 @@ class Renderer:
     # -- limits -------------------------------------------------------------------------------
     @property
     def max_size(self) -> int:
-        """Largest width or height accepted: what one tile's viewport allows, times tiling."""
-        return self._max_viewport * 4
+        """Largest width or height accepted: the GL viewport limit (pictures are drawn in tiles)."""
+        return self._max_viewport
 
     def check_size(self, size: tuple[int, int]) -> tuple[int, int]:
         try:

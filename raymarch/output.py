@@ -1,0 +1,104 @@
+"""Writing results: PNGs that say how they were made, float AOVs as .npy, never half-written."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, Iterator, Mapping
+
+import numpy as np
+from PIL import Image, PngImagePlugin
+
+from .camera import Camera
+from .scene import Scene
+
+#: Text chunk keys in every PNG.
+KEY_SCENE, KEY_CAMERA, KEY_RENDER, KEY_VERSION, KEY_COMMAND = (
+    "raymarch:scene",
+    "raymarch:camera",
+    "raymarch:render",
+    "raymarch:version",
+    "raymarch:command",
+)
+
+
+class OutputError(OSError):
+    """An output path that cannot be written; ``option`` names the CLI option."""
+
+    def __init__(self, option: str, message: str) -> None:
+        super().__init__(f"{option}: {message}")
+        self.option = option
+
+
+def check_writable(path: Path, option: str = "-o") -> Path:
+    """Fail early, before any work, when ``path`` cannot be written."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise OutputError(option, f"folder {folder} does not exist")
+    if path.is_dir():
+        raise OutputError(option, f"{path} is a folder, not a file")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(option, f"folder {folder} is not writable")
+    return path
+
+
+@contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A temporary name beside ``path``; renamed onto it only once the block succeeds."""
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    os.close(handle)
+    try:
+        yield Path(temporary)
+        os.replace(temporary, path)
+    except BaseException:
+        try:
+            os.unlink(temporary)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def png_metadata(scene: Scene, camera: Camera, render: Mapping[str, Any], version: str, command: str) -> dict[str, str]:
+    return {
+        KEY_SCENE: json.dumps(scene.to_dict(), sort_keys=True),
+        KEY_CAMERA: json.dumps(camera.to_dict(), sort_keys=True),
+        KEY_RENDER: json.dumps(dict(render), sort_keys=True),
+        KEY_VERSION: version,
+        KEY_COMMAND: command,
+        "Software": f"raymarch {version}",
+    }
+
+
+def write_png(path: Path, rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6) -> Path:
+    info = PngImagePlugin.PngInfo()
+    for key, value in text.items():
+        info.add_text(key, value)
+    image = Image.fromarray(np.ascontiguousarray(rgb))
+    with atomic_path(path) as temporary:
+        image.save(temporary, format="PNG", pnginfo=info, compress_level=compress_level)
+    return Path(path)
+
+
+def write_npy(path: Path, array: np.ndarray) -> Path:
+    with atomic_path(path) as temporary:
+        with open(temporary, "wb") as handle:
+            np.save(handle, np.asarray(array, dtype=np.float32))
+    return Path(path)
+
+
+def read_png_metadata(path: Path) -> tuple[Scene, Camera, dict[str, Any]]:
+    """The scene, camera and render settings stored in a raymarch PNG."""
+    with Image.open(path) as image:
+        text = dict(getattr(image, "text", {}))
+    if KEY_SCENE not in text or KEY_CAMERA not in text:
+        raise ValueError(f"{path} carries no raymarch scene")
+    return (
+        Scene.from_dict(json.loads(text[KEY_SCENE])),
+        Camera.from_dict(json.loads(text[KEY_CAMERA])),
+        json.loads(text.get(KEY_RENDER, "{}")),
+    )
