@@ -41,8 +41,11 @@ def check_writable(path: Path, option: str = "-o") -> Path:
         raise OutputError(option, f"folder {folder} does not exist")
     if path.is_dir():
         raise OutputError(option, f"{path} is a folder, not a file")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise OutputError(option, f"folder {folder} is not writable")
+    try:  # probe by writing: permission bits say nothing for root or read-only mounts
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise OutputError(option, f"folder {folder} is not writable ({error.strerror or error})") from None
     return path
 
 
@@ -50,17 +53,27 @@ def check_writable(path: Path, option: str = "-o") -> Path:
 def atomic_path(path: Path) -> Iterator[Path]:
     """A temporary name beside ``path``; renamed onto it only once the block succeeds."""
     path = Path(path)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    except OSError as error:
+        raise OutputError("-o", f"cannot write {path} ({error.strerror or error})") from None
     os.close(handle)
     try:
         yield Path(temporary)
         os.replace(temporary, path)
+    except OSError as error:
+        _remove(temporary)
+        raise OutputError("-o", f"cannot write {path} ({error.strerror or error})") from None
     except BaseException:
-        try:
-            os.unlink(temporary)
-        except FileNotFoundError:
-            pass
+        _remove(temporary)
         raise
+
+
+def _remove(temporary: str) -> None:
+    try:
+        os.unlink(temporary)
+    except FileNotFoundError:
+        pass
 
 
 def png_metadata(scene: Scene, camera: Camera, render: Mapping[str, Any], version: str, command: str) -> dict[str, str]:
