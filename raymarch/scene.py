@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Union
 
 from .surfaces import PARAMETERS, ParameterError, Surface, get_surface
@@ -46,6 +46,7 @@ class Scene:
     sky_top: Color = (0.16, 0.19, 0.26)
     sky_bottom: Color = (0.62, 0.64, 0.68)
     fog: float = 0.0
+    shadows: bool = True
 
     def __post_init__(self) -> None:
         get_surface(self.surface)

@@ -59,6 +59,12 @@ def shader_eye(scene: Scene, camera: Camera) -> np.ndarray:
     return eye
 
 
+def feature_scale(scene: Scene) -> float:
+    """Size of the surface's features, for the reach of occlusion and shadows."""
+    period = scene.period()
+    return period / 4.0 if period is not None else scene.r
+
+
 def scene_uniforms(scene: Scene) -> dict[str, Any]:
     bounds = scene.clip_half_size()
     return {
@@ -75,6 +81,8 @@ def scene_uniforms(scene: Scene) -> dict[str, Any]:
         "u_sky_top": srgb_to_linear(scene.sky_top),
         "u_sky_bottom": srgb_to_linear(scene.sky_bottom),
         "u_fog": scene.fog,
+        "u_feature_scale": feature_scale(scene),
+        "u_shadow_steps": 48 if scene.shadows else 0,
     }
 
 

@@ -20,6 +20,7 @@ uniform float u_tan_half_fov;
 uniform float u_bounds;        // half-size of the clip box; negative for none
 uniform int   u_output;
 uniform int   u_ssaa;
+uniform float u_feature_scale; // size of the surface's features (a quarter period, or r)
 
 out vec4 frag;
 
@@ -44,8 +45,10 @@ vec3 radiance(vec3 rd) {
     vec3 sky = background(rd, u_up);
     Hit hit = cast_ray(rd);
     if (!hit.found) return sky;
-    vec3 n = normalize(gradient(u_eye + hit.t * rd));
-    return apply_fog(shade(rd, n, hit.side, u_up), sky, hit.t);
+    vec3 p = u_eye + hit.t * rd;
+    vec3 n = normalize(gradient(p));
+    float reach = u_bounds >= 0.0 ? max(box_interval(p, u_light_dir, u_bounds).y, 0.0) : u_far;
+    return apply_fog(shade(p, rd, n, hit.side, u_up, u_feature_scale, reach), sky, hit.t);
 }
 
 void main() {

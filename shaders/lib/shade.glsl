@@ -7,24 +7,59 @@ uniform vec3  u_sky_top;
 uniform vec3  u_sky_bottom;
 uniform vec3  u_light_dir;       // towards the key light, world space, unit
 uniform float u_fog;             // extinction per unit distance; 0 for none
+uniform int   u_shadow_steps;    // 0 turns soft shadows off
+
+// The tracer's safe step is a lower bound on the distance to the surface: a distance estimate.
+float distance_bound(vec3 p) {
+    return safe_step(p, vec3(0.0), field(p));
+}
+
+// Ambient occlusion from a few distance probes along the normal (Quilez's five-tap estimate).
+float occlusion(vec3 p, vec3 n, float scale) {
+    float occluded = 0.0, weight = 1.0;
+    for (int i = 1; i <= 5; ++i) {
+        float h = scale * 0.06 * float(i);
+        occluded += weight * max(h - distance_bound(p + n * h), 0.0);
+        weight *= 0.6;
+    }
+    return clamp(1.0 - 2.2 * occluded / scale, 0.0, 1.0);
+}
+
+// Penumbra from the closest approach of a ray towards the light (Quilez's soft shadow).
+float soft_shadow(vec3 p, vec3 l, float t_max, float softness) {
+    float lit = 1.0, t = 0.0;
+    for (int i = 0; i < u_shadow_steps && t < t_max; ++i) {
+        float d = distance_bound(p + l * t);
+        lit = min(lit, softness * d / max(t, 1e-4));
+        if (lit < 0.01) return 0.0;
+        t += clamp(d, 0.02, 0.5);
+    }
+    return smoothstep(0.0, 1.0, clamp(lit, 0.0, 1.0));
+}
 
 vec3 background(vec3 rd, vec3 up) {
     float h = 0.5 + 0.5 * dot(rd, up);
     return mix(u_sky_bottom, u_sky_top, smoothstep(0.0, 1.0, h));
 }
 
-vec3 shade(vec3 rd, vec3 n, float side, vec3 up) {
+// scale: the size of the scene's features, which sets the reach of occlusion and shadows;
+// shadow_reach: how far towards the light the surface is drawn (the clip box ends shadows too).
+vec3 shade(vec3 p, vec3 rd, vec3 n, float side, vec3 up, float scale, float shadow_reach) {
     // Light the side that faces the eye; the stored normal keeps the field's orientation.
     vec3 nf = dot(n, rd) > 0.0 ? -n : n;
     vec3 base = side > 0.0 ? u_color_positive : u_color_negative;
+    vec3 lift = p + nf * (1e-3 * scale);
+    float ao = occlusion(lift, nf, scale);
     // Wrapped diffuse reads as a broad, soft key light rather than a point.
-    float wrap = 0.35;
+    float wrap = 0.25;
     float diffuse = max((dot(nf, u_light_dir) + wrap) / (1.0 + wrap), 0.0);
-    vec3 ambient = mix(u_sky_bottom, u_sky_top, 0.5 + 0.5 * dot(nf, up)) * 0.55;
+    if (u_shadow_steps > 0 && diffuse > 0.0)
+        diffuse *= mix(0.25, 1.0, soft_shadow(lift + nf * 0.02 * scale, u_light_dir, min(4.0 * scale, shadow_reach), 8.0));
+    vec3 ambient = mix(u_sky_bottom, u_sky_top, 0.5 + 0.5 * dot(nf, up)) * 0.6 * ao;
     vec3 halfway = normalize(u_light_dir - rd);
-    float specular = pow(max(dot(nf, halfway), 0.0), 40.0) * 0.18;
-    float rim = pow(1.0 - max(dot(nf, -rd), 0.0), 4.0) * 0.12;
-    return base * (0.85 * diffuse + ambient) + vec3(specular + rim);
+    float specular = pow(max(dot(nf, halfway), 0.0), 48.0) * 0.25 * diffuse;
+    float rim = pow(1.0 - max(dot(nf, -rd), 0.0), 4.0) * 0.10 * ao;
+    return base * (0.9 * diffuse * mix(0.6, 1.0, ao) + ambient) + vec3(specular + rim);
 }
 
 vec3 apply_fog(vec3 color, vec3 sky, float t) {
