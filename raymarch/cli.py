@@ -92,6 +92,8 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     scene.add_argument("--bounds", metavar="B|cell|none",
                        help="clip to [-B, B]^3; 'cell' (default) is one period cell, 'none' the unbounded lattice")
     scene.add_argument("--fog", type=parse_real, help="fog density per unit distance (default 0)")
+    scene.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
+                       help="soft shadows from the key light (default on)")
     camera = parser.add_argument_group("camera")
     camera.add_argument("--eye", type=parse_vector, metavar="X,Y,Z", help="camera position")
     camera.add_argument("--target", type=parse_vector, metavar="X,Y,Z", help="point looked at")
@@ -115,7 +117,7 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
         except (OSError, ValueError) as error:
             raise UsageError(f"--from-png: {error}") from None
     scene_changes: dict[str, Any] = {
-        name: getattr(args, name) for name in ("surface", *PARAMETERS, "bounds", "fog") if getattr(args, name) is not None
+        name: getattr(args, name) for name in ("surface", *PARAMETERS, "bounds", "fog", "shadows") if getattr(args, name) is not None
     }
     camera_changes: dict[str, Any] = {
         name: getattr(args, name) for name in ("eye", "target", "up", "fov", "far") if getattr(args, name) is not None
@@ -135,6 +137,8 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
     parts.append(f"--bounds {'none' if bounds is None else bounds}")
     if scene.fog:
         parts.append(f"--fog {scene.fog!r}")
+    if not scene.shadows:
+        parts.append("--no-shadows")
     vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
     parts += [f"--eye={vec(camera.eye)}", f"--target={vec(camera.target)}", f"--up={vec(camera.up)}",
               f"--fov {camera.fov!r}", f"--far {camera.far!r}", f"--size {size[0]}x{size[1]}"]

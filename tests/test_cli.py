@@ -35,6 +35,9 @@ def test_render_writes_png_with_metadata(tmp_path: Path):
     scene, camera, settings = read_png_metadata(out)
     assert scene.surface == "triple-cos" and scene.h == 2.5 and settings["size"] == [40, 30]
     assert [p.name for p in tmp_path.iterdir()] == ["pic.png"]  # no temporary left behind
+    mask = os.umask(0)
+    os.umask(mask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~mask
 
 
 def test_png_says_how_to_make_it_again(tmp_path: Path):

@@ -9,9 +9,12 @@ uniform vec3  u_light_dir;       // towards the key light, world space, unit
 uniform float u_fog;             // extinction per unit distance; 0 for none
 uniform int   u_shadow_steps;    // 0 turns soft shadows off
 
-// The tracer's safe step is a lower bound on the distance to the surface: a distance estimate.
-float distance_bound(vec3 p) {
-    return safe_step(p, vec3(0.0), field(p));
+// First-order distance to the surface, |f| / |grad f|. Shading only needs an estimate, and
+// this one, unlike the tracer's safe bound, does not shrink where the gradient is weak (which
+// drew contour bands into the shadows).
+float distance_estimate(vec3 p) {
+    float g = field(p);
+    return min(abs(g) / max(length(gradient(p)), 1e-6), safe_step(p, vec3(0.0), g) * 4.0);
 }
 
 // Ambient occlusion from a few distance probes along the normal (Quilez's five-tap estimate).
@@ -19,20 +22,24 @@ float occlusion(vec3 p, vec3 n, float scale) {
     float occluded = 0.0, weight = 1.0;
     for (int i = 1; i <= 5; ++i) {
         float h = scale * 0.06 * float(i);
-        occluded += weight * max(h - distance_bound(p + n * h), 0.0);
+        occluded += weight * max(h - distance_estimate(p + n * h), 0.0);
         weight *= 0.6;
     }
     return clamp(1.0 - 2.2 * occluded / scale, 0.0, 1.0);
 }
 
-// Penumbra from the closest approach of a ray towards the light (Quilez's soft shadow).
-float soft_shadow(vec3 p, vec3 l, float t_max, float softness) {
-    float lit = 1.0, t = 0.0;
+// Penumbra from the closest approach of a ray towards the light (Quilez's soft shadow, with
+// the closest approach estimated between consecutive probes, which removes banding).
+float soft_shadow(vec3 p, vec3 l, float t_max, float softness, float scale) {
+    float lit = 1.0, t = 0.0, previous = 1e10;
     for (int i = 0; i < u_shadow_steps && t < t_max; ++i) {
-        float d = distance_bound(p + l * t);
-        lit = min(lit, softness * d / max(t, 1e-4));
-        if (lit < 0.01) return 0.0;
-        t += clamp(d, 0.02, 0.5);
+        float d = distance_estimate(p + l * t);
+        float y = d * d / (2.0 * previous);
+        float closest = sqrt(max(d * d - y * y, 0.0));
+        lit = min(lit, softness * closest / max(t - y, 1e-4));
+        if (lit < 0.005) return 0.0;
+        previous = d;
+        t += clamp(d, 0.01 * scale, 0.2 * scale);
     }
     return smoothstep(0.0, 1.0, clamp(lit, 0.0, 1.0));
 }
@@ -54,7 +61,7 @@ vec3 shade(vec3 p, vec3 rd, vec3 n, float side, vec3 up, float scale, float shad
     float wrap = 0.25;
     float diffuse = max((dot(nf, u_light_dir) + wrap) / (1.0 + wrap), 0.0);
     if (u_shadow_steps > 0 && diffuse > 0.0)
-        diffuse *= mix(0.25, 1.0, soft_shadow(lift + nf * 0.02 * scale, u_light_dir, min(4.0 * scale, shadow_reach), 8.0));
+        diffuse *= mix(0.25, 1.0, soft_shadow(lift + nf * 0.02 * scale, u_light_dir, min(4.0 * scale, shadow_reach), 8.0, scale));
     vec3 ambient = mix(u_sky_bottom, u_sky_top, 0.5 + 0.5 * dot(nf, up)) * 0.6 * ao;
     vec3 halfway = normalize(u_light_dir - rd);
     float specular = pow(max(dot(nf, halfway), 0.0), 48.0) * 0.25 * diffuse;
