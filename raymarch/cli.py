@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import importlib
+import importlib.util
 import math
 import re
 import sys
@@ -206,14 +208,32 @@ def build_parser() -> argparse.ArgumentParser:
     render.set_defaults(run=cmd_render)
     info = commands.add_parser("info", help="show the OpenGL backends that work here")
     info.set_defaults(run=cmd_info)
+    for module in _command_modules():
+        module.register_command(commands)
     return parser
+
+
+#: Modules that each add one subcommand through ``register_command(subparsers)``. They build
+#: their options with :func:`add_scene_options` and raise UsageError, ParameterError or
+#: OutputError for bad input, which :func:`main` reports in one line with exit status 2.
+COMMAND_MODULES = ("window", "animation", "bench", "figures")
+
+
+def _command_modules() -> list[Any]:
+    found = []
+    for name in COMMAND_MODULES:
+        qualified = f"{__package__}.{name}"
+        if importlib.util.find_spec(qualified) is not None:
+            found.append(importlib.import_module(qualified))
+    return found
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     command = next((a for a in argv if not a.startswith("-")), "")
-    prefix = f"raymarch {command}".strip() if command in ("render", "info") else "raymarch"
+    known = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
+    prefix = f"raymarch {command}" if command in known else "raymarch"
     try:
         args = parser.parse_args(_join_negative_vectors(argv))
         if not getattr(args, "run", None):
