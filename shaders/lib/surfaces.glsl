@@ -29,6 +29,10 @@ float field_schwarz(vec3 p) {
 vec3 gradient_schwarz(vec3 p) {
     return -sin(p);
 }
+// Hart (1996): |grad f| = |sin p| <= sqrt 3.
+float hart_step_schwarz(vec3 p, float g) {
+    return abs(g) / sqrt(3.0);
+}
 
 // ---- triple cos: cos kx + cos ky + cos kz = 2 + cos(s pi) - floor(s) h, k = s pi / r.
 // With cos a - 1 = -2 sin^2(a/2) and a division by k^2/2 the field becomes
@@ -51,6 +55,15 @@ float field_triple_cos(vec3 p) {
 vec3 gradient_triple_cos(vec3 p) {
     float k = triple_cos_k();
     return -2.0 * half_sines(p, k) * cos(0.5 * k * p);
+}
+// |dF/dx_i| = 2 |sin(k x_i)| / k <= 2 min(1/k, |x_i|): globally 2 sqrt(3) / k, and within a
+// step d of p at most 2 (|p| + sqrt(3) d), which stays finite as s -> 0. Take the larger step.
+float hart_step_triple_cos(vec3 p, float g) {
+    float a = abs(g);
+    float k = triple_cos_k();
+    float r = length(p);
+    float local_step = (sqrt(r * r + 2.0 * sqrt(3.0) * a) - r) / (2.0 * sqrt(3.0));
+    return max(local_step, a * k / (2.0 * sqrt(3.0)));
 }
 
 // ---- Lame: |x|^p + |y|^p + |z|^p = r^p, traced as ||p||_p - r (a distance bound).
@@ -77,6 +90,12 @@ vec3 gradient_lame(vec3 p) {
     return sign(p) * pow(q / norm, vec3(u_power - 1.0));
 }
 
+// ||.||_p has Lipschitz constant 1 for p >= 2 and 3^(1/p - 1/2) below.
+float hart_step_lame(vec3 p, float g) {
+    float lipschitz = (u_power_inf || u_power >= 2.0) ? 1.0 : pow(3.0, 1.0 / u_power - 0.5);
+    return abs(g) / lipschitz;
+}
+
 float field(vec3 p) {
     if (u_surface == SURFACE_SCHWARZ) return field_schwarz(p);
     if (u_surface == SURFACE_TRIPLE_COS) return field_triple_cos(p);
@@ -86,4 +105,10 @@ vec3 gradient(vec3 p) {
     if (u_surface == SURFACE_SCHWARZ) return gradient_schwarz(p);
     if (u_surface == SURFACE_TRIPLE_COS) return gradient_triple_cos(p);
     return gradient_lame(p);
+}
+// A step along any direction over which the field cannot change sign (Hart's bound).
+float hart_step(vec3 p, float g) {
+    if (u_surface == SURFACE_SCHWARZ) return hart_step_schwarz(p, g);
+    if (u_surface == SURFACE_TRIPLE_COS) return hart_step_triple_cos(p, g);
+    return hart_step_lame(p, g);
 }

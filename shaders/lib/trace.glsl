@@ -11,26 +11,8 @@ uniform int   u_refine_steps;  // bisection steps once a crossing is bracketed
 uniform float u_tolerance;     // hit tolerance, relative to the distance from the eye
 uniform float u_far;           // rays end here
 
-// Hart (1996): a step of |f| / L, L a Lipschitz constant of f over the step's reach.
-float step_hart(vec3 p, float g) {
-    float a = abs(g);
-    if (u_surface == SURFACE_SCHWARZ) return a / sqrt(3.0);
-    if (u_surface == SURFACE_TRIPLE_COS) {
-        // |dF/dx_i| = 2 |sin(k x_i)| / k <= 2 min(1/k, |x_i|): globally 2 sqrt(3) / k, and
-        // within a step d of p at most 2 (|p| + sqrt(3) d), which stays finite as s -> 0.
-        float k = triple_cos_k();
-        float r = length(p);
-        float local_step = (sqrt(r * r + 2.0 * sqrt(3.0) * a) - r) / (2.0 * sqrt(3.0));
-        float global_step = a * k / (2.0 * sqrt(3.0));
-        return max(local_step, global_step);
-    }
-    // ||.||_p has Lipschitz constant 1 for p >= 2 and 3^(1/p - 1/2) below.
-    float lipschitz = (u_power_inf || u_power >= 2.0) ? 1.0 : pow(3.0, 1.0 / u_power - 0.5);
-    return a / lipschitz;
-}
-
 float safe_step(vec3 p, vec3 rd, float g) {
-    return step_hart(p, g);
+    return hart_step(p, g);
 }
 
 struct Hit {
