@@ -15,7 +15,7 @@ from typing import Any, Sequence
 from . import __version__
 from .camera import Camera
 from .context import BACKENDS, ContextError
-from .output import OutputError, check_writable, png_metadata, read_png_metadata, write_npy, write_png
+from .output import OutputError, check_writable, read_png_metadata, write_npy, write_picture
 from .renderer import AOVS, MAX_SSAA, Renderer
 from .scene import Scene
 from .surfaces import PARAMETERS, SURFACES, ParameterError
@@ -131,26 +131,6 @@ def tracing_from(args: argparse.Namespace) -> Tracing:
     return Tracing(tracer=args.tracer, max_steps=args.max_steps, tolerance=args.tolerance)
 
 
-def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int = 1) -> str:
-    """A ``raymarch render`` command line that draws the same picture again."""
-    parts = ["raymarch", "render", f"--surface {scene.surface}"]
-    parts += [f"--{name} {getattr(scene, name)!r}" for name in scene.family.parameters]
-    bounds = scene.bounds
-    parts.append(f"--bounds {'none' if bounds is None else bounds}")
-    if scene.fog:
-        parts.append(f"--fog {scene.fog!r}")
-    if not scene.shadows:
-        parts.append("--no-shadows")
-    vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
-    parts += [f"--eye={vec(camera.eye)}", f"--target={vec(camera.target)}", f"--up={vec(camera.up)}",
-              f"--fov {camera.fov!r}", f"--far {camera.far!r}", f"--size {size[0]}x{size[1]}"]
-    if aov != "color":
-        parts.append(f"--aov {aov}")
-    if ssaa != 1:
-        parts.append(f"--ssaa {ssaa}")
-    return " ".join(parts)
-
-
 # -- subcommands --------------------------------------------------------------------------------
 def default_output(aov: str) -> Path:
     return Path("raymarch.png" if aov == "color" else f"raymarch-{aov}.npy")
@@ -172,10 +152,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         image = renderer.render(scene, camera, size, args.aov, args.ssaa)
         gl_name = renderer.renderer_name
     if args.aov == "color":
-        settings = {"size": list(size), "aov": args.aov, "ssaa": args.ssaa, "tracer": tracing.tracer,
-                    "max_steps": tracing.max_steps, "tolerance": tracing.tolerance, "renderer": gl_name}
-        text = png_metadata(scene, camera, settings, __version__, reproduce_command(scene, camera, size, "color", args.ssaa))
-        write_png(out, image, text)
+        write_picture(out, image, scene, camera, ssaa=args.ssaa, tracing=tracing, renderer_name=gl_name)
     else:
         write_npy(out, image)
     elapsed = time.perf_counter() - started

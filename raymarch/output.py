@@ -14,6 +14,7 @@ from PIL import Image, PngImagePlugin
 
 from .camera import Camera
 from .scene import Scene
+from .uniforms import Tracing
 
 #: Text chunk keys in every PNG.
 KEY_SCENE, KEY_CAMERA, KEY_RENDER, KEY_VERSION, KEY_COMMAND = (
@@ -92,6 +93,49 @@ def png_metadata(scene: Scene, camera: Camera, render: Mapping[str, Any], versio
         KEY_COMMAND: command,
         "Software": f"raymarch {version}",
     }
+
+
+def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int = 1) -> str:
+    """A ``raymarch render`` command line that draws the same picture again."""
+    parts = ["raymarch", "render", f"--surface {scene.surface}"]
+    parts += [f"--{name} {getattr(scene, name)!r}" for name in scene.family.parameters]
+    bounds = scene.bounds
+    parts.append(f"--bounds {'none' if bounds is None else bounds}")
+    if scene.fog:
+        parts.append(f"--fog {scene.fog!r}")
+    if not scene.shadows:
+        parts.append("--no-shadows")
+    vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
+    parts += [f"--eye={vec(camera.eye)}", f"--target={vec(camera.target)}", f"--up={vec(camera.up)}",
+              f"--fov {camera.fov!r}", f"--far {camera.far!r}", f"--size {size[0]}x{size[1]}"]
+    if aov != "color":
+        parts.append(f"--aov {aov}")
+    if ssaa != 1:
+        parts.append(f"--ssaa {ssaa}")
+    return " ".join(parts)
+
+
+def write_picture(
+    path: Path,
+    rgb: np.ndarray,
+    scene: Scene,
+    camera: Camera,
+    *,
+    ssaa: int = 1,
+    tracing: Tracing | None = None,
+    renderer_name: str = "",
+    extra: Mapping[str, Any] | None = None,
+    compress_level: int = 6,
+) -> Path:
+    """Write a rendered picture as a PNG that says how to make it again (atomically)."""
+    from . import __version__
+
+    tracing = tracing or Tracing()
+    size = (int(rgb.shape[1]), int(rgb.shape[0]))
+    settings = {"size": list(size), "aov": "color", "ssaa": ssaa, "tracer": tracing.tracer,
+                "max_steps": tracing.max_steps, "tolerance": tracing.tolerance, "renderer": renderer_name, **(extra or {})}
+    text = png_metadata(scene, camera, settings, __version__, reproduce_command(scene, camera, size, "color", ssaa))
+    return write_png(path, rgb, text, compress_level=compress_level)
 
 
 def write_png(path: Path, rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6) -> Path:
