@@ -105,9 +105,10 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH", help="picture size (default 800x600)")
     parser.add_argument("--from-png", type=Path, metavar="PNG", help="start from the scene and camera stored in a raymarch PNG")
     tracing = parser.add_argument_group("tracing")
-    tracing.add_argument("--tracer", choices=list(TRACERS), default="hart", help="step rule (default hart)")
+    tracing.add_argument("--tracer", choices=list(TRACERS), default=Tracing.tracer, help=f"step rule (default {Tracing.tracer})")
     tracing.add_argument("--max-steps", type=int, default=Tracing.max_steps, help="cap on field evaluations per ray")
-    tracing.add_argument("--tolerance", type=parse_real, default=Tracing.tolerance, help="hit tolerance, relative to distance")
+    tracing.add_argument("--tolerance", type=parse_real, default=None,
+                         help="hit tolerance relative to distance (default: a quarter of a pixel's footprint)")
     parser.add_argument("--backend", choices=list(BACKENDS), default="auto", help="headless GL: egl, osmesa, or auto (EGL, then OSMesa)")
 
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any, Mapping
 
 import numpy as np
@@ -17,7 +18,9 @@ from .scene import Scene
 from .surfaces import ParameterError
 
 #: Ids of the step rules in shaders/lib/trace.glsl.
-TRACERS: Mapping[str, int] = {"hart": 0}
+TRACERS: Mapping[str, int] = MappingProxyType({"hart": 0, "directional": 1, "taylor": 2, "cubic": 3, "quartic": 4})
+#: The benchmark's floor: one evaluation of f per pixel, then shading (not a tracer).
+FLOOR_TRACER = 9
 
 #: What a pass writes, as in shaders/raymarch.frag.
 OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL = 0, 1, 2
@@ -25,22 +28,33 @@ OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL = 0, 1, 2
 
 @dataclass(frozen=True)
 class Tracing:
-    """How rays are marched. ``tolerance`` is the hit tolerance relative to the eye distance."""
+    """How rays are marched.
 
-    tracer: str = "hart"
-    max_steps: int = 1024
-    refine_steps: int = 6
-    tolerance: float = 2e-4
+    ``tolerance`` is the hit tolerance relative to the distance from the eye: the tracer never
+    steps less than that, so it may only miss crossings narrower. ``None`` takes a quarter of a
+    pixel's footprint (the pixel's cone), which lets grazing rays stop instead of crawling.
+    """
+
+    tracer: str = "quartic"
+    max_steps: int = 256
+    refine_steps: int = 0
+    tolerance: float | None = None
 
     def __post_init__(self) -> None:
-        if self.tracer not in TRACERS:
+        if self.tracer not in TRACERS and self.tracer != "floor":
             raise ParameterError("tracer", f"unknown tracer {self.tracer!r}; choose one of {', '.join(TRACERS)}")
         if not 1 <= int(self.max_steps) <= 1_000_000:
             raise ParameterError("max-steps", f"{self.max_steps} is outside [1, 1000000]")
         if not 0 <= int(self.refine_steps) <= 40:
             raise ParameterError("refine-steps", f"{self.refine_steps} is outside [0, 40]")
-        if not (math.isfinite(self.tolerance) and 1e-7 <= self.tolerance <= 0.1):
+        if self.tolerance is not None and not (math.isfinite(self.tolerance) and 1e-7 <= self.tolerance <= 0.1):
             raise ParameterError("tolerance", f"{self.tolerance} is outside [1e-07, 0.1]")
+
+    def tolerance_for(self, camera: Camera, size: tuple[int, int]) -> float:
+        if self.tolerance is not None:
+            return float(self.tolerance)
+        pixel = 2.0 * math.tan(math.radians(camera.fov) / 2.0) / max(size[1], 1)
+        return min(max(0.25 * pixel, 1e-6), 1e-2)
 
 
 def srgb_to_linear(color: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -76,6 +90,7 @@ def scene_uniforms(scene: Scene) -> dict[str, Any]:
         "u_power": scene.p if math.isfinite(scene.p) else 1.0,
         "u_power_inf": not math.isfinite(scene.p),
         "u_bounds": -1.0 if bounds is None else bounds,
+        "u_period": scene.period() or 0.0,
         "u_color_positive": srgb_to_linear(scene.color_positive),
         "u_color_negative": srgb_to_linear(scene.color_negative),
         "u_sky_top": srgb_to_linear(scene.sky_top),
@@ -101,12 +116,12 @@ def camera_uniforms(scene: Scene, camera: Camera, size: tuple[int, int]) -> dict
     }
 
 
-def tracing_uniforms(tracing: Tracing) -> dict[str, Any]:
+def tracing_uniforms(tracing: Tracing, camera: Camera, size: tuple[int, int]) -> dict[str, Any]:
     return {
-        "u_tracer": TRACERS[tracing.tracer],
+        "u_tracer": FLOOR_TRACER if tracing.tracer == "floor" else TRACERS[tracing.tracer],
         "u_max_steps": int(tracing.max_steps),
         "u_refine_steps": int(tracing.refine_steps),
-        "u_tolerance": float(tracing.tolerance),
+        "u_tolerance": tracing.tolerance_for(camera, size),
     }
 
 
@@ -117,7 +132,7 @@ def frame_uniforms(
     return {
         **scene_uniforms(scene),
         **camera_uniforms(scene, camera, size),
-        **tracing_uniforms(tracing),
+        **tracing_uniforms(tracing, camera, size),
         "u_output": output,
         "u_ssaa": int(ssaa),
         "u_pixel_offset": (0.0, 0.0),

@@ -46,7 +46,7 @@ vec3 radiance(vec3 rd) {
     Hit hit = cast_ray(rd);
     if (!hit.found) return sky;
     vec3 p = u_eye + hit.t * rd;
-    vec3 n = normalize(gradient(p));
+    vec3 n = normalize(gradient_at(p));
     float reach = u_bounds >= 0.0 ? max(box_interval(p, u_light_dir, u_bounds).y, 0.0) : u_far;
     return apply_fog(shade(p, rd, n, hit.side, u_up, u_feature_scale, reach), sky, hit.t);
 }
@@ -69,7 +69,7 @@ void main() {
     if (u_output == OUTPUT_DEPTH) {
         frag = vec4(hit.t, float(hit.evals), hit.side, found);
     } else {
-        vec3 n = hit.found ? normalize(gradient(u_eye + hit.t * rd)) : vec3(0.0);
+        vec3 n = hit.found ? normalize(gradient_at(u_eye + hit.t * rd)) : vec3(0.0);
         frag = vec4(n, found);
     }
 }

@@ -13,8 +13,9 @@ uniform int   u_shadow_steps;    // 0 turns soft shadows off
 // this one, unlike the tracer's safe bound, does not shrink where the gradient is weak (which
 // drew contour bands into the shadows).
 float distance_estimate(vec3 p) {
-    float g = field(p);
-    return min(abs(g) / max(length(gradient(p)), 1e-6), safe_step(p, vec3(0.0), g) * 4.0);
+    vec3 q = fold(p);
+    float g = field(q);
+    return min(abs(g) / max(length(gradient(q)), 1e-6), hart_step(q, g) * 4.0);
 }
 
 // Ambient occlusion from a few distance probes along the normal (Quilez's five-tap estimate).

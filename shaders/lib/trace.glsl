@@ -1,18 +1,113 @@
-// Sphere tracing with a pluggable step rule. A step rule returns a distance along the ray over
-// which the field cannot change sign; the tracer never steps less than the hit tolerance, so a
-// crossing narrower than that tolerance is the only kind it may miss.
+// Sphere tracing with pluggable step rules. A step rule returns a distance along the ray over
+// which the field cannot change sign. The tracer steps that far plus the hit tolerance, so a
+// crossing narrower than the tolerance is the only kind it may miss, and the step that lands
+// just short of the surface lands beyond it instead. Every rule here is safe on its own, so
+// the largest of several is safe too.
 #include "surfaces.glsl"
+
 // Tracer ids are kept in step with raymarch/uniforms.py.
-#define TRACER_HART 0
+#define TRACER_HART        0   // global Lipschitz bound (Hart 1996)
+#define TRACER_DIRECTIONAL 1   // Lipschitz bound along the ray's own direction
+#define TRACER_TAYLOR      2   // second-order bound on g(t) = f(o + t d)
+#define TRACER_CUBIC       3   // third-order bound
+#define TRACER_QUARTIC     4   // exact third derivative, fourth-order bound
+#define TRACER_FLOOR       9   // one evaluation per pixel: the cost floor for benchmarks
 
 uniform int   u_tracer;
 uniform int   u_max_steps;     // cap on evaluations of the field per ray
 uniform int   u_refine_steps;  // bisection steps once a crossing is bracketed
 uniform float u_tolerance;     // hit tolerance, relative to the distance from the eye
 uniform float u_far;           // rays end here
+uniform float u_period;        // period of the lattice; 0 for a surface that does not repeat
 
+const float NO_LIMIT = 1e30;
+
+// Positions are folded into the period cell around the origin before the cosines see them,
+// which keeps float32 arguments small wherever the ray has travelled.
+vec3 fold(vec3 p) {
+    return u_period > 0.0 ? p - u_period * floor(p / u_period + 0.5) : p;
+}
+float field_at(vec3 p) { return field(fold(p)); }
+vec3 gradient_at(vec3 p) { return gradient(fold(p)); }
+
+// First positive root of v + b x + a x^2 with v > 0 (NO_LIMIT when there is none), written so
+// that it does not cancel.
+float first_root(float v, float b, float a) {
+    float disc = b * b - 4.0 * a * v;
+    if (a > 0.0 && (b >= 0.0 || disc < 0.0)) return NO_LIMIT;
+    float denominator = sqrt(max(disc, 0.0)) - b;
+    return denominator > 0.0 ? 2.0 * v / denominator : NO_LIMIT;
+}
+
+// Convexity of ||x||_p along every ray: outside the surface the tangent line is a lower bound,
+// so Newton's step is safe, and a ray moving away from the solid can never come back. Inside,
+// Hoelder's inequality bounds the slope by ||d||_p.
+float lame_step(vec3 p, vec3 rd, float g) {
+    float slope = dot(gradient(p), rd);
+    if (g > 0.0) return slope < 0.0 ? g / -slope : NO_LIMIT;
+    vec3 ad = abs(rd);
+    float norm_d = u_power_inf ? max(ad.x, max(ad.y, ad.z))
+                               : pow(dot(pow(max(ad, vec3(1e-30)), vec3(u_power)), vec3(1.0)), 1.0 / u_power);
+    return -g / norm_d;
+}
+
+// The cosine family, g = scale (sum cos(k x_i) - rhs). With a_n = sum |d_i|^n:
+//   |g'| <= scale k a_1,  g'' = -scale k^2 sum d_i^2 cos(k x_i),  g''' = scale k^3 sum d_i^3 sin(k x_i),
+//   |g'''| <= scale k^3 a_3,  |g''''| <= scale k^4 a_4.
+// The sines are those of the gradient, the cosines those of the field: the higher orders cost
+// arithmetic, not evaluations.
+float cosine_step(vec3 p, vec3 rd, float g) {
+    vec3 ad = abs(rd);
+    float a1 = ad.x + ad.y + ad.z;
+    vec3 d2 = rd * rd;
+    vec3 grad = gradient(p);
+    float directional, curvature, curvature_bound, jerk, jerk_bound, snap_bound;
+    if (u_surface == SURFACE_SCHWARZ) {
+        directional = abs(g) / a1;
+        curvature = -dot(d2, cos(p));
+        curvature_bound = 1.0;
+        jerk = dot(d2 * rd, -grad);               // sin p = -grad
+        jerk_bound = dot(d2, ad);
+        snap_bound = dot(d2, d2);
+    } else {  // triple cos, scale 2 / k^2; the local bound |sin(k x)| / k <= |x| covers s -> 0
+        float k = triple_cos_k();
+        float reach = dot(ad, abs(p));
+        float local_step = sqrt(reach * reach + abs(g)) - reach;
+        directional = max(local_step, k > 0.0 ? abs(g) * k / (2.0 * a1) : 0.0);
+        curvature = -2.0 * dot(d2, cos(k * p));
+        curvature_bound = 2.0;
+        jerk = -k * k * dot(d2 * rd, grad);       // 2 k sum d^3 sin(kx), with sin(kx) = -(k/2) grad
+        jerk_bound = 2.0 * k * dot(d2, ad);
+        snap_bound = 2.0 * k * k * dot(d2, d2);
+    }
+    if (u_tracer == TRACER_DIRECTIONAL) return directional;
+    // Work with v = +-g > 0, and the derivatives with the same sign, so the bounds keep v > 0.
+    float side = g >= 0.0 ? 1.0 : -1.0;
+    float v = abs(g);
+    float slope = side * dot(grad, rd);
+    float taylor = first_root(v, slope, -0.5 * curvature_bound);
+    float step_size = max(directional, taylor);
+    if (u_tracer == TRACER_TAYLOR) return step_size;
+    // On [0, D] the higher terms are at least D x^2 times a constant, so the first root of that
+    // quadratic, capped at D, is a safe step. Try a few D.
+    float half_curvature = 0.5 * side * curvature;
+    float reach_d = taylor;
+    for (int i = 0; i < 5; ++i) {
+        float higher = u_tracer == TRACER_CUBIC ? -jerk_bound * reach_d / 6.0
+                                                : min(0.0, side * jerk / 6.0 - snap_bound * reach_d / 24.0) * reach_d;
+        step_size = max(step_size, min(first_root(v, slope, half_curvature + higher), reach_d));
+        reach_d *= 2.0;
+    }
+    return step_size;
+}
+
+// p is already folded into the period cell.
 float safe_step(vec3 p, vec3 rd, float g) {
-    return hart_step(p, g);
+    float global_step = hart_step(p, g);
+    if (u_tracer == TRACER_HART) return global_step;
+    if (u_surface == SURFACE_SCHWARZ || u_surface == SURFACE_TRIPLE_COS) return max(global_step, cosine_step(p, rd, g));
+    if (u_surface == SURFACE_LAME) return max(global_step, lame_step(p, rd, g));
+    return global_step;
 }
 
 struct Hit {
@@ -31,35 +126,46 @@ vec2 box_interval(vec3 ro, vec3 rd, float b) {
     return vec2(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
 }
 
-// The crossing lies in (a, b]; bisect, then place it by linear interpolation of the bracket.
-float refine(vec3 ro, vec3 rd, float a, float ga, float b, float gb, inout int evals) {
-    for (int i = 0; i < u_refine_steps; ++i) {
+// Newton's step only places a hit well where the field is smooth; edges and vertices (the
+// octahedron, the cube, polyhedra) get a few bisections first.
+bool field_is_smooth() {
+    if (u_surface == SURFACE_SCHWARZ || u_surface == SURFACE_TRIPLE_COS) return true;
+    return u_surface == SURFACE_LAME && !u_power_inf && u_power > 1.0;
+}
+
+// The first crossing lies in (a, b]: no crossing before a (the safe step said so), and g(b) has
+// the other sign. Bisect if asked (or if the field has kinks), then take one Newton step from
+// b, kept inside the bracket.
+float refine(vec3 ro, vec3 rd, float a, float b, float gb, inout int evals) {
+    int bisections = u_refine_steps + (field_is_smooth() ? 0 : 6);
+    for (int i = 0; i < bisections; ++i) {
         float m = 0.5 * (a + b);
-        float gm = field(ro + m * rd);
+        float gm = field_at(ro + m * rd);
         ++evals;
-        if (gm * ga > 0.0) { a = m; ga = gm; } else { b = m; gb = gm; }
+        if (gm * gb < 0.0) a = m; else { b = m; gb = gm; }
     }
-    float w = ga / (ga - gb);
-    return a + (b - a) * clamp(w, 0.0, 1.0);
+    float slope = dot(gradient_at(ro + b * rd), rd);
+    return slope != 0.0 ? clamp(b - gb / slope, a, b) : b;
 }
 
 Hit trace(vec3 ro, vec3 rd, float t_start, float t_end) {
     Hit hit = Hit(false, t_end, 0.0, 0);
     if (t_start >= t_end) return hit;
     float t = t_start;
-    float g = field(ro + t * rd);
+    float g = field_at(ro + t * rd);
     hit.evals = 1;
     hit.side = g >= 0.0 ? 1.0 : -1.0;
-    if (g == 0.0) { hit.found = true; hit.t = t; return hit; }
+    if (g == 0.0 || u_tracer == TRACER_FLOOR) { hit.found = true; hit.t = t; return hit; }
     while (hit.evals < u_max_steps) {
-        vec3 p = ro + t * rd;
-        float dt = max(safe_step(p, rd, g), u_tolerance * max(t, 1e-3));
-        float t_next = min(t + dt, t_end);
-        float g_next = field(ro + t_next * rd);
+        float safe = safe_step(fold(ro + t * rd), rd, g);
+        float tolerance = u_tolerance * max(t, 1e-3);
+        float reach = t + safe;  // no crossing in [t, reach]
+        float t_next = min(reach + tolerance, t_end);
+        float g_next = field_at(ro + t_next * rd);
         ++hit.evals;
         if (g_next * hit.side <= 0.0) {
             hit.found = true;
-            hit.t = refine(ro, rd, t, g, t_next, g_next, hit.evals);
+            hit.t = refine(ro, rd, min(reach, t_next), t_next, g_next, hit.evals);
             return hit;
         }
         if (t_next >= t_end) return hit;
