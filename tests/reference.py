@@ -2,8 +2,8 @@
 
 This module is deliberately self-contained: it does not import anything from the
 ``raymarch`` package or read the GLSL shaders, so it can serve as an independent
-check of them.  It is written for accuracy, not speed, but is vectorised over all
-pixels so that small test images (~64x48) take well under a second per surface.
+check of them.  It is written for accuracy first, but is vectorised over all pixels
+so that small test images (~64x48) take a few tens of milliseconds per surface.
 
 Conventions (shared with the shader)
 ------------------------------------
@@ -22,29 +22,36 @@ Surfaces, ``f = lhs - rhs`` of the implicit equation:
 Outputs of :func:`trace` (per pixel, row 0 = top of the image):
 
 * ``depth``  distance from the eye to the first sign change of f along the unit ray
-  inside the clip box and within ``far``; +inf on a miss.
+  inside the clip box [-B, B]^3 (if any) and within ``far``; +inf on a miss.
 * ``normal`` grad f / |grad f| at the hit (not flipped toward the camera); NaN on a miss.
 * ``side``   +1 / -1: sign of f on the eye's side of the hit; 0 on a miss.
 
 Method
 ------
-Safe marching plus bisection.  From the current point the march takes the largest
-of several steps that provably keep the sign of g(t) = f(o + t d):
+Safe marching plus bisection.  Along a ray write g(t) = f(o + t d), |d| = 1, and
+v = sigma g > 0 with sigma the sign of g at the start of the march.  Each step is
+the largest of several steps that provably keep the sign of g:
 
-* cosine family: the directional Lipschitz bound |g'| <= L sum |d_i| and the
-  second-order bound |g''| <= M (M = 1 for schwarz, M = 2 for the scaled
-  triple-cos form, uniformly in s, including s = 0), which gives the step
-  delta = first positive root of  v + v' delta - M delta^2 / 2  (v = sign * g > 0);
+* cosine family (Hessian diagonal, |H_ii| <= M, |d H_ii / d x_i| <= C3):
+  - Lipschitz: |g'| <= L sum |d_i| (L = 1 schwarz, 2/k scaled triple-cos);
+  - second order: |g''| <= M (M = 1 schwarz, M = 2 scaled triple-cos, uniformly in
+    s, s = 0 included), step = first positive root of v + v' u - M u^2 / 2;
+  - third order: on [0, delta], v''(t+u) >= m = max(v''(t) - C3 sum|d_i|^3 delta, -M),
+    so v >= v + v' u + m u^2 / 2 there; candidates 2^j times the step above are
+    accepted while that quadratic provably stays positive on [0, delta].
 * lame: g is convex along every ray.  Outside (g > 0) the tangent line is a lower
   bound, so the Newton step g / (-g') is safe and g' >= 0 proves a miss; inside, the
   Hoelder bound |g'| <= ||d||_p (the dual norm of grad ||x||_p is 1) is used.
 
 Steps are floored at ``STEP_FLOOR * scale`` (scale = 1 for schwarz, r otherwise);
-this floor is the only tolerance: a pair of sign changes closer together than the
-floor can be stepped over.  Once the sign of g changes the bracket is bisected to
-(near) float64 resolution.  Rays that are still running after ``MAX_MARCH_ITER``
-iterations (rays hugging the surface for a long way) fall back to dense uniform
-sampling at the floor spacing, which is vectorised in large chunks.
+this floor is the tolerance: a pair of sign changes closer together than the floor
+can be stepped over.  Once the sign of g changes the bracket is bisected to float64
+resolution (adjacent doubles).  Rays floored many times in a row (grazing, or running
+along the surface) sample growing chunks of floor-spaced points per iteration instead
+of one point.  Rays still running after ``MAX_MARCH_ITER`` iterations (pathological:
+running within ~1e-9 of a straight line lying in the surface) finish with dense
+uniform sampling at spacing max(floor, remaining / 2e5); ``LAST_STATS`` reports how
+many there were.
 """
 
 from __future__ import annotations
@@ -57,6 +64,7 @@ import numpy as np
 __all__ = [
     "Reference",
     "SURFACES",
+    "STEP_FLOOR",
     "rays",
     "field",
     "gradient",
@@ -69,9 +77,19 @@ SURFACES = ("schwarz", "triple-cos", "lame")
 #: step floor, in units of the surface's scale (1 for schwarz, r otherwise)
 STEP_FLOOR = 1e-5
 #: marching iterations before the remaining rays switch to dense sampling
-MAX_MARCH_ITER = 1500
-#: samples per ray per chunk in the dense fallback
+MAX_MARCH_ITER = 5000
+#: consecutive floored steps before a ray samples whole chunks of floor-spaced points
+_RUN_LIMIT = 8
+_CHUNK_MIN = 64
+_CHUNK_DOUBLINGS = 6  # chunks of up to 64 * 2^6 = 4096 samples
+#: third-order step candidates: base step times 2, 4, ..., 2^_STEP_DOUBLINGS
+_STEP_DOUBLINGS = 8
+#: dense fallback: at most this many samples per remaining ray, in chunks
+_DENSE_MAX_SAMPLES = 200_000
 _DENSE_CHUNK = 4096
+
+#: diagnostics of the last trace_rays call
+LAST_STATS: dict = {}
 
 
 @dataclass
@@ -119,15 +137,23 @@ def rays(eye, target, up, fov_deg, width, height):
 
 
 # --------------------------------------------------------------------------- surfaces
+#
+# Each surface provides
+#   field(p), gradient(p)      exact f (triple-cos: scaled) and its gradient
+#   normal_dir(p)              a positive multiple of gradient(p), overflow-free
+#   value(p), value_grad(p)    the tracing form g (same sign as f), its gradient and
+#                              its Hessian diagonal (None where not used)
+#   lipschitz_dir(d)           bound on |d/dt g(o + t d)| for unit d (may be inf)
 
 
 class _Schwarz:
-    M = 1.0  # |g''| <= sum d_i^2 |cos| <= 1
+    M = 1.0  # |g''| <= sum d_i^2 |cos p_i| <= 1
+    C3 = 1.0  # |g'''| = |sum d_i^3 sin p_i| <= sum |d_i|^3
+    convex = False
 
     def __init__(self, params):
         self.c = float(params["c"])
         self.scale = 1.0
-        self.convex = False
 
     def field(self, p):
         return np.cos(p[..., 0]) + np.cos(p[..., 1]) + np.cos(p[..., 2]) - self.c
@@ -135,18 +161,22 @@ class _Schwarz:
     def gradient(self, p):
         return -np.sin(p)
 
-    # tracing form (identical here)
+    normal_dir = gradient
+
+    def value(self, p):
+        return np.cos(p).sum(axis=-1) - self.c
+
     def value_grad(self, p):
-        return np.cos(p).sum(axis=-1) - self.c, -np.sin(p)
+        c = np.cos(p)
+        return c.sum(axis=-1) - self.c, -np.sin(p), -c
 
     def lipschitz_dir(self, d):
         return np.abs(d).sum(axis=-1)
 
-    normal_dir = gradient
-
 
 class _TripleCos:
     M = 2.0  # g'' = -2 sum d_i^2 cos(k p_i)
+    convex = False
 
     def __init__(self, params):
         s = float(params["s"])
@@ -163,8 +193,8 @@ class _TripleCos:
             self.const = (4.0 * math.sin(s * math.pi / 2.0) ** 2 + 2.0 * fl * h) / self.k**2
         else:
             self.const = r * r
+        self.C3 = 2.0 * self.k  # g''' = 2 k sum d_i^3 sin(k p_i)
         self.scale = r
-        self.convex = False
 
     def field(self, p):
         k = self.k
@@ -173,30 +203,35 @@ class _TripleCos:
         sh = np.sin(0.5 * k * p)
         return self.const - (4.0 / (k * k)) * (sh * sh).sum(axis=-1)
 
+    value = field
+
     def gradient(self, p):
         k = self.k
         if k == 0.0:
             return -2.0 * np.asarray(p, dtype=np.float64)
         return (-2.0 / k) * np.sin(k * p)
 
+    normal_dir = gradient
+
     def value_grad(self, p):
         k = self.k
         if k == 0.0:
-            return self.const - (p * p).sum(axis=-1), -2.0 * p
-        a = 0.5 * k * p
-        sh = np.sin(a)
-        ch = np.cos(a)
-        return self.const - (4.0 / (k * k)) * (sh * sh).sum(axis=-1), (-4.0 / k) * sh * ch
+            return self.const - (p * p).sum(axis=-1), -2.0 * p, np.full(p.shape, -2.0)
+        sh = np.sin(0.5 * k * p)
+        ch = np.cos(0.5 * k * p)
+        sh2 = sh * sh
+        val = self.const - (4.0 / (k * k)) * sh2.sum(axis=-1)
+        return val, (-4.0 / k) * sh * ch, -2.0 * (1.0 - 2.0 * sh2)
 
     def lipschitz_dir(self, d):
         if self.k == 0.0:
             return np.full(d.shape[:-1], np.inf)
         return (2.0 / self.k) * np.abs(d).sum(axis=-1)
 
-    normal_dir = gradient
-
 
 class _Lame:
+    convex = True
+
     def __init__(self, params):
         p = float(params["p"])
         r = float(params["r"])
@@ -207,7 +242,6 @@ class _Lame:
         self.p, self.r = p, r
         self.inf = math.isinf(p)
         self.scale = r
-        self.convex = True
 
     # exact lhs - rhs
     def field(self, x):
@@ -223,16 +257,14 @@ class _Lame:
         p = self.p
         return p * np.abs(x) ** (p - 1.0) * np.sign(x)
 
-    def _inf_axis(self, x):
-        a = np.abs(x)
-        j = a.argmax(axis=-1)
+    @staticmethod
+    def _inf_axis(x):
+        j = np.abs(x).argmax(axis=-1)[..., None]
         g = np.zeros_like(x)
-        sel = np.take_along_axis(x, j[..., None], axis=-1)
-        np.put_along_axis(g, j[..., None], np.sign(sel), axis=-1)
+        np.put_along_axis(g, j, np.sign(np.take_along_axis(x, j, axis=-1)), axis=-1)
         return g
 
     def normal_dir(self, x):
-        """Direction of grad f without overflow at large p."""
         x = np.asarray(x, dtype=np.float64)
         if self.inf:
             return self._inf_axis(x)
@@ -241,26 +273,32 @@ class _Lame:
         m = np.where(m > 0.0, m, 1.0)
         return np.sign(x) * (a / m) ** (self.p - 1.0)
 
-    # tracing form: ||x||_p - r and its gradient (unit dual norm)
+    # tracing form: ||x||_p - r and its gradient (whose dual norm is 1)
+    def value(self, x):
+        a = np.abs(x)
+        m = a.max(axis=-1)
+        if self.inf:
+            return m - self.r
+        safe_m = np.where(m > 0.0, m, 1.0)
+        return m * ((a / safe_m[..., None]) ** self.p).sum(axis=-1) ** (1.0 / self.p) - self.r
+
     def value_grad(self, x):
         a = np.abs(x)
         m = a.max(axis=-1)
         if self.inf:
-            return m - self.r, self._inf_axis(x)
+            return m - self.r, self._inf_axis(x), None
         p = self.p
         safe_m = np.where(m > 0.0, m, 1.0)
         u = a / safe_m[..., None]
-        ssum = (u**p).sum(axis=-1)
-        ratio = ssum ** (1.0 / p)  # ||x||_p / m, in [1, 3^(1/p)]
-        n = m * ratio
-        g = np.sign(x) * (u / ratio[..., None]) ** (p - 1.0)
-        return n - self.r, g
+        ratio = (u**p).sum(axis=-1) ** (1.0 / p)  # ||x||_p / m, in [1, 3^(1/p)] (0 at 0)
+        g = np.sign(x) * (u / np.where(ratio > 0.0, ratio, 1.0)[..., None]) ** (p - 1.0)
+        return m * ratio - self.r, g, None
 
     def lipschitz_dir(self, d):
         a = np.abs(d)
-        if self.inf:
-            return a.max(axis=-1)
         m = a.max(axis=-1)
+        if self.inf:
+            return m
         return m * ((a / m[..., None]) ** self.p).sum(axis=-1) ** (1.0 / self.p)
 
 
@@ -277,8 +315,8 @@ def _surface(surface: str, params: dict):
 def field(surface: str, params: dict, points) -> np.ndarray:
     """f at points (..., 3), float64.
 
-    schwarz and lame: exactly lhs - rhs.  triple-cos: lhs - rhs divided by k^2/2
-    (cancellation-free; the s = 0 limit r^2 - |x|^2 at s = 0).
+    schwarz and lame: exactly lhs - rhs (lame p = inf: max |x_i| - r).  triple-cos:
+    lhs - rhs divided by k^2/2 (cancellation-free; r^2 - |x|^2 at s = 0).
     """
     p = np.asarray(points, dtype=np.float64)
     return _surface(surface, params).field(p)
@@ -298,7 +336,7 @@ def gradient(surface: str, params: dict, points) -> np.ndarray:
 
 
 def _box_interval(o, d, bound):
-    """Slab test against [-B, B]^3: (t_enter, t_exit) per ray (t_enter > t_exit = miss)."""
+    """Slab test against [-B, B]^3: (t_enter, t_exit) per ray (t_enter >= t_exit = miss)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = 1.0 / d
         ta = (-bound - o) * inv
@@ -313,62 +351,71 @@ def _box_interval(o, d, bound):
     return lo.max(axis=-1), hi.min(axis=-1)
 
 
-def _safe_step(S, v, vp, lip, sigma):
-    """Largest provably sign-keeping step; also a mask of rays proven to miss."""
-    if S.convex:
-        never = (sigma > 0) & (vp >= 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            step = v / lip
+def _safe_step(S, v, vp, vpp, lip, l3, sigma):
+    """Largest provably sign-keeping step (v > 0); also a mask of rays proven to miss."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        if S.convex:
+            never = (sigma > 0) & (vp >= 0.0)
             newton = np.where((sigma > 0) & (vp < 0.0), v / -vp, 0.0)
-        return np.maximum(step, newton), never
-    M = S.M
-    disc = np.sqrt(vp * vp + 2.0 * M * v)
-    with np.errstate(divide="ignore", invalid="ignore"):
+            return np.maximum(v / lip, newton), never
+        M = S.M
+        disc = np.sqrt(vp * vp + 2.0 * M * v)
         quad = np.where(vp > 0.0, (vp + disc) / M, 2.0 * v / (disc - vp))
-        lips = v / lip
-    return np.maximum(quad, lips), np.zeros(v.shape, dtype=bool)
+        step = np.maximum(quad, v / lip)
+        base = step
+        for j in range(1, _STEP_DOUBLINGS + 1):
+            cand = base * float(2**j)
+            m = np.maximum(vpp - l3 * cand, -M)  # lower bound of v'' on [0, cand]
+            qend = v + cand * (vp + 0.5 * m * cand)
+            interior = (m > 0.0) & (vp < 0.0) & (-vp < m * cand)
+            qmin = np.where(interior, v - vp * vp / (2.0 * np.where(m > 0.0, m, 1.0)), qend)
+            ok = qmin > 0.0
+            if not ok.any():
+                break
+            step = np.where(ok, cand, step)
+    return step, np.zeros(v.shape, dtype=bool)
 
 
 def _bisect(S, o, d, a, b, sigma):
-    """Bisect brackets with sigma*g(a) > 0 >= sigma*g(b) to float64 resolution."""
-    for _ in range(80):
+    """Bisect brackets with sigma*g(a) > 0 >= sigma*g(b) down to adjacent doubles."""
+    for _ in range(200):
         m = 0.5 * (a + b)
         todo = (m > a) & (m < b)
         if not todo.any():
             break
-        gm = S.value_grad(o + m[:, None] * d)[0]
-        left = sigma * gm <= 0.0  # sign change in [a, m]
+        left = sigma * S.value(o + m[:, None] * d) <= 0.0  # sign change in [a, m]
         b = np.where(todo & left, m, b)
         a = np.where(todo & ~left, m, a)
     return 0.5 * (a + b)
 
 
 def _dense_scan(S, o, d, t, end, sigma, floor):
-    """Uniform sampling at spacing `floor` from t to end; returns (found, a, b)."""
+    """Uniform sampling from t to end; returns (found, a, b) brackets of the first change."""
     n = t.shape[0]
     found = np.zeros(n, dtype=bool)
     a_out = np.zeros(n)
     b_out = np.zeros(n)
+    t = t.copy()
+    h = np.maximum(floor, (end - t) / _DENSE_MAX_SAMPLES)
+    steps = np.arange(1, _DENSE_CHUNK + 1, dtype=np.float64)
     act = np.arange(n)
-    steps = np.arange(1, _DENSE_CHUNK + 1, dtype=np.float64) * floor
-    chunk_rays = max(1, 200_000 // _DENSE_CHUNK)
+    per = max(1, 100_000 // _DENSE_CHUNK)  # rays per batch
     while act.size:
-        sel = act[:chunk_rays]
-        ts = np.minimum(t[sel, None] + steps[None, :], end[sel, None])  # (m, K)
-        pts = o[sel, None, :] + ts[..., None] * d[sel, None, :]
-        g = S.value_grad(pts)[0] * sigma[sel, None]
+        sel = act[:per]
+        ts = np.minimum(t[sel, None] + h[sel, None] * steps[None, :], end[sel, None])
+        g = S.value(o[sel, None, :] + ts[..., None] * d[sel, None, :]) * sigma[sel, None]
         crossed = g <= 0.0
         anyc = crossed.any(axis=1)
         first = crossed.argmax(axis=1)
-        prev = np.where(first > 0, ts[np.arange(sel.size), first - 1], t[sel])
-        hit = sel[anyc]
-        found[hit] = True
-        a_out[hit] = prev[anyc]
-        b_out[hit] = ts[np.arange(sel.size), first][anyc]
-        ended = ~anyc & (ts[:, -1] >= end[sel])
-        cont = ~anyc & ~ended
+        rows = np.arange(sel.size)
+        prev = np.where(first > 0, ts[rows, np.maximum(first - 1, 0)], t[sel])
+        got = sel[anyc]
+        found[got] = True
+        a_out[got] = prev[anyc]
+        b_out[got] = ts[rows, first][anyc]
+        cont = ~anyc & (ts[:, -1] < end[sel])
         t[sel[cont]] = ts[cont, -1]
-        act = np.concatenate([sel[cont], act[chunk_rays:]])
+        act = np.concatenate([sel[cont], act[per:]])
     return found, a_out, b_out
 
 
@@ -392,72 +439,113 @@ def trace_rays(surface: str, params: dict, bounds, origin, dirs, far: float = 10
     t0 = np.zeros(n)
     t1 = np.full(n, far)
     if bounds is not None:
-        B = float(bounds)
-        lo, hi = _box_interval(O, D, B)
+        lo, hi = _box_interval(O, D, float(bounds))
         t0 = np.maximum(lo, 0.0)
         t1 = np.minimum(hi, far)
     valid = t0 < t1  # also rejects NaN
 
     depth = np.full(n, np.inf)
     side = np.zeros(n, dtype=np.int8)
+    normal = np.full((n, 3), np.nan)
 
     idx = np.nonzero(valid)[0]
     o = O[idx]
     d = D[idx]
     t = t0[idx]
     end = t1[idx]
-    g, gr = S.value_grad(o + t[:, None] * d)
-    # start exactly on the surface: take the sign just ahead
+    g, gr, hd = S.value_grad(o + t[:, None] * d)
+    # starting exactly on the surface: take the sign just ahead
     zero = g == 0.0
     if zero.any():
-        ga = S.value_grad(o[zero] + (t[zero] + floor)[:, None] * d[zero])[0]
+        ga = S.value(o[zero] + (t[zero] + floor)[:, None] * d[zero])
         g = g.copy()
         g[zero] = np.where(ga == 0.0, 1.0, ga)
     sigma = np.where(g > 0.0, 1.0, -1.0)
     lip = S.lipschitz_dir(d)
+    d2 = d * d
+    l3 = S.C3 * np.abs(d2 * d).sum(axis=-1) if not S.convex else None
 
     hit_idx, hit_a, hit_b, hit_sig = [], [], [], []
+    run = np.zeros(idx.size, dtype=np.int64)  # consecutive floored steps per ray
     it = 0
+    chunked = 0
     while idx.size and it < MAX_MARCH_ITER:
         it += 1
         v = sigma * g
         vp = sigma * (gr * d).sum(axis=-1)
-        step, never = _safe_step(S, v, vp, lip, sigma)
-        step = np.maximum(step, floor)
+        vpp = sigma * (hd * d2).sum(axis=-1) if hd is not None else None
+        step, never = _safe_step(S, v, vp, vpp, lip, l3, sigma)
+        floored = ~(step >= floor)
+        run = np.where(floored, run + 1, 0)
+        step = np.where(floored, floor, step)
+        a = t
         tn = np.minimum(t + step, end)
-        gn, grn = S.value_grad(o + tn[:, None] * d)
+        gn, grn, hdn = S.value_grad(o + tn[:, None] * d)
         crossed = (sigma * gn <= 0.0) & ~never
+        # Rays hugging the surface (floored again and again) sample a whole chunk of
+        # further floor-spaced points at once; the chunk grows while the run lasts.
+        chunk = (run >= _RUN_LIMIT) & ~crossed & ~never & (tn < end)
+        if chunk.any():
+            a = a.copy()
+            ci = np.nonzero(chunk)[0]
+            chunked += ci.size
+            k = _CHUNK_MIN << int(min(run[ci].min() - _RUN_LIMIT, _CHUNK_DOUBLINGS))
+            ts = np.minimum(
+                tn[ci, None] + floor * np.arange(1, k + 1, dtype=np.float64)[None, :],
+                end[ci, None],
+            )
+            gv = S.value(o[ci, None, :] + ts[..., None] * d[ci, None, :])
+            cr = sigma[ci, None] * gv <= 0.0
+            anyc = cr.any(axis=1)
+            first = cr.argmax(axis=1)
+            rows = np.arange(ci.size)
+            prev = np.where(first > 0, ts[rows, np.maximum(first - 1, 0)], tn[ci])
+            got = ci[anyc]
+            crossed[got] = True
+            a[got] = prev[anyc]
+            tn[got] = ts[rows, first][anyc]
+            adv = ci[~anyc]
+            if adv.size:
+                tn[adv] = ts[~anyc, -1]
+                ga, gra, hda = S.value_grad(o[adv] + tn[adv, None] * d[adv])
+                gn[adv], grn[adv] = ga, gra
+                if hdn is not None:
+                    hdn[adv] = hda
         if crossed.any():
             hit_idx.append(idx[crossed])
-            hit_a.append(t[crossed])
+            hit_a.append(a[crossed])
             hit_b.append(tn[crossed])
             hit_sig.append(sigma[crossed])
         keep = ~crossed & ~never & (tn < end)
-        idx, o, d, t, end, sigma, lip = (
-            idx[keep], o[keep], d[keep], tn[keep], end[keep], sigma[keep], lip[keep]
-        )
+        idx, o, d, d2, t, end, sigma, lip, run = (
+            idx[keep], o[keep], d[keep], d2[keep], tn[keep], end[keep], sigma[keep],
+            lip[keep], run[keep],
+        )  # fmt: skip
+        if l3 is not None:
+            l3 = l3[keep]
         g, gr = gn[keep], grn[keep]
+        hd = hdn[keep] if hdn is not None else None
 
-    if idx.size:  # stragglers hugging the surface: dense sampling at the floor spacing
-        found, a, b = _dense_scan(S, o, d, t.copy(), end, sigma, floor)
+    LAST_STATS.clear()
+    LAST_STATS.update(iterations=it, chunked=chunked, stragglers=int(idx.size))
+    if idx.size:
+        found, a, b = _dense_scan(S, o, d, t, end, sigma, floor)
         hit_idx.append(idx[found])
         hit_a.append(a[found])
         hit_b.append(b[found])
         hit_sig.append(sigma[found])
 
-    normal = np.full((n, 3), np.nan)
     if hit_idx:
         hi_ = np.concatenate(hit_idx)
-        a = np.concatenate(hit_a)
-        b = np.concatenate(hit_b)
-        sg = np.concatenate(hit_sig)
         if hi_.size:
+            a = np.concatenate(hit_a)
+            b = np.concatenate(hit_b)
+            sg = np.concatenate(hit_sig)
             oo, dd = O[hi_], D[hi_]
             tt = _bisect(S, oo, dd, a, b, sg)
             depth[hi_] = tt
             side[hi_] = sg.astype(np.int8)
-            nd = S.normal_dir(oo + tt[:, None] * dd)
-            normal[hi_] = _unit(nd)
+            normal[hi_] = _unit(S.normal_dir(oo + tt[:, None] * dd))
 
     return depth.reshape(shape), normal.reshape(shape + (3,)), side.reshape(shape)
 
