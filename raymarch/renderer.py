@@ -16,7 +16,7 @@ import numpy as np
 from .camera import Camera
 from .context import create_context
 from .scene import Scene
-from .shaders import load_source
+from .shaders import load_source, with_defines
 from .surfaces import ParameterError
 from .uniforms import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, Tracing, frame_uniforms
 
@@ -56,14 +56,12 @@ class Renderer:
         self.ctx = create_context(backend) if ctx is None else ctx
         self.tracing = tracing or Tracing()
         self._targets: dict[tuple[int, int, str], moderngl.Framebuffer] = {}
+        self._programs: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self._surface_id = Scene().family.shader_id
         self._entered = 0
         try:
             with self.current():
-                self.program = self.ctx.program(
-                    vertex_shader=load_source("fullscreen.vert"),
-                    fragment_shader=load_source("raymarch.frag"),
-                )
-                self.vao = self.ctx.vertex_array(self.program, [])
+                self._program_for(self._surface_id)
                 # Read while current: queries outside the context read zeros (and moderngl caches them).
                 info = self.ctx.info
                 self.renderer_name = str(info["GL_RENDERER"])
@@ -107,6 +105,32 @@ class Renderer:
             raise ParameterError("size", f"{width}x{height} is outside 1..{limit} pixels per side")
         return width, height
 
+    # -- programs ---------------------------------------------------------------------------
+    def _program_for(self, surface_id: int) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        """The program specialised for one surface family, compiled on its first use and kept:
+        switching families never recompiles, and parameters are only ever uniforms."""
+        if surface_id not in self._programs:
+            program = self.ctx.program(
+                vertex_shader=load_source("fullscreen.vert"),
+                fragment_shader=with_defines(load_source("raymarch.frag"), {"SURFACE_FIXED": surface_id}),
+            )
+            self._programs[surface_id] = (program, self.ctx.vertex_array(program, []))
+        return self._programs[surface_id]
+
+    def prepare(self, scene: Scene) -> None:
+        """Compile the program for ``scene``'s surface now rather than at its first frame."""
+        with self.current():
+            self._program_for(scene.family.shader_id)
+
+    @property
+    def program(self) -> moderngl.Program:
+        """The program of the surface drawn last."""
+        return self._programs[self._surface_id][0]
+
+    @property
+    def vao(self) -> moderngl.VertexArray:
+        return self._programs[self._surface_id][1]
+
     # -- drawing ------------------------------------------------------------------------------
     def set_uniforms(self, uniforms: dict[str, Any]) -> None:
         for name, value in uniforms.items():
@@ -128,6 +152,8 @@ class Renderer:
         uniforms = frame_uniforms(scene, camera, size, self.tracing, output, ssaa)
         uniforms["u_pixel_offset"] = (float(offset[0]), float(offset[1]))
         with self.current():
+            self._program_for(scene.family.shader_id)
+            self._surface_id = scene.family.shader_id
             self.set_uniforms(uniforms)
             framebuffer.use()
             self.vao.render(moderngl.TRIANGLES, vertices=3)
@@ -213,8 +239,10 @@ class Renderer:
             for target in self._targets.values():
                 self._release_target(target)
             self._targets.clear()
-            self.vao.release()
-            self.program.release()
+            for program, vao in self._programs.values():
+                vao.release()
+                program.release()
+            self._programs.clear()
         if self._owns_context:
             self.ctx.release()
         self.ctx = None  # type: ignore[assignment]

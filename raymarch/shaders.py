@@ -36,3 +36,11 @@ def _expand(path: Path, stack: tuple[Path, ...], done: set[Path]) -> str:
 def load_source(name: str) -> str:
     """The text of ``shaders/<name>`` with every include expanded in place."""
     return _expand((shader_dir() / name).resolve(), (), set())
+
+
+def with_defines(source: str, defines: dict[str, object]) -> str:
+    """``source`` with ``#define NAME VALUE`` lines placed right after its ``#version`` line."""
+    lines = source.split("\n")
+    index = next((i for i, line in enumerate(lines) if line.strip().startswith("#version")), -1)
+    extra = [f"#define {name} {value}" for name, value in defines.items()]
+    return "\n".join(lines[: index + 1] + extra + lines[index + 1 :])

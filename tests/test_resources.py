@@ -51,10 +51,16 @@ def test_framebuffers_do_not_leak(renderer):
 
 
 def test_parameter_changes_are_uniform_updates(renderer):
-    program = renderer.program.glo
-    pictures = [renderer.render(Scene(surface="triple-cos", h=h), Camera(), (32, 24)) for h in (0.0, 1.0, 2.5)]
+    first = renderer.render(Scene(surface="triple-cos", h=0.0), Camera(), (32, 24))
+    program, compiled = renderer.program.glo, len(renderer._programs)
+    pictures = [renderer.render(Scene(surface="triple-cos", s=s, r=r, h=h), Camera(), (32, 24))
+                for s, r, h in ((1.0, 3.0, 1.0), (0.5, 2.0, 0.0), (1.0, 3.1, 2.5))]
+    assert renderer.program.glo == program and len(renderer._programs) == compiled
+    assert not np.array_equal(first, pictures[-1])
+    # Switching families reuses each family's program once it exists.
+    renderer.render(Scene(surface="schwarz"), Camera(), (32, 24))
+    renderer.render(Scene(surface="triple-cos", h=3.0), Camera(), (32, 24))
     assert renderer.program.glo == program
-    assert not np.array_equal(pictures[0], pictures[2])
 
 
 def test_tiled_picture_equals_untiled(renderer, monkeypatch):
