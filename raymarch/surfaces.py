@@ -76,6 +76,8 @@ class Surface:
         """Length of the period along each axis, or None for a surface that does not repeat."""
         if self.name == "schwarz":
             return 2.0 * math.pi
+        if self.name == "mucube":
+            return 2.0 * math.pi
         if self.name == "triple-cos":
             s, r = values["s"], values["r"]
             return 2.0 * r / s if s > 0.0 else None
@@ -92,6 +94,7 @@ SURFACES: Mapping[str, Surface] = MappingProxyType(
             "triple cos surface cos kx + cos ky + cos kz = 2 + cos(s pi) - floor(s) h, k = s pi / r",
         ),
         "lame": Surface("lame", 2, ("p", "r"), "Lame surface |x|^p + |y|^p + |z|^p = r^p"),
+        "mucube": Surface("mucube", 3, (), "mucube {4,6|4}: the squares between two congruent jungle gyms of cubes"),
     }
 )
 

@@ -5,10 +5,17 @@
 #define SURFACE_SCHWARZ    0
 #define SURFACE_TRIPLE_COS 1
 #define SURFACE_LAME       2
+#define SURFACE_MUCUBE     3
 
 const float PI = 3.14159265358979;
 
+// The host compiles one program per surface with SURFACE_FIXED defined: GPUs and llvmpipe's
+// SIMD lanes alike then run only that surface's code instead of masking through all of them.
+#ifdef SURFACE_FIXED
+const int u_surface = SURFACE_FIXED;
+#else
 uniform int   u_surface;
+#endif
 uniform float u_level;       // schwarz: the level c
 uniform float u_squareness;  // triple cos: s
 uniform float u_radius;      // triple cos and lame: r
@@ -96,19 +103,61 @@ float hart_step_lame(vec3 p, float g) {
     return abs(g) / lipschitz;
 }
 
+// ---- mucube {4,6|4}: the square faces between two congruent "jungle gyms" of cubes of side pi.
+// The cube centred at pi (a, b, c) (a, b, c integers) is on the positive side when at most one
+// of a, b, c is odd, like f > 0 of cos x + cos y + cos z at its centre. Those cubes make the rods
+// |y|, |z| <= pi/2 (mod 2 pi) along x, and likewise along y and z; the negative side is the same
+// rods shifted by (pi, pi, pi). f is the exact signed distance to the faces between the two
+// sides (the distance to the other side's rods), positive on the positive side: Lipschitz 1.
+// Signed distance to the nearest rod of a family in its cross-section (u, v), and its gradient.
+vec3 mucube_rod(vec2 uv, float offset) {
+    vec2 q = mod(uv - offset + PI, 2.0 * PI) - PI;  // relative to the nearest rod's axis
+    vec2 d = abs(q) - 0.5 * PI;
+    vec2 outside = max(d, vec2(0.0));
+    float len = length(outside);
+    vec2 toward = vec2(q.x >= 0.0 ? 1.0 : -1.0, q.y >= 0.0 ? 1.0 : -1.0);
+    if (len > 0.0) return vec3(len, toward * outside / len);
+    return d.x >= d.y ? vec3(d.x, toward.x, 0.0) : vec3(d.y, 0.0, toward.y);
+}
+// The nearest rod of one family (offset 0: positive side, pi: negative): (distance, gradient).
+vec4 mucube_family(vec3 p, float offset) {
+    vec3 a = mucube_rod(p.yz, offset);  // rods along x
+    vec3 b = mucube_rod(p.zx, offset);  // rods along y
+    vec3 c = mucube_rod(p.xy, offset);  // rods along z
+    vec4 best = vec4(a.x, 0.0, a.y, a.z);
+    if (b.x < best.x) best = vec4(b.x, b.z, 0.0, b.y);
+    if (c.x < best.x) best = vec4(c.x, c.y, c.z, 0.0);
+    return best;
+}
+float field_mucube(vec3 p) {
+    vec4 positive = mucube_family(p, 0.0);
+    return positive.x <= 0.0 ? mucube_family(p, PI).x : -positive.x;
+}
+vec3 gradient_mucube(vec3 p) {
+    vec4 positive = mucube_family(p, 0.0);
+    return positive.x <= 0.0 ? mucube_family(p, PI).yzw : -positive.yzw;
+}
+// An exact signed distance: the step is |f| itself.
+float hart_step_mucube(vec3 p, float g) {
+    return abs(g);
+}
+
 float field(vec3 p) {
     if (u_surface == SURFACE_SCHWARZ) return field_schwarz(p);
     if (u_surface == SURFACE_TRIPLE_COS) return field_triple_cos(p);
+    if (u_surface == SURFACE_MUCUBE) return field_mucube(p);
     return field_lame(p);
 }
 vec3 gradient(vec3 p) {
     if (u_surface == SURFACE_SCHWARZ) return gradient_schwarz(p);
     if (u_surface == SURFACE_TRIPLE_COS) return gradient_triple_cos(p);
+    if (u_surface == SURFACE_MUCUBE) return gradient_mucube(p);
     return gradient_lame(p);
 }
 // A step along any direction over which the field cannot change sign (Hart's bound).
 float hart_step(vec3 p, float g) {
     if (u_surface == SURFACE_SCHWARZ) return hart_step_schwarz(p, g);
     if (u_surface == SURFACE_TRIPLE_COS) return hart_step_triple_cos(p, g);
+    if (u_surface == SURFACE_MUCUBE) return hart_step_mucube(p, g);
     return hart_step_lame(p, g);
 }
