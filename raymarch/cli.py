@@ -16,6 +16,7 @@ from . import __version__
 from .camera import Camera
 from .context import BACKENDS, ContextError
 from .output import OutputError, check_writable, read_png_metadata, write_npy, write_picture
+from . import textures
 from .renderer import AOVS, MAX_SSAA, Renderer
 from .scene import Scene
 from .surfaces import PARAMETERS, SURFACES, ParameterError
@@ -96,6 +97,15 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     scene.add_argument("--fog", type=parse_real, help="fog density per unit distance (default 0)")
     scene.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
                        help="soft shadows from the key light (default on)")
+    pattern = parser.add_argument_group("pattern (the {4,6} tiling of schwarz, triple-cos, mucube)")
+    pattern.add_argument("--texture", metavar="NAME|PATH",
+                         help="a built-in pattern (tiling46, triangles246, pinwheel) or an image; 'none' for plain sides")
+    pattern.add_argument("--texture-kind", choices=["tile", "disk"],
+                         help="tile: the Klein picture of one square (default); disk: a Poincare-disk picture")
+    pattern.add_argument("--texture-mode", choices=["kaleidoscope", "chiral"],
+                         help="chiral keeps the pattern's handedness (default); kaleidoscope mirrors it")
+    pattern.add_argument("--colors", type=int, metavar="N",
+                         help="recolour the squares in N classes (3 follows each square's plane); 0 for none")
     camera = parser.add_argument_group("camera")
     camera.add_argument("--eye", type=parse_vector, metavar="X,Y,Z", help="camera position")
     camera.add_argument("--target", type=parse_vector, metavar="X,Y,Z", help="point looked at")
@@ -119,9 +129,10 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
             scene, camera, _ = read_png_metadata(args.from_png)
         except (OSError, ValueError) as error:
             raise UsageError(f"--from-png: {error}") from None
-    scene_changes: dict[str, Any] = {
-        name: getattr(args, name) for name in ("surface", *PARAMETERS, "bounds", "fog", "shadows") if getattr(args, name) is not None
-    }
+    names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "texture_kind", "texture_mode", "colors")
+    scene_changes: dict[str, Any] = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
+    if args.texture is not None:
+        scene_changes["texture"] = None if args.texture.lower() == "none" else args.texture
     camera_changes: dict[str, Any] = {
         name: getattr(args, name) for name in ("eye", "target", "up", "fov", "far") if getattr(args, name) is not None
     }
@@ -147,6 +158,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     if out.suffix.lower() != wanted:
         raise OutputError("-o", f"{out}: the {args.aov} AOV is written as a {wanted} file")
     check_writable(out)
+    if scene.texture is not None:
+        textures.resolve(scene.texture, scene.texture_kind)  # a bad image fails before any work
     started = time.perf_counter()
     with Renderer(backend=args.backend, tracing=tracing) as renderer:
         size = renderer.check_size(args.size)

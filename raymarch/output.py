@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shlex
 import os
 import tempfile
 from contextlib import contextmanager
@@ -105,6 +106,11 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
         parts.append(f"--fog {scene.fog!r}")
     if not scene.shadows:
         parts.append("--no-shadows")
+    if scene.texture is not None:
+        parts += [f"--texture {shlex.quote(scene.texture)}", f"--texture-kind {scene.texture_kind}",
+                  f"--texture-mode {scene.texture_mode}"]
+    if scene.colors:
+        parts.append(f"--colors {scene.colors}")
     vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
     parts += [f"--eye={vec(camera.eye)}", f"--target={vec(camera.target)}", f"--up={vec(camera.up)}",
               f"--fov {camera.fov!r}", f"--far {camera.far!r}", f"--size {size[0]}x{size[1]}"]

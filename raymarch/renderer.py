@@ -18,10 +18,11 @@ from .context import create_context
 from .scene import Scene
 from .shaders import load_source, with_defines
 from .surfaces import ParameterError
-from .uniforms import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, Tracing, frame_uniforms
+from . import textures
+from .uniforms import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, Tracing, frame_uniforms
 
 #: What ``render`` can return, and the array each gives.
-AOVS = ("color", "depth", "normal", "steps", "side")
+AOVS = ("color", "depth", "normal", "steps", "side", "uv")
 
 #: Largest tile drawn at once; bigger pictures are assembled from tiles, which bounds GPU
 #: memory and the time of one draw call.
@@ -57,6 +58,7 @@ class Renderer:
         self.tracing = tracing or Tracing()
         self._targets: dict[tuple[int, int, str], moderngl.Framebuffer] = {}
         self._programs: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self._textures: dict[str, moderngl.Texture] = {}
         self._surface_id = Scene().family.shader_id
         self._entered = 0
         try:
@@ -131,6 +133,28 @@ class Renderer:
     def vao(self) -> moderngl.VertexArray:
         return self._programs[self._surface_id][1]
 
+    # -- patterns ---------------------------------------------------------------------------
+    #: GL_SRGB8_ALPHA8: the GPU decodes sRGB texels to linear light before filtering.
+    _SRGB8_ALPHA8 = 0x8C43
+
+    def _texture_for(self, scene: Scene) -> moderngl.Texture:
+        """The pattern's GL texture, with mipmaps; built once per image (and again only if the
+        file changes). A scene without a pattern gets a 1x1 white texel."""
+        if scene.texture is None:
+            image, key = np.full((1, 1, 4), 255, np.uint8), "none"
+        else:
+            image, key = textures.resolve(scene.texture, scene.texture_kind)
+        if key not in self._textures:
+            while len(self._textures) >= 4:
+                self._textures.pop(next(iter(self._textures))).release()
+            data = textures.for_gpu(image)
+            texture = self.ctx.texture(data.shape[1::-1], 4, data.tobytes(), internal_format=self._SRGB8_ALPHA8)
+            texture.repeat_x = texture.repeat_y = False
+            texture.build_mipmaps()
+            texture.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            self._textures[key] = texture
+        return self._textures[key]
+
     # -- drawing ------------------------------------------------------------------------------
     def set_uniforms(self, uniforms: dict[str, Any]) -> None:
         for name, value in uniforms.items():
@@ -154,6 +178,9 @@ class Renderer:
         with self.current():
             self._program_for(scene.family.shader_id)
             self._surface_id = scene.family.shader_id
+            texture = self._texture_for(scene)
+            texture.use(location=0)
+            uniforms["u_texture_size"] = float(texture.width)
             self.set_uniforms(uniforms)
             framebuffer.use()
             self.vao.render(moderngl.TRIANGLES, vertices=3)
@@ -203,12 +230,25 @@ class Renderer:
             normal=np.where(hit[..., None], normal[..., :3], nan).astype(np.float32),
         )
 
+    def tile_coordinates(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """(u, v) in each pixel's square of the {4,6} tiling, (H, W, 2) float32 with NaN on a
+        miss, and the square's id, (H, W) float32 with NaN on a miss."""
+        if scene.surface not in ("schwarz", "triple-cos", "mucube"):
+            raise ParameterError("aov", f"uv follows the {{4,6}} tiling, which {scene.surface} does not carry")
+        data = self._pass(scene, camera, size, OUTPUT_UV, 1)
+        hit = data[..., 3:4] > 0.5
+        nan = np.float32(np.nan)
+        uv = np.where(hit, data[..., :2], nan).astype(np.float32)
+        return uv, np.where(hit[..., 0], data[..., 2], nan).astype(np.float32)
+
     def render(self, scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int = 1) -> np.ndarray:
         """One picture or AOV as a numpy array (see :data:`AOVS`)."""
         if aov == "color":
             return self.color(scene, camera, size, ssaa)
         if aov not in AOVS:
             raise ParameterError("aov", f"unknown AOV {aov!r}; choose one of {', '.join(AOVS)}")
+        if aov == "uv":
+            return self.tile_coordinates(scene, camera, size)[0]
         if aov == "normal":
             data = self._pass(scene, camera, size, OUTPUT_NORMAL, 1)
             hit = data[..., 3:4] > 0.5
@@ -239,6 +279,9 @@ class Renderer:
             for target in self._targets.values():
                 self._release_target(target)
             self._targets.clear()
+            for texture in self._textures.values():
+                texture.release()
+            self._textures.clear()
             for program, vao in self._programs.values():
                 vao.release()
                 program.release()

@@ -11,6 +11,11 @@ from .surfaces import PARAMETERS, ParameterError, Surface, get_surface
 
 Color = tuple[float, float, float]
 
+#: Surfaces whose symmetry carries the {4,6} tiling, and so can wear a pattern.
+TEXTURED_SURFACES = ("schwarz", "triple-cos", "mucube")
+TEXTURE_KINDS = ("tile", "disk")
+TEXTURE_MODES = ("kaleidoscope", "chiral")
+
 #: ``bounds`` may be this word (one period cell), a half-size B (the box [-B, B]^3) or None.
 CELL = "cell"
 Bounds = Union[float, str, None]
@@ -47,6 +52,10 @@ class Scene:
     sky_bottom: Color = (0.62, 0.64, 0.68)
     fog: float = 0.0
     shadows: bool = True
+    texture: str | None = None          # a built-in pattern's name or an image path
+    texture_kind: str = "tile"          # tile: Klein picture of one square; disk: Poincare disk
+    texture_mode: str = "chiral"        # chiral keeps handedness; kaleidoscope mirrors
+    colors: int = 0                     # colour classes for the squares (0: none)
 
     def __post_init__(self) -> None:
         get_surface(self.surface)
@@ -59,6 +68,14 @@ class Scene:
         if not math.isfinite(fog) or fog < 0.0:
             raise ParameterError("fog", f"{self.fog} is outside [0, inf)")
         object.__setattr__(self, "fog", fog)
+        if self.texture_kind not in TEXTURE_KINDS:
+            raise ParameterError("texture-kind", f"{self.texture_kind!r} is not one of {', '.join(TEXTURE_KINDS)}")
+        if self.texture_mode not in TEXTURE_MODES:
+            raise ParameterError("texture-mode", f"{self.texture_mode!r} is not one of {', '.join(TEXTURE_MODES)}")
+        if isinstance(self.colors, bool) or not isinstance(self.colors, int) or not 0 <= self.colors <= 64:
+            raise ParameterError("colors", f"{self.colors!r} is outside 0..64")
+        if self.texture is not None and self.surface not in TEXTURED_SURFACES:
+            raise ParameterError("texture", f"patterns follow the {{4,6}} tiling of {', '.join(TEXTURED_SURFACES)}, not {self.surface}")
 
     @property
     def family(self) -> Surface:

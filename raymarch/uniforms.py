@@ -14,7 +14,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from .camera import Camera
-from .scene import Scene
+from .scene import TEXTURE_KINDS, TEXTURE_MODES, Scene
 from .surfaces import ParameterError
 
 #: Ids of the step rules in shaders/lib/trace.glsl.
@@ -23,7 +23,7 @@ TRACERS: Mapping[str, int] = MappingProxyType({"hart": 0, "directional": 1, "tay
 FLOOR_TRACER = 9
 
 #: What a pass writes, as in shaders/raymarch.frag.
-OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL = 0, 1, 2
+OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV = 0, 1, 2, 3
 
 
 @dataclass(frozen=True)
@@ -63,14 +63,17 @@ def srgb_to_linear(color: tuple[float, float, float]) -> tuple[float, float, flo
     return tuple(float(x) for x in linear)  # type: ignore[return-value]
 
 
-def shader_eye(scene: Scene, camera: Camera) -> np.ndarray:
-    """The eye as the shader sees it: on the unbounded lattice it is moved, in float64, into the
-    period cell around the origin, which changes no pixel but keeps float32 exact far out."""
+def shader_eye(scene: Scene, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
+    """The eye as the shader sees it, and how many periods it was moved by: on the unbounded
+    lattice it is moved, in float64, into the period cell around the origin, which changes no
+    pixel but keeps float32 exact far out."""
     eye = np.asarray(camera.eye, dtype=np.float64)
     period = scene.period()
+    cells = np.zeros(3)
     if scene.clip_half_size() is None and period is not None:
-        eye = eye - period * np.round(eye / period)
-    return eye
+        cells = np.round(eye / period)
+        eye = eye - period * cells
+    return eye, cells
 
 
 def feature_scale(scene: Scene) -> float:
@@ -98,15 +101,23 @@ def scene_uniforms(scene: Scene) -> dict[str, Any]:
         "u_fog": scene.fog,
         "u_feature_scale": feature_scale(scene),
         "u_shadow_steps": 48 if scene.shadows else 0,
+        "u_texture_on": scene.texture is not None,
+        "u_texture_mode": TEXTURE_MODES.index(scene.texture_mode),
+        "u_texture_kind": TEXTURE_KINDS.index(scene.texture_kind),
+        "u_colors": scene.colors,
+        "u_texture": 0,
     }
 
 
 def camera_uniforms(scene: Scene, camera: Camera, size: tuple[int, int]) -> dict[str, Any]:
     forward, right, up = camera.basis()
     light = -0.55 * forward + 0.45 * right + 0.70 * up
+    eye, cells = shader_eye(scene, camera)
     return {
         "u_resolution": (float(size[0]), float(size[1])),
-        "u_eye": tuple(shader_eye(scene, camera)),
+        "u_eye": tuple(eye),
+        "u_lattice_offset": tuple(cells),
+        "u_pixel_angle": 2.0 * math.tan(math.radians(camera.fov) / 2.0) / max(size[1], 1),
         "u_forward": tuple(forward),
         "u_right": tuple(right),
         "u_up": tuple(up),

@@ -5,10 +5,12 @@
 #include "lib/surfaces.glsl"
 #include "lib/trace.glsl"
 #include "lib/shade.glsl"
+#include "lib/tiling.glsl"
 
 #define OUTPUT_COLOR  0
 #define OUTPUT_DEPTH  1   // (depth, evaluations, side, hit)
 #define OUTPUT_NORMAL 2   // (normal, hit)
+#define OUTPUT_UV     3   // (u, v, square id, hit)
 
 uniform vec2  u_resolution;    // full image size in pixels
 uniform vec2  u_pixel_offset;  // where this viewport sits in the full image (tiles)
@@ -21,6 +23,7 @@ uniform float u_bounds;        // half-size of the clip box; negative for none
 uniform int   u_output;
 uniform int   u_ssaa;
 uniform float u_feature_scale; // size of the surface's features (a quarter period, or r)
+uniform float u_pixel_angle;   // a pixel's width per unit distance, for texture filtering
 
 out vec4 frag;
 
@@ -47,8 +50,14 @@ vec3 radiance(vec3 rd) {
     if (!hit.found) return sky;
     vec3 p = u_eye + hit.t * rd;
     vec3 n = normalize(gradient_at(p));
+    vec3 base = hit.side > 0.0 ? u_color_positive : u_color_negative;
+    if (u_texture_on) {
+        float footprint = hit.t * u_pixel_angle / max(abs(dot(n, rd)), 0.2);
+        vec4 tile = pattern(p, footprint);
+        base = mix(base, tile.rgb, tile.a);
+    }
     float reach = u_bounds >= 0.0 ? max(box_interval(p, u_light_dir, u_bounds).y, 0.0) : u_far;
-    return apply_fog(shade(p, rd, n, hit.side, u_up, u_feature_scale, reach), sky, hit.t);
+    return apply_fog(shade(p, rd, n, base, u_up, u_feature_scale, reach), sky, hit.t);
 }
 
 void main() {
@@ -68,6 +77,9 @@ void main() {
     float found = hit.found ? 1.0 : 0.0;
     if (u_output == OUTPUT_DEPTH) {
         frag = vec4(hit.t, float(hit.evals), hit.side, found);
+    } else if (u_output == OUTPUT_UV) {
+        TilePoint tp = tile_point(u_eye + hit.t * rd);
+        frag = hit.found ? vec4(tp.uv, tp.square, 1.0) : vec4(0.0);
     } else {
         vec3 n = hit.found ? normalize(gradient_at(u_eye + hit.t * rd)) : vec3(0.0);
         frag = vec4(n, found);

@@ -52,10 +52,9 @@ vec3 background(vec3 rd, vec3 up) {
 
 // scale: the size of the scene's features, which sets the reach of occlusion and shadows;
 // shadow_reach: how far towards the light the surface is drawn (the clip box ends shadows too).
-vec3 shade(vec3 p, vec3 rd, vec3 n, float side, vec3 up, float scale, float shadow_reach) {
+vec3 shade(vec3 p, vec3 rd, vec3 n, vec3 base, vec3 up, float scale, float shadow_reach) {
     // Light the side that faces the eye; the stored normal keeps the field's orientation.
     vec3 nf = dot(n, rd) > 0.0 ? -n : n;
-    vec3 base = side > 0.0 ? u_color_positive : u_color_negative;
     vec3 lift = p + nf * (1e-3 * scale);
     float ao = occlusion(lift, nf, scale);
     // Wrapped diffuse reads as a broad, soft key light rather than a point.
