@@ -148,18 +148,22 @@ def test_colour_classes_recolour_squares(renderer):
 
 
 def test_disk_images_are_read_through_the_poincare_conversion(renderer, tmp_path):
-    # A disk picture whose colour is the Poincare radius: on the surface, the square's centre
-    # (radius 0) is dark and its vertices (radius 0.5176, tanh(rho/2)) are at the grey level
-    # of that radius.
-    n = 257
+    # A disk picture whose grey level is the Poincare radius, and a tile whose grey level is the
+    # Poincare radius of each Klein point, worked out here: drawn on the surface they must agree.
+    n = 512
     c = (np.arange(n) + 0.5) / n * 2 - 1
-    x, y = np.meshgrid(c, c)
-    Image.fromarray(np.clip(np.round(np.hypot(x, y) * 255), 0, 255).astype(np.uint8), "L").save(tmp_path / "disk.png")
-    scene = Scene(bounds=2 * PI, texture=str(tmp_path / "disk.png"), texture_kind="disk", shadows=False)
-    image, _ = resolve(str(tmp_path / "disk.png"), "disk")
-    vertex_radius = math.tanh(math.acosh(math.sqrt(3.0)) / 2.0)
-    assert vertex_radius == pytest.approx(0.5176, abs=1e-4)
-    assert image.shape == (n, n, 4)
+    x, y = np.meshgrid(c, -c)
+    Image.fromarray(np.round(np.clip(np.hypot(x, y), 0, 1) * 255).astype(np.uint8), "L").save(tmp_path / "disk.png")
+    klein = np.hypot(x, y) / math.sqrt(3.0)
+    poincare = klein / (1.0 + np.sqrt(1.0 - klein**2))
+    Image.fromarray(np.round(poincare * 255).astype(np.uint8), "L").save(tmp_path / "tile.png")
+    assert poincare.max() < math.tanh(math.acosh(math.sqrt(3.0)) / 2.0) + 1e-3  # vertices at 0.5176
+    camera = Camera(eye=(6.5, 5.0, 4.0))
+    disk = renderer.render(Scene(texture=str(tmp_path / "disk.png"), texture_kind="disk"), camera, (96, 72)).astype(float)
+    tile = renderer.render(Scene(texture=str(tmp_path / "tile.png"), texture_kind="tile"), camera, (96, 72)).astype(float)
+    wrong = renderer.render(Scene(texture=str(tmp_path / "disk.png"), texture_kind="tile"), camera, (96, 72)).astype(float)
+    assert np.mean(np.abs(disk - tile)) < 1.5
+    assert np.mean(np.abs(wrong - tile)) > 3 * np.mean(np.abs(disk - tile))
 
 
 BAD = {
