@@ -246,4 +246,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run the package's module, not this file's __main__ copy, so subcommand modules and this
+    # one share their exception classes.
+    from raymarch.cli import main as _main
+
+    sys.exit(_main())

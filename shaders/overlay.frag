@@ -1,0 +1,12 @@
+#version 330 core
+// Glyph coverage from the atlas times the vertex colour; blended over the frame.
+uniform sampler2D u_atlas;
+
+in vec2 v_uv;
+in vec4 v_color;
+
+out vec4 frag;
+
+void main() {
+    frag = vec4(v_color.rgb, v_color.a * texture(u_atlas, v_uv).r);
+}
