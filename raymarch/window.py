@@ -626,14 +626,8 @@ def _preview_scale(text: str) -> float | None:
 
 
 def _cli() -> Any:
-    """The running copy of :mod:`raymarch.cli`. Under ``python -m raymarch.cli`` that is
-    ``__main__``, whose main() catches only its own UsageError, not the one of a second import."""
     from . import cli
 
-    running = sys.modules.get("__main__")
-    spec = getattr(running, "__spec__", None)
-    if spec is not None and spec.name == cli.__name__ and hasattr(running, "UsageError"):
-        return running
     return cli
 
 
