@@ -1,0 +1,235 @@
+"""Composing figures with Pillow: panels in a grid, each with a title, parameter line, tick
+labels and a legend; a figure title above and a caption below.
+
+Text uses DejaVu Sans where it is installed (it has π, ∞, −, ⌊ ⌋); otherwise Pillow's own font,
+with the mathematical signs written in ASCII (pi, inf, -) because that font lacks them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Sequence
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+Color = tuple[float, float, float]
+
+_FONT_FILES = ("DejaVuSans.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+               "/usr/share/fonts/dejavu/DejaVuSans.ttf", "/usr/local/share/fonts/DejaVuSans.ttf")
+_BOLD_FILES = ("DejaVuSans-Bold.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf",
+               "/usr/share/fonts/dejavu/DejaVuSans-Bold.ttf")
+
+_ASCII = {"π": "pi", "∞": "inf", "−": "-", "⌊": "floor(", "⌋": ")", "²": "^2", "³": "^3", "·": "*",
+          "√": "sqrt", "≤": "<=", "≥": ">=", "∈": "in", "→": "->", "×": "x", "∇": "grad ", "₀": "0",
+          "≈": "~", "“": '"', "”": '"', "’": "'", "–": "-", "—": "-", "…": "...", "é": "e", "ℤ": "Z", "ᵢ": "_i", "±": "+-", "§": "section "}
+
+
+@dataclass(frozen=True)
+class Font:
+    font: ImageFont.ImageFont | ImageFont.FreeTypeFont
+    unicode: bool
+    size: int
+
+    def text(self, text: str) -> str:
+        if self.unicode:
+            return text
+        return "".join(_ASCII.get(ch, ch) for ch in text)
+
+    def width(self, text: str) -> float:
+        return float(self.font.getlength(self.text(text)))
+
+    @property
+    def line_height(self) -> int:
+        return int(math.ceil(self.size * 1.25))
+
+
+def _has_glyph(font: ImageFont.FreeTypeFont, ch: str) -> bool:
+    """Whether ``font`` draws ``ch`` differently from a character no font has (its 'missing' box)."""
+    def drawn(text: str) -> bytes:
+        image = Image.new("L", (64, 64))
+        ImageDraw.Draw(image).text((4, 4), text, font=font, fill=255)
+        return image.tobytes()
+
+    try:
+        return drawn(ch) != drawn("\ue000")
+    except Exception:  # pragma: no cover - any failure means: do not trust the font
+        return False
+
+
+@lru_cache(maxsize=None)
+def get_font(size: int, bold: bool = False) -> Font:
+    """DejaVu Sans at ``size`` pixels if it can be found, else Pillow's default font."""
+    size = max(int(size), 6)
+    for name in (_BOLD_FILES if bold else ()) + _FONT_FILES:
+        try:
+            font = ImageFont.truetype(name, size)
+        except OSError:
+            continue
+        return Font(font, _has_glyph(font, "π"), size)
+    try:
+        font = ImageFont.load_default(size=size)  # Pillow >= 10.1 with FreeType
+    except TypeError:  # older Pillow: a fixed bitmap font
+        return Font(ImageFont.load_default(), False, 11)
+    unicode = isinstance(font, ImageFont.FreeTypeFont) and _has_glyph(font, "π")
+    return Font(font, unicode, size)
+
+
+def to_rgb8(color: Color) -> tuple[int, int, int]:
+    return tuple(int(round(255 * min(max(c, 0.0), 1.0))) for c in color)  # type: ignore[return-value]
+
+
+@dataclass
+class Label:
+    """Text drawn over a panel's picture at (column, row) pixels, anchored as in Pillow."""
+
+    text: str
+    x: float
+    y: float
+    anchor: str = "mm"
+
+
+@dataclass
+class Panel:
+    """One picture of a figure with its words. ``info`` is free data the figure keeps about it
+    (its 2D view, plane, scene), for tests and for callers that map world points to pixels."""
+
+    image: np.ndarray
+    title: str = ""
+    subtitle: str = ""
+    legend: Sequence[tuple[Color, str]] = ()
+    labels: Sequence[Label] = ()
+    info: dict = field(default_factory=dict)
+
+
+@dataclass
+class Placement:
+    """Where a panel's picture landed in the composed figure: its top-left pixel and size."""
+
+    panel: Panel
+    x: int
+    y: int
+    width: int
+    height: int
+
+    def pixel(self, column: float, row: float) -> tuple[int, int]:
+        """Figure pixel (column, row) of the panel pixel (column, row)."""
+        return int(round(self.x + column)), int(round(self.y + row))
+
+
+def wrap(font: Font, text: str, width: float) -> list[str]:
+    lines: list[str] = []
+    for paragraph in text.split("\n"):
+        words = paragraph.split()
+        line = ""
+        for word in words:
+            candidate = f"{line} {word}".strip()
+            if line and font.width(candidate) > width:
+                lines.append(line)
+                line = word
+            else:
+                line = candidate
+        lines.append(line)
+    return lines
+
+
+def _legend_rows(font: Font, legend: Sequence[tuple[Color, str]], width: float, swatch: int) -> list[list[tuple[Color, str]]]:
+    rows: list[list[tuple[Color, str]]] = []
+    row: list[tuple[Color, str]] = []
+    used = 0.0
+    for color, text in legend:
+        need = swatch + 6 + font.width(text) + 14
+        if row and used + need > width:
+            rows.append(row)
+            row, used = [], 0.0
+        row.append((color, text))
+        used += need
+    if row:
+        rows.append(row)
+    return rows
+
+
+def compose(panels: Sequence[Panel], columns: int, title: str = "", caption: str = "",
+            background: Color = (1.0, 1.0, 1.0), min_width: int = 0) -> tuple[np.ndarray, list[Placement]]:
+    """Lay ``panels`` out in a grid of ``columns`` (centred in ``min_width`` pixels if the grid is
+    narrower); returns the (H, W, 3) uint8 figure and where each panel's picture went."""
+    panels = list(panels)
+    if not panels:
+        raise ValueError("a figure needs at least one panel")
+    columns = max(1, min(columns, len(panels)))
+    rows = math.ceil(len(panels) / columns)
+    cell_w = max(p.image.shape[1] for p in panels)
+    cell_h = max(p.image.shape[0] for p in panels)
+    unit = max(cell_w, 120)
+    title_font = get_font(round(min(max(unit * 0.052, 10), 22)))
+    text_font = get_font(round(min(max(unit * 0.042, 9), 17)))
+    head_font = get_font(round(min(max(unit * 0.062, 12), 28)), bold=True)
+    gap = max(8, round(unit * 0.04))
+    swatch = max(10, round(text_font.size * 1.6))
+
+    def panel_words(p: Panel) -> tuple[list[str], list[str], list[list[tuple[Color, str]]]]:
+        return (wrap(title_font, p.title, cell_w) if p.title else [],
+                wrap(text_font, p.subtitle, cell_w) if p.subtitle else [],
+                _legend_rows(text_font, p.legend, cell_w, swatch))
+
+    words = [panel_words(p) for p in panels]
+    top = max(len(t) * title_font.line_height + len(s) * text_font.line_height for t, s, _ in words)
+    top += gap // 2 if top else 0
+    bottom = max(len(lg) * text_font.line_height for _, _, lg in words)
+    bottom += gap // 2 if bottom else 0
+    grid_width = columns * cell_w + (columns + 1) * gap
+    width = max(grid_width, int(min_width))
+    left = (width - grid_width) // 2
+    head_lines = wrap(head_font, title, width - 2 * gap) if title else []
+    caption_lines = wrap(text_font, caption, width - 2 * gap) if caption else []
+    head_h = len(head_lines) * head_font.line_height + (gap if head_lines else 0)
+    caption_h = len(caption_lines) * text_font.line_height + (gap if caption_lines else 0)
+    row_h = top + cell_h + bottom
+    height = gap + head_h + rows * row_h + (rows - 1) * gap + gap + caption_h
+
+    canvas = Image.new("RGB", (width, height), to_rgb8(background))
+    draw = ImageDraw.Draw(canvas)
+    ink, grey = (20, 20, 24), (70, 70, 78)
+    y = gap
+    for line in head_lines:
+        draw.text((width / 2, y), head_font.text(line), font=head_font.font, fill=ink, anchor="ma")
+        y += head_font.line_height
+    y0 = gap + head_h
+    placements: list[Placement] = []
+    for index, (panel, (title_lines, sub_lines, legend_rows)) in enumerate(zip(panels, words)):
+        r, c = divmod(index, columns)
+        x = left + gap + c * (cell_w + gap)
+        y = y0 + r * (row_h + gap)
+        ty = y
+        for line in title_lines:
+            draw.text((x + cell_w / 2, ty), title_font.text(line), font=title_font.font, fill=ink, anchor="ma")
+            ty += title_font.line_height
+        for line in sub_lines:
+            draw.text((x + cell_w / 2, ty), text_font.text(line), font=text_font.font, fill=grey, anchor="ma")
+            ty += text_font.line_height
+        ph, pw = panel.image.shape[:2]
+        ix = x + (cell_w - pw) // 2
+        iy = y + top + (cell_h - ph) // 2
+        canvas.paste(Image.fromarray(np.ascontiguousarray(panel.image[..., :3])), (ix, iy))
+        for label in panel.labels:
+            draw.text((ix + label.x, iy + label.y), text_font.text(label.text), font=text_font.font, fill=ink,
+                      anchor=label.anchor, stroke_width=max(1, text_font.size // 7), stroke_fill=(255, 255, 255))
+        ly = y + top + cell_h + gap // 2
+        for legend_row in legend_rows:
+            total = sum(swatch + 6 + text_font.width(t) + 14 for _, t in legend_row) - 14
+            lx = x + (cell_w - total) / 2
+            for color, text in legend_row:
+                mid = ly + text_font.line_height / 2
+                thickness = max(2, text_font.size // 5)
+                draw.line([(lx, mid), (lx + swatch, mid)], fill=to_rgb8(color), width=thickness)
+                draw.text((lx + swatch + 6, mid), text_font.text(text), font=text_font.font, fill=ink, anchor="lm")
+                lx += swatch + 6 + text_font.width(text) + 14
+            ly += text_font.line_height
+        placements.append(Placement(panel, ix, iy, pw, ph))
+    cy = height - caption_h
+    for line in caption_lines:
+        draw.text((gap, cy), text_font.text(line), font=text_font.font, fill=grey)
+        cy += text_font.line_height
+    return np.asarray(canvas), placements
