@@ -19,7 +19,6 @@ uniform vec3  u_forward;
 uniform vec3  u_right;
 uniform vec3  u_up;
 uniform float u_tan_half_fov;
-uniform float u_bounds;        // half-size of the clip box; negative for none
 uniform int   u_output;
 uniform int   u_ssaa;
 uniform float u_feature_scale; // size of the surface's features (a quarter period, or r)

@@ -36,7 +36,6 @@ uniform vec3  u_forward;
 uniform vec3  u_right;
 uniform vec3  u_up;
 uniform float u_tan_half_fov;
-uniform float u_bounds;
 uniform float u_feature_scale;
 // Drawing.
 uniform vec3  u_section_color;

@@ -12,10 +12,15 @@ uniform int   u_shadow_steps;    // 0 turns soft shadows off
 // First-order distance to the surface, |f| / |grad f|. Shading only needs an estimate, and
 // this one, unlike the tracer's safe bound, does not shrink where the gradient is weak (which
 // drew contour bands into the shadows).
-float distance_estimate(vec3 p) {
+// Only the surface inside the clip box is drawn, so only it may occlude: counts is false when
+// the nearest surface point (one Newton step away) lies outside the box.
+float distance_estimate(vec3 p, out bool counts) {
     vec3 q = fold(p);
     float g = field(q);
-    return min(abs(g) / max(length(gradient(q)), 1e-6), hart_step(q, g) * 4.0);
+    vec3 grad = gradient(q);
+    vec3 foot = p - grad * (g / max(dot(grad, grad), 1e-12));
+    counts = u_bounds < 0.0 || all(lessThanEqual(abs(foot), vec3(u_bounds)));
+    return min(abs(g) / max(length(grad), 1e-6), hart_step(q, g) * 4.0);
 }
 
 // Ambient occlusion from a few distance probes along the normal (Quilez's five-tap estimate).
@@ -23,7 +28,9 @@ float occlusion(vec3 p, vec3 n, float scale) {
     float occluded = 0.0, weight = 1.0;
     for (int i = 1; i <= 5; ++i) {
         float h = scale * 0.06 * float(i);
-        occluded += weight * max(h - distance_estimate(p + n * h), 0.0);
+        bool counts;
+        float d = distance_estimate(p + n * h, counts);
+        occluded += counts ? weight * max(h - d, 0.0) : 0.0;
         weight *= 0.6;
     }
     return clamp(1.0 - 2.2 * occluded / scale, 0.0, 1.0);
@@ -34,10 +41,11 @@ float occlusion(vec3 p, vec3 n, float scale) {
 float soft_shadow(vec3 p, vec3 l, float t_max, float softness, float scale) {
     float lit = 1.0, t = 0.0, previous = 1e10;
     for (int i = 0; i < u_shadow_steps && t < t_max; ++i) {
-        float d = distance_estimate(p + l * t);
+        bool counts;
+        float d = distance_estimate(p + l * t, counts);
         float y = d * d / (2.0 * previous);
         float closest = sqrt(max(d * d - y * y, 0.0));
-        lit = min(lit, softness * closest / max(t - y, 1e-4));
+        if (counts) lit = min(lit, softness * closest / max(t - y, 1e-4));
         if (lit < 0.005) return 0.0;
         previous = d;
         t += clamp(d, 0.01 * scale, 0.2 * scale);

@@ -19,6 +19,7 @@ uniform int   u_refine_steps;  // bisection steps once a crossing is bracketed
 uniform float u_tolerance;     // hit tolerance, relative to the distance from the eye
 uniform float u_far;           // rays end here
 uniform float u_period;        // period of the lattice; 0 for a surface that does not repeat
+uniform float u_bounds;        // half-size of the clip box; negative for none
 
 const float NO_LIMIT = 1e30;
 
