@@ -227,6 +227,7 @@ BINDINGS: tuple[Binding, ...] = (
     Binding(tuple(NUMBER_KEYS), "select_parameter", f"1-{len(NUMBER_KEYS)}", " ".join(NUMBER_KEYS.values())),
     Binding((glfw.KEY_N,), "cycle_surface", "N", "surface"),
     Binding((glfw.KEY_B,), "cycle_bounds", "B", "bounds"),
+    Binding((glfw.KEY_T,), "cycle_texture", "T", "pattern (shift: mode)"),
     Binding((glfw.KEY_F,), "toggle_fly", "F", "fly (WASD, Q/E)"),
     Binding((glfw.KEY_R,), "reset", "R", "reset (shift: all)"),
     Binding((glfw.KEY_H,), "toggle_overlay", "H", "overlay"),
@@ -477,6 +478,28 @@ class Controller:
     def action_cycle_bounds(self, key: int, mods: int) -> None:
         self.set_scene(self.scene.replace(bounds=next_bounds(self.scene, -1 if mods & glfw.MOD_SHIFT else 1)))
         self.say(f"bounds: {describe_bounds(self.scene)}")
+
+    def action_cycle_texture(self, key: int, mods: int) -> None:
+        from .scene import TEXTURED_SURFACES
+        from .textures import BUILTIN
+
+        if self.scene.surface not in TEXTURED_SURFACES:
+            self.say(f"{self.scene.surface} does not carry the {{4,6}} tiling; patterns need {', '.join(TEXTURED_SURFACES)}")
+            return
+        if mods & glfw.MOD_SHIFT:
+            mode = "kaleidoscope" if self.scene.texture_mode == "chiral" else "chiral"
+            self.set_scene(self.scene.replace(texture_mode=mode))
+            self.say(f"pattern mode: {mode}")
+            return
+        # Off, the built-ins, and the pattern the window started with if it is another one.
+        cycle: list[str | None] = [None, *BUILTIN]
+        if self.initial_scene.texture is not None and self.initial_scene.texture not in cycle:
+            cycle.append(self.initial_scene.texture)
+        current = cycle.index(self.scene.texture) if self.scene.texture in cycle else 0
+        texture = cycle[(current + 1) % len(cycle)]
+        kind = self.initial_scene.texture_kind if texture == self.initial_scene.texture else "tile"
+        self.set_scene(self.scene.replace(texture=texture, texture_kind=kind))
+        self.say(f"pattern: {texture or 'off'}")
 
     def action_toggle_fly(self, key: int, mods: int) -> None:
         self.fly_mode = not self.fly_mode

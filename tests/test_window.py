@@ -725,3 +725,25 @@ def test_font_atlas_and_layout():
     assert glyphs[-1, 1] >= 8 + 2 * atlas.line_height  # third line below the first two
     assert fit("abcdefghij", 6) == "abc..." and fit("abc", 6) == "abc"
     assert wrap(["aa", "bb", "cc"], 6, " ") == ["aa bb", "cc"]
+
+
+def test_t_cycles_patterns_and_shift_t_the_mode(open_viewer, renderer, tmp_path):
+    viewer = open_viewer(Scene(), overlay=False)
+    c = viewer.controller
+    seen = []
+    for _ in range(4):
+        press(viewer, glfw.KEY_T)
+        seen.append(c.scene.texture)
+    assert seen == ["tiling46", "triangles246", "pinwheel", None]
+    press(viewer, glfw.KEY_T)
+    viewer.callbacks["key"](viewer.window, glfw.KEY_T, 0, glfw.PRESS, glfw.MOD_SHIFT)
+    assert c.scene.texture == "tiling46" and c.scene.texture_mode == "kaleidoscope"
+    out = tmp_path / "pattern.png"
+    viewer.step(capture=out)
+    assert uniform(viewer, "u_texture_on") and uniform(viewer, "u_texture_mode") == 0
+    assert_same_picture(np.asarray(Image.open(out)), renderer.render(c.scene, c.camera, SIZE))
+    visited = set()
+    for _ in range(len(SURFACES)):  # with a pattern on, surfaces that cannot carry it are skipped
+        press(viewer, glfw.KEY_N)
+        visited.add(c.scene.surface)
+    assert "lame" not in visited and {"schwarz", "triple-cos"} <= visited
