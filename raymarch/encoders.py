@@ -1,0 +1,555 @@
+"""Where animation frames go: a folder of PNGs, or one GIF, WebP, APNG or MP4 file.
+
+A sink takes each frame in two steps. :meth:`Sink.prepare` does the costly part (PNG
+compression, GIF quantisation) and may run in any worker thread, several frames at once;
+:meth:`Sink.write` is called from one writer thread, in frame order, with what ``prepare``
+returned. Files are written under a temporary name beside the target and renamed onto it by
+:meth:`Sink.finish`; :meth:`Sink.abort` removes the temporary, so an interrupted run never
+leaves a partial file. Every file format is written as a stream: memory does not grow with the
+number of frames (WebP keeps its compressed frames until the end, as libwebp does).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import json
+import os
+import queue
+import re
+import struct
+import subprocess
+import tempfile
+import threading
+import zlib
+from fractions import Fraction
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from PIL import Image
+
+from .output import OutputError, atomic_path, write_picture
+
+FOLDER, GIF, WEBP, APNG, MP4 = "folder", "gif", "webp", "apng", "mp4"
+
+#: File outputs by suffix; anything else with a suffix is refused, no suffix is a folder.
+SUFFIXES = {".gif": GIF, ".webp": WEBP, ".png": APNG, ".apng": APNG, ".mp4": MP4}
+
+#: How many ticks one second has in each format's frame delays.
+TICKS = {GIF: 100, WEBP: 1000}
+
+VIDEO_EXTRA = "pip install 'raymarch[video]'"
+
+FRAME_PATTERN = re.compile(r"^frame_(\d{5,})\.png$")
+DEFAULT_WEBP_QUALITY = 80
+DEFAULT_CRF = 18
+
+
+def output_kind(target: str | os.PathLike[str]) -> str:
+    """FOLDER, or the file format that ``-o target`` asks for."""
+    text = os.fspath(target)
+    path = Path(text)
+    if text.endswith(("/", os.sep)) or path.is_dir() or not path.suffix:
+        return FOLDER
+    kind = SUFFIXES.get(path.suffix.lower())
+    if kind is None:
+        raise OutputError("-o", f"{path}: unknown output type {path.suffix!r}; use a folder "
+                                f"(end the name with / for a folder named {path.name}), .gif, .webp, .png (APNG) or .mp4")
+    return kind
+
+
+def frame_name(index: int, total: int) -> str:
+    """``frame_00042.png``; wider numbers only when there are more than 100000 frames."""
+    width = max(5, len(str(max(total - 1, 0))))
+    return f"frame_{index:0{width}d}.png"
+
+
+def frame_delay(index: int, fps: float, ticks: int) -> int:
+    """Delay of frame ``index`` in 1/ticks s, rounded so that frame k *starts* at the tick
+    nearest to k/fps: the delays of a long run add up to its true length."""
+    start = int(index * ticks / fps + 0.5)
+    end = int((index + 1) * ticks / fps + 0.5)
+    return end - start
+
+
+def apng_delay(fps: float) -> tuple[int, int]:
+    """1/fps as the numerator and denominator (both 16 bits) of an APNG frame delay."""
+    delay = 1 / Fraction(fps).limit_denominator(1001)
+    if delay.numerator > 65535 or delay.denominator > 65535:
+        delay = delay.limit_denominator(65535)
+    return delay.numerator, max(delay.denominator, 1)
+
+
+def check_video_support() -> str:
+    """The ffmpeg executable imageio-ffmpeg brings, or an OutputError saying how to get it."""
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise OutputError("-o", f"writing MP4 needs the optional imageio-ffmpeg package: {VIDEO_EXTRA}") from None
+    try:
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except Exception as error:  # RuntimeError when no binary is found
+        raise OutputError("-o", f"imageio-ffmpeg found no ffmpeg to run ({error}); {VIDEO_EXTRA}") from None
+
+
+def frame_record(index: int, total: int, size: tuple[int, int], ssaa: int, tracing: Any) -> dict[str, Any]:
+    """What a PNG frame keeps under ``animation`` in its ``raymarch:render`` chunk, beside its
+    scene and camera: enough to tell whether it is the frame a run would draw (resume)."""
+    return {"frame": index, "frames": total, "size": [int(size[0]), int(size[1])], "ssaa": ssaa,
+            "tracing": dataclasses.asdict(tracing) if tracing is not None else None}
+
+
+class Sink:
+    """Receives the frames of one run: ``open``, then ``prepare``/``write`` per frame, then
+    ``finish`` (or ``abort``)."""
+
+    kind = ""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        self.path = Path(path)
+        self.fps = float(fps)
+        self.indices: list[int] = []
+        self.size = (0, 0)
+
+    def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
+        self.size = (int(size[0]), int(size[1]))
+        self.indices = list(indices)
+
+    def prepare(self, frame: Any, rgb: np.ndarray) -> Any:
+        return rgb
+
+    def write(self, index: int, payload: Any) -> None:
+        pass
+
+    def finish(self) -> Path:
+        return self.path
+
+    def abort(self) -> None:
+        pass
+
+
+class FolderSink(Sink):
+    """``frame_00000.png`` ... in a folder, each written atomically with its scene."""
+
+    kind = FOLDER
+
+    def __init__(self, path: Path, fps: float, total: int, *, ssaa: int = 1, tracing: Any = None,
+                 renderer_name: str = "", compress_level: int = 1) -> None:
+        super().__init__(path, fps)
+        self.total = total
+        self.ssaa = ssaa
+        self.tracing = tracing
+        self.renderer_name = renderer_name
+        self.compress_level = compress_level
+
+    def frame_path(self, index: int) -> Path:
+        return self.path / frame_name(index, self.total)
+
+    def prepare(self, frame: Any, rgb: np.ndarray) -> Path:
+        size = (int(rgb.shape[1]), int(rgb.shape[0]))
+        extra = {"frame": frame.index, "frames": self.total, "fps": self.fps,
+                 "animation": frame_record(frame.index, self.total, size, self.ssaa, self.tracing)}
+        return write_picture(self.frame_path(frame.index), rgb, frame.scene, frame.camera, ssaa=self.ssaa,
+                             tracing=self.tracing, renderer_name=self.renderer_name, extra=extra,
+                             compress_level=self.compress_level)
+
+
+class FileSink(Sink):
+    """One file, written under a temporary name and renamed at the end."""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        super().__init__(path, fps)
+        self._atomic: Any = None
+        self.temporary: Path | None = None
+        self.handle: Any = None
+
+    def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
+        super().open(size, indices)
+        self._atomic = atomic_path(self.path)
+        self.temporary = self._atomic.__enter__()
+        self.handle = open(self.temporary, "wb")
+
+    def close_file(self) -> None:
+        if self.handle is not None:
+            self.handle.close()
+            self.handle = None
+
+    def finish(self) -> Path:
+        self.close_file()
+        atomic, self._atomic = self._atomic, None
+        if atomic is not None:
+            atomic.__exit__(None, None, None)  # rename onto the target
+        return self.path
+
+    def abort(self) -> None:
+        try:
+            self.close_file()
+        except OSError:
+            pass
+        atomic, self._atomic = self._atomic, None
+        if atomic is not None:
+            stop = _Aborted()
+            try:
+                atomic.__exit__(_Aborted, stop, None)  # removes the temporary
+            except _Aborted:
+                pass
+
+
+class _Aborted(Exception):
+    pass
+
+
+# -- GIF ----------------------------------------------------------------------------------------
+def gif_frame_block(one_frame_gif: bytes, delay_cs: int) -> bytes:
+    """Turn a one-frame GIF (as Pillow writes it) into one frame of an animation: our graphic
+    control extension with the delay, then its image with the palette as a local colour table."""
+    data = one_frame_gif
+    if data[:6] not in (b"GIF87a", b"GIF89a"):
+        raise ValueError("not a GIF")
+    packed = data[10]
+    position = 13
+    table, table_bits = b"", 0
+    if packed & 0x80:
+        table_bits = packed & 0x07
+        length = 3 << (table_bits + 1)
+        table = data[position : position + length]
+        position += length
+    control = b"\x21\xf9\x04" + bytes([1 << 2]) + struct.pack("<H", delay_cs) + b"\x00\x00"  # disposal: keep
+    blocks = [control]
+    while position < len(data):
+        introducer = data[position]
+        if introducer == 0x21:  # an extension of Pillow's: ours replaces it
+            position += 2
+            while data[position]:
+                position += data[position] + 1
+            position += 1
+        elif introducer == 0x2C:
+            descriptor = bytearray(data[position : position + 10])
+            position += 10
+            if descriptor[9] & 0x80:
+                length = 3 << ((descriptor[9] & 0x07) + 1)
+                local = data[position : position + length]
+                position += length
+            else:
+                descriptor[9] |= 0x80 | table_bits
+                local = table
+            start = position
+            position += 1  # LZW minimum code size
+            while data[position]:
+                position += data[position] + 1
+            position += 1
+            blocks += [bytes(descriptor), local, data[start:position]]
+        elif introducer == 0x3B:
+            break
+        else:
+            raise ValueError(f"unexpected GIF block 0x{introducer:02x}")
+    return b"".join(blocks)
+
+
+class GifSink(FileSink):
+    """Animated GIF: each frame quantised on its own (fast octree, 256 colours, local palette),
+    looping forever. Delays are in 1/100 s."""
+
+    kind = GIF
+
+    def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
+        super().open(size, indices)
+        width, height = self.size
+        self.handle.write(b"GIF89a" + struct.pack("<HHBBB", width, height, 0x70, 0, 0))
+        self.handle.write(b"\x21\xff\x0bNETSCAPE2.0\x03\x01" + struct.pack("<H", 0) + b"\x00")  # loop forever
+
+    def prepare(self, frame: Any, rgb: np.ndarray) -> bytes:
+        image = Image.fromarray(rgb).quantize(256, method=Image.Quantize.FASTOCTREE)
+        buffer = io.BytesIO()
+        image.save(buffer, format="GIF")
+        return gif_frame_block(buffer.getvalue(), frame_delay(frame.index, self.fps, TICKS[GIF]))
+
+    def write(self, index: int, payload: bytes) -> None:
+        self.handle.write(payload)
+
+    def finish(self) -> Path:
+        if self.handle is not None:
+            self.handle.write(b";")
+        return super().finish()
+
+
+# -- APNG ---------------------------------------------------------------------------------------
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
+
+
+def png_chunks(data: bytes) -> list[tuple[bytes, bytes]]:
+    if data[:8] != b"\x89PNG\r\n\x1a\n":
+        raise ValueError("not a PNG")
+    chunks, position = [], 8
+    while position < len(data):
+        (length,) = struct.unpack(">I", data[position : position + 4])
+        kind = data[position + 4 : position + 8]
+        chunks.append((kind, data[position + 8 : position + 8 + length]))
+        position += 12 + length
+    return chunks
+
+
+class ApngSink(FileSink):
+    """Animated PNG: each frame compressed as a PNG in a worker, its image data re-chunked as
+    the animation's next frame. Delays are exactly 1/fps."""
+
+    kind = APNG
+
+    def __init__(self, path: Path, fps: float, compress_level: int = 1, text: dict[str, str] | None = None) -> None:
+        super().__init__(path, fps)
+        self.compress_level = compress_level
+        self.text = dict(text or {})
+        self._sequence = 0
+        self._first = True
+
+    def prepare(self, frame: Any, rgb: np.ndarray) -> tuple[bytes, bytes]:
+        buffer = io.BytesIO()
+        Image.fromarray(rgb).save(buffer, format="PNG", compress_level=self.compress_level)
+        chunks = png_chunks(buffer.getvalue())
+        header = next(data for kind, data in chunks if kind == b"IHDR")
+        return header, b"".join(data for kind, data in chunks if kind == b"IDAT")
+
+    def write(self, index: int, payload: tuple[bytes, bytes]) -> None:
+        header, image = payload
+        out = self.handle
+        if self._first:
+            out.write(b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header))
+            out.write(_png_chunk(b"acTL", struct.pack(">II", len(self.indices), 0)))  # 0: loop forever
+            for key, value in self.text.items():
+                out.write(_png_chunk(b"tEXt", key.encode("latin-1") + b"\0" + value.encode("latin-1", "replace")))
+        numerator, denominator = apng_delay(self.fps)
+        width, height = self.size
+        out.write(_png_chunk(b"fcTL", struct.pack(">IIIIIHHBB", self._sequence, width, height, 0, 0,
+                                                  numerator, denominator, 0, 0)))
+        self._sequence += 1
+        if self._first:  # the first frame is also the still picture
+            out.write(_png_chunk(b"IDAT", image))
+            self._first = False
+        else:
+            out.write(_png_chunk(b"fdAT", struct.pack(">I", self._sequence) + image))
+            self._sequence += 1
+
+    def finish(self) -> Path:
+        if self.handle is not None:
+            self.handle.write(_png_chunk(b"IEND", b""))
+        return super().finish()
+
+
+# -- WebP ---------------------------------------------------------------------------------------
+class _FrameFeed(Image.Image):
+    """Looks like a multi-frame image to Pillow's WebP writer (``n_frames``, ``seek``); each
+    seek takes the next frame from the run, so frames are never all held at once."""
+
+    n_frames = 1
+    _take: Callable[[], Image.Image]
+
+    @classmethod
+    def make(cls, size: tuple[int, int], count: int, take: Callable[[], Image.Image]) -> "_FrameFeed":
+        feed = Image.new("RGB", size)
+        feed.__class__ = cls
+        feed.n_frames = count
+        feed._take = take
+        feed._position = -1  # the first seek, to 0, takes the first of these frames
+        return feed
+
+    def seek(self, frame: int) -> None:
+        if frame != self._position:
+            self.im = self._take().im
+            self._position = frame
+
+    def tell(self) -> int:
+        return max(self._position, 0)
+
+
+class WebpSink(FileSink):
+    """Animated WebP through Pillow (libwebp), quality 80 and method 0 by default. Pillow's
+    encoder runs in its own thread and pulls frames as they are written."""
+
+    kind = WEBP
+
+    def __init__(self, path: Path, fps: float, quality: int = DEFAULT_WEBP_QUALITY) -> None:
+        super().__init__(path, fps)
+        self.quality = quality
+        self._frames: queue.Queue = queue.Queue(maxsize=2)
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+        self._stop = threading.Event()
+
+    def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
+        super().open(size, indices)
+        self._thread = threading.Thread(target=self._encode, name="raymarch-webp", daemon=True)
+        self._thread.start()
+
+    def _take(self) -> Image.Image:
+        item = self._frames.get()
+        if item is None:
+            raise _Aborted()
+        return item
+
+    def _encode(self) -> None:
+        try:
+            first = self._take()
+            durations = [frame_delay(k, self.fps, TICKS[WEBP]) for k in self.indices]
+            feed = _FrameFeed.make(self.size, len(self.indices) - 1, self._take)
+            first.save(self.handle, format="WEBP", save_all=True, append_images=[feed] if len(self.indices) > 1 else [],
+                       duration=durations if len(durations) > 1 else durations[0], loop=0,
+                       quality=self.quality, method=0)
+        except BaseException as error:  # reported by write/finish in the other threads
+            self._error = error
+
+    def prepare(self, frame: Any, rgb: np.ndarray) -> Image.Image:
+        return Image.fromarray(rgb)
+
+    def write(self, index: int, payload: Image.Image) -> None:
+        while True:
+            self._raise_error()
+            try:
+                self._frames.put(payload, timeout=0.1)
+                return
+            except queue.Full:
+                continue
+
+    def _raise_error(self) -> None:
+        if self._error is not None and not isinstance(self._error, _Aborted):
+            raise OutputError("-o", f"cannot write {self.path} ({self._error})")
+        if self._thread is not None and not self._thread.is_alive() and self._error is None and not self._frames.empty():
+            raise OutputError("-o", f"cannot write {self.path} (the WebP encoder stopped)")
+
+    def finish(self) -> Path:
+        if self._thread is not None:
+            self._thread.join()
+        self._raise_error()
+        return super().finish()
+
+    def abort(self) -> None:
+        if self._thread is not None and self._thread.is_alive():
+            while True:
+                try:
+                    self._frames.put_nowait(None)
+                    break
+                except queue.Full:
+                    try:
+                        self._frames.get_nowait()
+                    except queue.Empty:
+                        pass
+            self._thread.join(timeout=10)
+        super().abort()
+
+
+# -- MP4 ----------------------------------------------------------------------------------------
+class Mp4Sink(FileSink):
+    """H.264 MP4 (yuv420p) through the ffmpeg that imageio-ffmpeg brings; frames are piped to
+    it as raw RGB. Odd sizes are padded by one pixel (yuv420p needs even ones)."""
+
+    kind = MP4
+
+    def __init__(self, path: Path, fps: float, crf: int = DEFAULT_CRF, preset: str = "medium") -> None:
+        super().__init__(path, fps)
+        self.crf = crf
+        self.preset = preset
+        self._process: subprocess.Popen | None = None
+        self._log: Any = None
+
+    def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
+        executable = check_video_support()
+        super().open(size, indices)
+        self.close_file()  # ffmpeg writes the temporary itself
+        width, height = self.size
+        rate = Fraction(self.fps).limit_denominator(1001)
+        command = [
+            executable, "-hide_banner", "-loglevel", "error", "-y",
+            "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width + width % 2}x{height + height % 2}",
+            "-framerate", f"{rate.numerator}/{rate.denominator}", "-i", "-", "-an",
+            "-c:v", "libx264", "-preset", self.preset, "-crf", str(self.crf), "-pix_fmt", "yuv420p",
+            "-movflags", "+faststart", "-f", "mp4", str(self.temporary),
+        ]
+        self._log = tempfile.TemporaryFile()
+        try:  # its own session: Ctrl-C goes to us, and we stop ffmpeg
+            self._process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                             stderr=self._log, start_new_session=True)
+        except OSError as error:
+            raise OutputError("-o", f"cannot run ffmpeg ({error.strerror or error}); {VIDEO_EXTRA}") from None
+
+    def prepare(self, frame: Any, rgb: np.ndarray) -> bytes:
+        height, width = rgb.shape[:2]
+        if width % 2 or height % 2:
+            rgb = np.pad(rgb, ((0, height % 2), (0, width % 2), (0, 0)), mode="edge")
+        return np.ascontiguousarray(rgb).tobytes()
+
+    def write(self, index: int, payload: bytes) -> None:
+        assert self._process is not None and self._process.stdin is not None
+        try:
+            self._process.stdin.write(payload)
+        except (BrokenPipeError, OSError):
+            self._process.wait()
+            raise OutputError("-o", f"cannot write {self.path}: ffmpeg stopped ({self._ffmpeg_said()})") from None
+
+    def _ffmpeg_said(self) -> str:
+        if self._log is None:
+            return "no message"
+        self._log.seek(0)
+        lines = [line.strip() for line in self._log.read().decode(errors="replace").splitlines() if line.strip()]
+        return lines[-1] if lines else f"exit status {self._process.returncode if self._process else '?'}"
+
+    def finish(self) -> Path:
+        process = self._process
+        if process is not None:
+            try:
+                process.stdin.close()  # type: ignore[union-attr]
+            except OSError:
+                pass
+            if process.wait() != 0:
+                message = self._ffmpeg_said()
+                self.abort()
+                raise OutputError("-o", f"cannot write {self.path}: ffmpeg failed ({message})")
+            self._process = None
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+        return super().finish()
+
+    def abort(self) -> None:
+        process, self._process = self._process, None
+        if process is not None:
+            try:
+                process.kill()
+            except OSError:
+                pass
+            process.wait()
+            for stream in (process.stdin,):
+                try:
+                    stream.close()  # type: ignore[union-attr]
+                except (OSError, AttributeError, ValueError):
+                    pass
+        if self._log is not None:
+            self._log.close()
+            self._log = None
+        super().abort()
+
+
+# -- reading back -------------------------------------------------------------------------------
+def read_frame_text(path: Path) -> dict[str, str] | None:
+    """The text chunks of a PNG frame if the file is complete (every chunk's CRC checks, IEND is
+    there), else None."""
+    try:
+        with Image.open(path) as image:
+            if image.format != "PNG":
+                return None
+            text = {str(k): str(v) for k, v in image.info.items() if isinstance(v, str)}
+            image.verify()
+        return text
+    except Exception:  # truncated or damaged: Pillow raises SyntaxError, OSError, EOFError, ...
+        return None
+
+
+def stored_settings(text: dict[str, str]) -> dict[str, Any]:
+    from .output import KEY_CAMERA, KEY_RENDER, KEY_SCENE
+
+    try:
+        render = json.loads(text.get(KEY_RENDER, "{}"))
+        return {"scene": json.loads(text[KEY_SCENE]), "camera": json.loads(text[KEY_CAMERA]),
+                "render": render, "animation": render.get("animation", {})}
+    except (KeyError, ValueError):
+        return {}
