@@ -19,7 +19,7 @@ from .scene import Scene
 from .shaders import load_source, with_defines
 from .surfaces import ParameterError
 from . import textures
-from .uniforms import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, Tracing, frame_uniforms
+from .uniforms import FLOOR_TRACER, OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, TRACERS, Tracing, frame_uniforms
 
 #: What ``render`` can return, and the array each gives.
 AOVS = ("color", "depth", "normal", "steps", "side", "uv")
@@ -57,13 +57,13 @@ class Renderer:
         self.ctx = create_context(backend) if ctx is None else ctx
         self.tracing = tracing or Tracing()
         self._targets: dict[tuple[int, int, str], moderngl.Framebuffer] = {}
-        self._programs: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
+        self._programs: dict[tuple[int, ...], tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._textures: dict[str, moderngl.Texture] = {}
-        self._surface_id = Scene().family.shader_id
+        self._key = self._variant(Scene(), OUTPUT_COLOR)
         self._entered = 0
         try:
             with self.current():
-                self._program_for(self._surface_id)
+                self._program_for(self._key)
                 # Read while current: queries outside the context read zeros (and moderngl caches them).
                 info = self.ctx.info
                 self.renderer_name = str(info["GL_RENDERER"])
@@ -108,30 +108,38 @@ class Renderer:
         return width, height
 
     # -- programs ---------------------------------------------------------------------------
-    def _program_for(self, surface_id: int) -> tuple[moderngl.Program, moderngl.VertexArray]:
-        """The program specialised for one surface family, compiled on its first use and kept:
-        switching families never recompiles, and parameters are only ever uniforms."""
-        if surface_id not in self._programs:
+    def _variant(self, scene: Scene, output: int) -> tuple[int, int, int, int]:
+        """What a program is specialised for: surface family, output, tracer, pattern on/off."""
+        tracer = FLOOR_TRACER if self.tracing.tracer == "floor" else TRACERS[self.tracing.tracer]
+        return (scene.family.shader_id, output, tracer, int(scene.texture is not None))
+
+    def _program_for(self, key: tuple[int, ...]) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        """The program specialised for ``key``, compiled on its first use and kept: a parameter
+        is only ever a uniform, and switching back and forth never recompiles."""
+        if key not in self._programs:
+            surface, output, tracer, texture = key
+            defines = {"SURFACE_FIXED": surface, "OUTPUT_FIXED": output, "TRACER_FIXED": tracer, "TEXTURE_FIXED": texture}
             program = self.ctx.program(
                 vertex_shader=load_source("fullscreen.vert"),
-                fragment_shader=with_defines(load_source("raymarch.frag"), {"SURFACE_FIXED": surface_id}),
+                fragment_shader=with_defines(load_source("raymarch.frag"), defines),
             )
-            self._programs[surface_id] = (program, self.ctx.vertex_array(program, []))
-        return self._programs[surface_id]
+            self._programs[key] = (program, self.ctx.vertex_array(program, []))
+        return self._programs[key]
 
-    def prepare(self, scene: Scene) -> None:
-        """Compile the program for ``scene``'s surface now rather than at its first frame."""
+    def prepare(self, scene: Scene, outputs: tuple[int, ...] = (OUTPUT_COLOR,)) -> None:
+        """Compile the programs for ``scene`` now rather than at its first frame."""
         with self.current():
-            self._program_for(scene.family.shader_id)
+            for output in outputs:
+                self._program_for(self._variant(scene, output))
 
     @property
     def program(self) -> moderngl.Program:
-        """The program of the surface drawn last."""
-        return self._programs[self._surface_id][0]
+        """The program drawn with last."""
+        return self._programs[self._key][0]
 
     @property
     def vao(self) -> moderngl.VertexArray:
-        return self._programs[self._surface_id][1]
+        return self._programs[self._key][1]
 
     # -- patterns ---------------------------------------------------------------------------
     #: GL_SRGB8_ALPHA8: the GPU decodes sRGB texels to linear light before filtering.
@@ -176,8 +184,8 @@ class Renderer:
         uniforms = frame_uniforms(scene, camera, size, self.tracing, output, ssaa)
         uniforms["u_pixel_offset"] = (float(offset[0]), float(offset[1]))
         with self.current():
-            self._program_for(scene.family.shader_id)
-            self._surface_id = scene.family.shader_id
+            self._key = self._variant(scene, output)
+            self._program_for(self._key)
             texture = self._texture_for(scene)
             texture.use(location=0)
             uniforms["u_texture_size"] = float(texture.width)

@@ -19,7 +19,11 @@ uniform vec3  u_forward;
 uniform vec3  u_right;
 uniform vec3  u_up;
 uniform float u_tan_half_fov;
+#ifdef OUTPUT_FIXED
+const int u_output = OUTPUT_FIXED;
+#else
 uniform int   u_output;
+#endif
 uniform int   u_ssaa;
 uniform float u_feature_scale; // size of the surface's features (a quarter period, or r)
 uniform float u_pixel_angle;   // a pixel's width per unit distance, for texture filtering

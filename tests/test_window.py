@@ -740,7 +740,7 @@ def test_t_cycles_patterns_and_shift_t_the_mode(open_viewer, renderer, tmp_path)
     assert c.scene.texture == "tiling46" and c.scene.texture_mode == "kaleidoscope"
     out = tmp_path / "pattern.png"
     viewer.step(capture=out)
-    assert uniform(viewer, "u_texture_on") and uniform(viewer, "u_texture_mode") == 0
+    assert viewer.renderer._key[3] == 1 and uniform(viewer, "u_texture_mode") == 0  # the pattern's program
     assert_same_picture(np.asarray(Image.open(out)), renderer.render(c.scene, c.camera, SIZE))
     visited = set()
     for _ in range(len(SURFACES)):  # with a pattern on, surfaces that cannot carry it are skipped

@@ -9,8 +9,10 @@
 
 const float PI = 3.14159265358979;
 
-// The host compiles one program per surface with SURFACE_FIXED defined: GPUs and llvmpipe's
-// SIMD lanes alike then run only that surface's code instead of masking through all of them.
+// The host compiles one program per surface (and output, tracer, pattern on or off) with
+// SURFACE_FIXED (OUTPUT_FIXED, TRACER_FIXED, TEXTURE_FIXED) defined: llvmpipe runs the body of
+// an if even when a uniform makes it false, so a branch left to a uniform costs as much as
+// taking it. Compiled in, the unused code is gone.
 #ifdef SURFACE_FIXED
 const int u_surface = SURFACE_FIXED;
 #else
@@ -154,6 +156,28 @@ vec3 gradient(vec3 p) {
     if (u_surface == SURFACE_MUCUBE) return gradient_mucube(p);
     return gradient_lame(p);
 }
+// The field, its gradient and, for the cosine family, cos(k x_i), from one set of sines and
+// cosines: the tracer's higher-order steps need all three at every step.
+struct Sample {
+    float value;
+    vec3  grad;
+    vec3  cosines;  // cos(k x_i), the factors of the second derivative along a ray
+};
+
+Sample sample_field(vec3 p) {
+    if (u_surface == SURFACE_SCHWARZ) {
+        vec3 c = cos(p);
+        return Sample(c.x + c.y + c.z - u_level, -sin(p), c);
+    }
+    if (u_surface == SURFACE_TRIPLE_COS) {
+        float k = triple_cos_k();
+        vec3 s = half_sines(p, k);            // sin(k x / 2) / (k / 2)
+        vec3 half_sin = 0.5 * k * s;          // sin(k x / 2)
+        return Sample(triple_cos_offset(k) - dot(s, s), -2.0 * s * cos(0.5 * k * p), 1.0 - 2.0 * half_sin * half_sin);
+    }
+    return Sample(field(p), gradient(p), vec3(1.0));
+}
+
 // A step along any direction over which the field cannot change sign (Hart's bound).
 float hart_step(vec3 p, float g) {
     if (u_surface == SURFACE_SCHWARZ) return hart_step_schwarz(p, g);

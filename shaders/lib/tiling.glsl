@@ -8,7 +8,11 @@
 #define TEXTURE_TILE 0
 #define TEXTURE_DISK 1
 
+#ifdef TEXTURE_FIXED
+const bool u_texture_on = TEXTURE_FIXED != 0;
+#else
 uniform bool      u_texture_on;
+#endif
 uniform int       u_texture_mode;   // kaleidoscope or chiral
 uniform int       u_texture_kind;   // tile (a Klein picture of one square) or disk (Poincare)
 uniform sampler2D u_texture;

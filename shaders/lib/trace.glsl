@@ -13,7 +13,11 @@
 #define TRACER_QUARTIC     4   // exact third derivative, fourth-order bound
 #define TRACER_FLOOR       9   // one evaluation per pixel: the cost floor for benchmarks
 
+#ifdef TRACER_FIXED
+const int u_tracer = TRACER_FIXED;
+#else
 uniform int   u_tracer;
+#endif
 uniform int   u_max_steps;     // cap on evaluations of the field per ray
 uniform int   u_refine_steps;  // bisection steps once a crossing is bracketed
 uniform float u_tolerance;     // hit tolerance, relative to the distance from the eye
@@ -43,8 +47,9 @@ float first_root(float v, float b, float a) {
 // Convexity of ||x||_p along every ray: outside the surface the tangent line is a lower bound,
 // so Newton's step is safe, and a ray moving away from the solid can never come back. Inside,
 // Hoelder's inequality bounds the slope by ||d||_p.
-float lame_step(vec3 p, vec3 rd, float g) {
-    float slope = dot(gradient(p), rd);
+float lame_step(vec3 rd, Sample here) {
+    float g = here.value;
+    float slope = dot(here.grad, rd);
     if (g > 0.0) return slope < 0.0 ? g / -slope : NO_LIMIT;
     vec3 ad = abs(rd);
     float norm_d = u_power_inf ? max(ad.x, max(ad.y, ad.z))
@@ -57,15 +62,16 @@ float lame_step(vec3 p, vec3 rd, float g) {
 //   |g'''| <= scale k^3 a_3,  |g''''| <= scale k^4 a_4.
 // The sines are those of the gradient, the cosines those of the field: the higher orders cost
 // arithmetic, not evaluations.
-float cosine_step(vec3 p, vec3 rd, float g) {
+float cosine_step(vec3 p, vec3 rd, Sample here) {
+    float g = here.value;
+    vec3 grad = here.grad;
     vec3 ad = abs(rd);
     float a1 = ad.x + ad.y + ad.z;
     vec3 d2 = rd * rd;
-    vec3 grad = gradient(p);
     float directional, curvature, curvature_bound, jerk, jerk_bound, snap_bound;
     if (u_surface == SURFACE_SCHWARZ) {
         directional = abs(g) / a1;
-        curvature = -dot(d2, cos(p));
+        curvature = -dot(d2, here.cosines);
         curvature_bound = 1.0;
         jerk = dot(d2 * rd, -grad);               // sin p = -grad
         jerk_bound = dot(d2, ad);
@@ -75,7 +81,7 @@ float cosine_step(vec3 p, vec3 rd, float g) {
         float reach = dot(ad, abs(p));
         float local_step = sqrt(reach * reach + abs(g)) - reach;
         directional = max(local_step, k > 0.0 ? abs(g) * k / (2.0 * a1) : 0.0);
-        curvature = -2.0 * dot(d2, cos(k * p));
+        curvature = -2.0 * dot(d2, here.cosines);
         curvature_bound = 2.0;
         jerk = -k * k * dot(d2 * rd, grad);       // 2 k sum d^3 sin(kx), with sin(kx) = -(k/2) grad
         jerk_bound = 2.0 * k * dot(d2, ad);
@@ -102,13 +108,18 @@ float cosine_step(vec3 p, vec3 rd, float g) {
     return step_size;
 }
 
-// p is already folded into the period cell.
-float safe_step(vec3 p, vec3 rd, float g) {
-    float global_step = hart_step(p, g);
+// p is already folded into the period cell; here is the field there (with derivatives unless
+// the tracer is Hart's, which needs none).
+float safe_step(vec3 p, vec3 rd, Sample here) {
+    float global_step = hart_step(p, here.value);
     if (u_tracer == TRACER_HART) return global_step;
-    if (u_surface == SURFACE_SCHWARZ || u_surface == SURFACE_TRIPLE_COS) return max(global_step, cosine_step(p, rd, g));
-    if (u_surface == SURFACE_LAME) return max(global_step, lame_step(p, rd, g));
+    if (u_surface == SURFACE_SCHWARZ || u_surface == SURFACE_TRIPLE_COS) return max(global_step, cosine_step(p, rd, here));
+    if (u_surface == SURFACE_LAME) return max(global_step, lame_step(rd, here));
     return global_step;
+}
+
+Sample sample_for_tracer(vec3 q) {
+    return u_tracer == TRACER_HART ? Sample(field(q), vec3(0.0), vec3(0.0)) : sample_field(q);
 }
 
 struct Hit {
@@ -136,8 +147,9 @@ bool field_is_smooth() {
 
 // The first crossing lies in (a, b]: no crossing before a (the safe step said so), and g(b) has
 // the other sign. Bisect if asked (or if the field has kinks), then take one Newton step from
-// b, kept inside the bracket.
-float refine(vec3 ro, vec3 rd, float a, float b, float gb, inout int evals) {
+// b, kept inside the bracket. at_b is the field at b, with its gradient unless the tracer is Hart's.
+float refine(vec3 ro, vec3 rd, float a, float b, Sample at_b, inout int evals) {
+    float gb = at_b.value;
     int bisections = u_refine_steps + (field_is_smooth() ? 0 : 6);
     for (int i = 0; i < bisections; ++i) {
         float m = 0.5 * (a + b);
@@ -145,7 +157,8 @@ float refine(vec3 ro, vec3 rd, float a, float b, float gb, inout int evals) {
         ++evals;
         if (gm * gb < 0.0) a = m; else { b = m; gb = gm; }
     }
-    float slope = dot(gradient_at(ro + b * rd), rd);
+    bool fresh = bisections == 0 && u_tracer != TRACER_HART;
+    float slope = dot(fresh ? at_b.grad : gradient_at(ro + b * rd), rd);
     return slope != 0.0 ? clamp(b - gb / slope, a, b) : b;
 }
 
@@ -153,25 +166,25 @@ Hit trace(vec3 ro, vec3 rd, float t_start, float t_end) {
     Hit hit = Hit(false, t_end, 0.0, 0);
     if (t_start >= t_end) return hit;
     float t = t_start;
-    float g = field_at(ro + t * rd);
+    Sample here = sample_for_tracer(fold(ro + t * rd));
     hit.evals = 1;
-    hit.side = g >= 0.0 ? 1.0 : -1.0;
-    if (g == 0.0 || u_tracer == TRACER_FLOOR) { hit.found = true; hit.t = t; return hit; }
+    hit.side = here.value >= 0.0 ? 1.0 : -1.0;
+    if (here.value == 0.0 || u_tracer == TRACER_FLOOR) { hit.found = true; hit.t = t; return hit; }
     while (hit.evals < u_max_steps) {
-        float safe = safe_step(fold(ro + t * rd), rd, g);
+        float safe = safe_step(fold(ro + t * rd), rd, here);
         float tolerance = u_tolerance * max(t, 1e-3);
         float reach = t + safe;  // no crossing in [t, reach]
         float t_next = min(reach + tolerance, t_end);
-        float g_next = field_at(ro + t_next * rd);
+        Sample next = sample_for_tracer(fold(ro + t_next * rd));
         ++hit.evals;
-        if (g_next * hit.side <= 0.0) {
+        if (next.value * hit.side <= 0.0) {
             hit.found = true;
-            hit.t = refine(ro, rd, min(reach, t_next), t_next, g_next, hit.evals);
+            hit.t = refine(ro, rd, min(reach, t_next), t_next, next, hit.evals);
             return hit;
         }
         if (t_next >= t_end) return hit;
         t = t_next;
-        g = g_next;
+        here = next;
     }
     return hit;
 }
