@@ -19,7 +19,9 @@ test: system-test $(STAMP)
 	$(BIN)/python -m pytest
 
 bench: system-demo $(STAMP)
+	$(BIN)/python -m pip install -q -e '.[bench]'
 	$(BIN)/raymarch bench
+	$(BIN)/raymarch animate --bench
 
 system-demo:
 	@$(MAKE) --no-print-directory _system PACKAGES="$(DEMO_PACKAGES)"

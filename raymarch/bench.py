@@ -249,16 +249,22 @@ def bench_sweep(size: tuple[int, int], frames: int, resolution: int, backend: st
         finally:
             route.release()
         scene = Scene(surface="triple-cos", s=1.0, r=math.pi, h=0.0)
-        renderer.render(scene.replace(h=1.0), camera, size)  # warm-up
-        started = time.perf_counter()
-        for h in sweep:
-            renderer.render(scene.replace(h=float(h)), camera, size)
-        march_ms = 1000.0 * (time.perf_counter() - started) / frames
+
+        def sweep_ms(base: Scene) -> float:
+            renderer.render(base.replace(h=1.0), camera, size)  # warm-up
+            started = time.perf_counter()
+            for h in sweep:
+                renderer.render(base.replace(h=float(h)), camera, size)
+            return 1000.0 * (time.perf_counter() - started) / frames
+
+        march_ms = sweep_ms(scene)
+        plain_ms = sweep_ms(scene.replace(shadows=False))
         march_errors = [hit_point_error(camera, renderer.render(scene.replace(h=float(h)), camera, size, aov="depth"), float(h))
                         for h in sweep[:: max(1, frames // 4)]]
     return {
         "frames": frames, "grid": resolution, "triangles_at_h1": int(np.interp(1.0, sweep, triangles)),
         "mesh_ms_per_frame": mesh_ms, "raymarch_ms_per_frame": march_ms, "speedup": mesh_ms / march_ms,
+        "raymarch_no_shadows_ms_per_frame": plain_ms,
         "mesh_vertex_error": float(np.mean(mesh_errors)), "mesh_depth_error": float(np.mean(mesh_depth_errors)),
         "raymarch_depth_error": float(np.mean(march_errors)),
     }
@@ -276,8 +282,9 @@ def report(results: list[TracerResult], sweep: dict[str, Any] | None, info: dict
                   "| route | ms/frame | mean distance of drawn points from the surface |", "| --- | ---: | ---: |",
                   f"| marching cubes {sweep['grid']}^3 (~{sweep['triangles_at_h1']} triangles at h = 1), re-meshed and drawn | "
                   f"{sweep['mesh_ms_per_frame']:.1f} | {sweep['mesh_depth_error']:.2e} (vertices {sweep['mesh_vertex_error']:.2e}) |",
-                  f"| raymarch (default tracer) | {sweep['raymarch_ms_per_frame']:.1f} | {sweep['raymarch_depth_error']:.2e} |",
-                  "", f"Raymarching is {sweep['speedup']:.1f}x faster per frame."]
+                  f"| raymarch (default tracer, soft shadows and occlusion) | {sweep['raymarch_ms_per_frame']:.1f} | {sweep['raymarch_depth_error']:.2e} |",
+                  f"| raymarch without soft shadows | {sweep['raymarch_no_shadows_ms_per_frame']:.1f} | same |",
+                  "", f"Raymarching takes {1 / sweep['speedup']:.2f} times the meshing route's time per frame."]
     return "\n".join(lines)
 
 

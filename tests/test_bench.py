@@ -1,0 +1,31 @@
+"""The benchmark runs and reports what it promises (its numbers are not asserted: speed is
+measured by the benchmark, not by tests)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from raymarch import cli
+from raymarch.bench import SCENES
+from raymarch.uniforms import TRACERS
+
+
+def test_bench_reports_every_tracer_on_every_scene(capsys):
+    assert cli.main(["bench", "--json", "--size", "32x24", "--repeats", "1", "--sweep-frames", "2", "--grid", "24"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    rows = {(r["scene"], r["tracer"]) for r in report["tracers"]}
+    assert rows == {(s, t) for s in SCENES for t in (*TRACERS, "floor")}
+    assert report["machine"]["gl_renderer"] and report["machine"]["cores"] >= 1
+    for row in report["tracers"]:
+        assert row["mean_steps"] >= 1 or row["scene"] == "cell"
+        assert 0.0 <= row["capped"] <= 1.0 and row["ms_per_frame"] > 0
+    sweep = report["sweep"]
+    assert sweep["triangles_at_h1"] > 100
+    assert sweep["raymarch_depth_error"] < sweep["mesh_depth_error"]
+
+
+def test_bench_refuses_bad_counts(capsys):
+    assert cli.main(["bench", "--repeats", "0"]) == 2
+    assert "--repeats" in capsys.readouterr().err
