@@ -129,6 +129,16 @@ def create_context(backend: str = "auto") -> moderngl.Context:
             ) from egl_error
 
 
+def release_framebuffer(framebuffer: moderngl.Framebuffer) -> None:
+    """Release a framebuffer and its attachments: releasing it alone leaves them alive."""
+    attachments = list(framebuffer.color_attachments)
+    if framebuffer.depth_attachment is not None:
+        attachments.append(framebuffer.depth_attachment)
+    framebuffer.release()
+    for attachment in attachments:
+        attachment.release()
+
+
 def describe(ctx: moderngl.Context) -> str:
     info = ctx.info
     return f"{info.get('GL_RENDERER', '?')} (OpenGL {info.get('GL_VERSION', '?')})"

@@ -19,6 +19,7 @@ from typing import Any, Sequence
 import moderngl
 import numpy as np
 
+from .context import release_framebuffer
 from .shaders import load_source
 from .surfaces import PARAMETERS, Parameter, ParameterError
 from .uniforms import srgb_to_linear
@@ -179,15 +180,6 @@ class Style:
             raise ParameterError("line-width", f"{self.line_width} is outside [0.1, 64] pixels")
         object.__setattr__(self, "line_width", width)
 
-
-def release_framebuffer(framebuffer: moderngl.Framebuffer) -> None:
-    """Release a framebuffer and its attachments (releasing it alone leaves them alive)."""
-    attachments = list(framebuffer.color_attachments)
-    if framebuffer.depth_attachment is not None:
-        attachments.append(framebuffer.depth_attachment)
-    framebuffer.release()
-    for attachment in attachments:
-        attachment.release()
 
 
 class ShaderPass:

@@ -14,7 +14,7 @@ import moderngl
 import numpy as np
 
 from .camera import Camera
-from .context import create_context
+from .context import create_context, release_framebuffer
 from .scene import Scene
 from .shaders import load_source, with_defines
 from .surfaces import ParameterError
@@ -197,7 +197,7 @@ class Renderer:
         key = (width, height, kind)
         if key not in self._targets:
             while len(self._targets) >= 4:  # tile sizes vary at the picture's edges
-                self._release_target(self._targets.pop(next(iter(self._targets))))
+                release_framebuffer(self._targets.pop(next(iter(self._targets))))
             dtype = "f1" if kind == "color" else "f4"
             texture = self.ctx.texture((width, height), 4, dtype=dtype)
             self._targets[key] = self.ctx.framebuffer(color_attachments=[texture])
@@ -270,22 +270,12 @@ class Renderer:
         return np.where(hit, data[..., 2], np.float32(0.0)).astype(np.float32)
 
     # -- resources ----------------------------------------------------------------------------
-    @staticmethod
-    def _release_target(framebuffer: moderngl.Framebuffer) -> None:
-        # Releasing a framebuffer leaves its attachments alive; release them too.
-        attachments = list(framebuffer.color_attachments)
-        if framebuffer.depth_attachment is not None:
-            attachments.append(framebuffer.depth_attachment)
-        framebuffer.release()
-        for attachment in attachments:
-            attachment.release()
-
     def release(self) -> None:
         if self.ctx is None:
             return
         with self.current():
             for target in self._targets.values():
-                self._release_target(target)
+                release_framebuffer(target)
             self._targets.clear()
             for texture in self._textures.values():
                 texture.release()
