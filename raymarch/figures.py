@@ -676,6 +676,9 @@ def register_command(subparsers: argparse._SubParsersAction) -> None:
                        help="half-width of the 2D panels: E r in figures 5 to 7, E pi in figure 10")
     group.add_argument("--no-squircle", dest="squircle", action="store_false",
                        help="figure 10: do not draw the matching oblique squircle")
+    parser.add_argument("--animate", action="store_true",
+                        help="figure 9 only: its animated form, the overshoot sweep h = 0..4 through the animator "
+                             "(-o takes .gif, .webp, .png, .mp4 or a folder; default figure_9.gif)")
     group.add_argument("--texture", metavar="NAME|PATH",
                        help="figures 1, 4: a built-in pattern (tiling46, triangles246, pinwheel), an image, or 'none'")
     group.add_argument("--texture-kind", choices=["tile", "disk"], help="figures 1, 4: how the image is read")
@@ -702,9 +705,18 @@ def options_from(args: argparse.Namespace) -> FigureOptions:
 
 
 def cmd_figure(args: argparse.Namespace) -> int:
+    from . import cli
     from .output import OutputError, check_writable
 
     spec = get_figure(args.number)
+    if args.animate:
+        if spec.number != 9:
+            raise cli.UsageError(f"--animate: only figure 9 has an animated form (figure {spec.number} has none)")
+        # The animator's default is exactly Figure 9's sweep: triple cos, s = 1, r = pi, h from 0 to 4.
+        forwarded = ["animate", "-o", args.output or "figure_9.gif", "--backend", args.backend, "--ssaa", str(args.ssaa)]
+        if args.panel_size:
+            forwarded += ["--size", f"{args.panel_size}x{args.panel_size}"]
+        return cli.main(forwarded + (["--quiet"] if args.quiet else []))
     options = options_from(args)
     check_options(spec, options)
     out = Path(args.output) if args.output else Path(f"figure_{spec.number}.png")

@@ -306,3 +306,17 @@ def test_layout_falls_back_to_pillows_font(monkeypatch):
         assert image.shape[2] == 3 and len(placements) == 2 and placements[1].x > placements[0].x
     finally:
         layout.get_font.cache_clear()
+
+
+def test_figure_9_animated_form_is_the_overshoot_sweep(tmp_path, capsys):
+    from PIL import Image
+
+    from raymarch import cli
+
+    out = tmp_path / "fig9.gif"
+    assert cli.main(["figure", "9", "--animate", "-o", str(out), "--ssaa", "1", "--panel-size", "48", "-q"]) == 0
+    with Image.open(out) as gif:
+        assert gif.n_frames == 101 and gif.size == (48, 48)
+    assert cli.main(["figure", "5", "--animate", "-o", str(tmp_path / "x.gif")]) == 2
+    assert "only figure 9" in capsys.readouterr().err
+    assert not (tmp_path / "x.gif").exists()
