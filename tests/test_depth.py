@@ -42,3 +42,45 @@ def test_backends_draw_the_same_picture(renderer, osmesa_renderer):
     assert np.array_equal(np.isinf(da), np.isinf(db))
     finite = np.isfinite(da)
     assert np.allclose(da[finite], db[finite], rtol=1e-5)
+
+
+def random_views(count: int, seed: int):
+    """Scenes and cameras drawn at random: parameters over their whole ranges, every kind of
+    bounds, wide and narrow lenses, so the comparison is not tuned to hand-picked views."""
+    import math
+
+    from raymarch import Camera, Scene
+
+    rng = np.random.default_rng(seed)
+    views = []
+    for i in range(count):
+        kind = ("schwarz", "triple-cos", "lame")[i % 3]
+        if kind == "schwarz":
+            params = dict(c=float(rng.uniform(-2.5, 2.5)))
+        elif kind == "triple-cos":
+            params = dict(s=float(rng.choice([rng.uniform(0, 1), 1.0, 1e-3])), r=float(rng.uniform(0.5, 3)), h=float(rng.uniform(0, 4)))
+        else:
+            params = dict(p=float(rng.choice([1.0, rng.uniform(1, 3), rng.uniform(3, 50), math.inf])), r=float(rng.uniform(0.5, 3)))
+        bounds = [None, "cell", float(rng.uniform(1, 6))][i % 3 if kind != "lame" else (i // 3) % 3]
+        scene = Scene(surface=kind, bounds=bounds, **params)
+        scale = math.pi if kind == "schwarz" else scene.r
+        eye = rng.normal(size=3)
+        eye = eye / np.linalg.norm(eye) * rng.uniform(1.5, 5) * scale
+        camera = Camera(eye=tuple(eye), target=tuple(rng.normal(size=3) * scale * 0.3), fov=float(rng.uniform(25, 80)), far=60.0)
+        views.append(View(f"random-{i}-{kind}", scene, camera, (48, 36)))
+    return views
+
+
+RANDOM = random_views(18, seed=2026)
+
+
+@pytest.mark.parametrize("view", RANDOM, ids=[v.name for v in RANDOM])
+def test_random_views_match_reference(any_renderer, view: View):
+    ref = reference_for(view)
+    got = any_renderer.buffers(view.scene, view.camera, view.size)
+    ref_hit = np.isfinite(ref.depth)
+    assert np.mean(ref_hit == got.hit) >= MASK_AGREEMENT
+    both = ref_hit & got.hit
+    if both.any():
+        relative = np.abs(got.depth[both] - ref.depth[both]) / ref.depth[both]
+        assert np.median(relative) <= MEDIAN_RELATIVE_DEPTH

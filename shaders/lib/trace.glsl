@@ -146,20 +146,39 @@ bool field_is_smooth() {
 }
 
 // The first crossing lies in (a, b]: no crossing before a (the safe step said so), and g(b) has
-// the other sign. Bisect if asked (or if the field has kinks), then take one Newton step from
-// b, kept inside the bracket. at_b is the field at b, with its gradient unless the tracer is Hart's.
-float refine(vec3 ro, vec3 rd, float a, float b, Sample at_b, inout int evals) {
+// the other sign; t0 < a is where the last step started. A smooth field is placed by the cubic
+// that matches g and g' at t0 and b (Hermite), solved by Newton's method inside [a, b]: fourth
+// order, with no further evaluation of f. Fields with kinks are bisected first.
+float refine(vec3 ro, vec3 rd, float t0, Sample at_t0, float a, float b, Sample at_b, inout int evals) {
     float gb = at_b.value;
     int bisections = u_refine_steps + (field_is_smooth() ? 0 : 6);
-    for (int i = 0; i < bisections; ++i) {
-        float m = 0.5 * (a + b);
-        float gm = field_at(ro + m * rd);
-        ++evals;
-        if (gm * gb < 0.0) a = m; else { b = m; gb = gm; }
+    if (bisections > 0) {
+        for (int i = 0; i < bisections; ++i) {
+            float m = 0.5 * (a + b);
+            float gm = field_at(ro + m * rd);
+            ++evals;
+            if (gm * gb < 0.0) a = m; else { b = m; gb = gm; }
+        }
+        float slope = dot(gradient_at(ro + b * rd), rd);
+        return slope != 0.0 ? clamp(b - gb / slope, a, b) : b;
     }
-    bool fresh = bisections == 0 && u_tracer != TRACER_HART;
-    float slope = dot(fresh ? at_b.grad : gradient_at(ro + b * rd), rd);
-    return slope != 0.0 ? clamp(b - gb / slope, a, b) : b;
+    bool have = u_tracer != TRACER_HART;  // Hart's tracer sampled no gradients on the way
+    float s0 = dot(have ? at_t0.grad : gradient_at(ro + t0 * rd), rd);
+    float sb = dot(have ? at_b.grad : gradient_at(ro + b * rd), rd);
+    float g0 = at_t0.value;
+    float h = b - t0;
+    float lo = (a - t0) / h;
+    float u = sb != 0.0 ? clamp(1.0 - gb / (sb * h), lo, 1.0) : 1.0;
+    for (int i = 0; i < 4; ++i) {
+        float u2 = u * u, u3 = u2 * u;
+        float p = (2.0 * u3 - 3.0 * u2 + 1.0) * g0 + (u3 - 2.0 * u2 + u) * h * s0
+                + (-2.0 * u3 + 3.0 * u2) * gb + (u3 - u2) * h * sb;
+        float dp = (6.0 * u2 - 6.0 * u) * g0 + (3.0 * u2 - 4.0 * u + 1.0) * h * s0
+                 + (-6.0 * u2 + 6.0 * u) * gb + (3.0 * u2 - 2.0 * u) * h * sb;
+        if (dp == 0.0) break;
+        u = clamp(u - p / dp, lo, 1.0);
+    }
+    return t0 + u * h;
 }
 
 Hit trace(vec3 ro, vec3 rd, float t_start, float t_end) {
@@ -179,7 +198,7 @@ Hit trace(vec3 ro, vec3 rd, float t_start, float t_end) {
         ++hit.evals;
         if (next.value * hit.side <= 0.0) {
             hit.found = true;
-            hit.t = refine(ro, rd, min(reach, t_next), t_next, next, hit.evals);
+            hit.t = refine(ro, rd, t, here, min(reach, t_next), t_next, next, hit.evals);
             return hit;
         }
         if (t_next >= t_end) return hit;
