@@ -19,6 +19,7 @@ import numpy as np
 
 from .camera import Camera
 from .scene import CELL, Scene
+from .sections import AXES, Plane, describe_curve, format_angle, matching_curve
 from .surfaces import PARAMETERS, SURFACES, ParameterError
 
 # -- camera math ---------------------------------------------------------------------------------
@@ -202,6 +203,68 @@ def feature_length(scene: Scene) -> float:
     return period if period is not None else 2.0 * scene.r
 
 
+# -- the section plane ---------------------------------------------------------------------------
+#: The section key cycles off -> these orientations -> off (and the plane the window started with,
+#: if it is none of them). Each is (label, unit normal); "view" takes the normal from the camera
+#: when it is chosen (pointing at the eye, so the half between the eye and the plane is cut away).
+SECTION_ORIENTATIONS: tuple[tuple[str, tuple[float, float, float] | None], ...] = (
+    ("z", (0.0, 0.0, 1.0)),
+    ("x", (1.0, 0.0, 0.0)),
+    ("y", (0.0, 1.0, 0.0)),
+    ("(1,1,1)", (1.0 / math.sqrt(3.0),) * 3),
+    ("view", None),
+)
+#: The move keys step the plane by this fraction of the scene's feature length (its period, or
+#: 2r for a surface that does not repeat): pi/12 in a sham Schwarz cell.
+SECTION_STEPS_PER_LENGTH = 24
+
+
+def section_step(scene: Scene, fine: bool = False) -> float:
+    """How far one press of a move key moves the section plane along its normal."""
+    return feature_length(scene) / SECTION_STEPS_PER_LENGTH * (FINE if fine else 1.0)
+
+
+def section_limit(scene: Scene, normal: Any) -> float:
+    """Largest |n . p| over the clip box [-B, B]^3 (B * |n|_1): past it the plane cuts nothing
+    or everything. Unbounded scenes have no limit."""
+    half = scene.clip_half_size()
+    return math.inf if half is None else half * float(np.sum(np.abs(np.asarray(normal, dtype=np.float64))))
+
+
+def step_section(scene: Scene, offset: float, normal: Any, direction: int, fine: bool = False) -> float:
+    """The next offset n . p of the section plane, on the grid of :func:`section_step`, kept
+    within :func:`section_limit`."""
+    step = section_step(scene, fine)
+    # Whole multiples of the step, not rounded to decimals: 6 steps of pi/12 are pi/2 to the last
+    # bit, and the matching squircle of z = pi/2 is the one of the paper.
+    k = math.floor(offset / step + 1e-9) + 1 if direction > 0 else math.ceil(offset / step - 1e-9) - 1
+    new = k * step
+    limit = section_limit(scene, normal)
+    return float(min(max(new, -limit), limit))
+
+
+def section_plane(normal: Any, offset: float) -> Plane:
+    """The plane n . p = ``offset`` with unit normal ``normal`` (axis-aligned where n is an axis)."""
+    n = _unit(np.asarray(normal, dtype=np.float64))
+    return Plane.through(n * offset, n)
+
+
+def plane_spec(plane: Plane) -> str:
+    """``plane`` written for ``--section`` (Plane.parse reads it back)."""
+    n = plane.normal
+    if plane.axis is not None and n[AXES[plane.axis]] > 0:
+        return f"{plane.axis}={float(plane.origin[AXES[plane.axis]])!r}"
+    return ",".join(repr(float(x)) for x in n) + f"@{plane.offset!r}"
+
+
+def describe_plane(plane: Plane) -> str:
+    """The plane for the overlay: 'z = pi/2', or its normal and offset."""
+    if plane.axis is not None and plane.normal[AXES[plane.axis]] > 0:
+        return plane.describe()
+    n = plane.normal
+    return f"n = ({n[0]:.3g}, {n[1]:.3g}, {n[2]:.3g}), n.p = {format_angle(plane.offset)}"
+
+
 # -- keys ----------------------------------------------------------------------------------------
 #: Number keys choose a parameter by its place in PARAMETERS: 1 c, 2 s, 3 r, 4 h, 5 p.
 NUMBER_KEYS = {glfw.KEY_1 + i: name for i, name in enumerate(list(PARAMETERS)[:9])}
@@ -228,6 +291,9 @@ BINDINGS: tuple[Binding, ...] = (
     Binding((glfw.KEY_N,), "cycle_surface", "N", "surface"),
     Binding((glfw.KEY_B,), "cycle_bounds", "B", "bounds"),
     Binding((glfw.KEY_T,), "cycle_texture", "T", "pattern (shift: mode)"),
+    Binding((glfw.KEY_X,), "cycle_section", "X", "section plane (shift: back)"),
+    Binding((glfw.KEY_RIGHT_BRACKET,), "section_forward", "[ ]", "move section (shift: fine)", True),
+    Binding((glfw.KEY_LEFT_BRACKET,), "section_back", "", "", True),
     Binding((glfw.KEY_F,), "toggle_fly", "F", "fly (WASD, Q/E)"),
     Binding((glfw.KEY_R,), "reset", "R", "reset (shift: all)"),
     Binding((glfw.KEY_H,), "toggle_overlay", "H", "overlay"),
@@ -262,8 +328,9 @@ class Controller:
     last one, in the controller's own clock advanced by :meth:`update`.
     """
 
-    def __init__(self, scene: Scene, camera: Camera, view_size: tuple[int, int] = (800, 600)):
-        self.initial_scene, self.initial_camera = scene, camera
+    def __init__(self, scene: Scene, camera: Camera, view_size: tuple[int, int] = (800, 600),
+                 section: Plane | None = None):
+        self.initial_scene, self.initial_camera, self.initial_section = scene, camera, section
         self.scene, self.camera = scene, camera
         self.view_size = (max(int(view_size[0]), 1), max(int(view_size[1]), 1))
         self.parameter = first_parameter(scene)
@@ -283,6 +350,9 @@ class Controller:
         self._shift = False
         self._zoom_goal: float | None = None
         self._velocity = np.zeros(3)
+        # The section plane: None (off) or a Plane; its place in the cycle of the section key.
+        self.section: Plane | None = section
+        self.section_choice: str | None = None if section is None else (self._orientation_of(section) or "start")
 
     # -- state ----------------------------------------------------------------------------------
     @property
@@ -318,6 +388,51 @@ class Controller:
     def _touch(self) -> None:
         self.version += 1
         self.changed_at = self.clock
+
+    # -- the section plane ------------------------------------------------------------------------
+    def _section_cycle(self) -> list[str | None]:
+        cycle: list[str | None] = [None, *(label for label, _ in SECTION_ORIENTATIONS)]
+        if self.initial_section is not None and self._orientation_of(self.initial_section) is None:
+            cycle.append("start")
+        return cycle
+
+    @staticmethod
+    def _orientation_of(plane: Plane) -> str | None:
+        n = np.asarray(plane.normal)
+        for label, normal in SECTION_ORIENTATIONS:
+            if normal is not None and np.allclose(n, normal, atol=1e-12):
+                return label
+        return None
+
+    def _set_section_plane(self, plane: Plane | None) -> None:
+        """Show ``plane`` (None: no section), placing it in the section key's cycle."""
+        choice = None if plane is None else (self._orientation_of(plane) or "start")
+        if plane != self.section or choice != self.section_choice:
+            self.section, self.section_choice = plane, choice
+            self._touch()
+
+    @property
+    def section_match(self) -> Any:
+        """The paper's plane curve that the section is (raymarch.sections.matching_curve), or None."""
+        return None if self.section is None else matching_curve(self.scene, self.section)
+
+    def section_text(self) -> list[str]:
+        """Overlay lines about the section plane (none while it is off)."""
+        plane = self.section
+        if plane is None:
+            return []
+        step = section_step(self.scene)
+        lines = [f"section: {describe_plane(plane)}   (step {format_angle(step)})"]
+        match = self.section_match
+        if match is not None:
+            lines.append(f"section curve (black) = {describe_curve(match)} (gold)")
+        elif plane.axis is None:
+            lines.append("no matching squircle: the plane is oblique")
+        elif self.scene.surface in ("schwarz", "triple-cos", "lame"):
+            lines.append("no matching curve: the section is empty or a point here")
+        else:
+            lines.append(f"no matching curve for {self.scene.surface}")
+        return lines
 
     # -- time -----------------------------------------------------------------------------------
     def update(self, dt: float) -> None:
@@ -501,6 +616,46 @@ class Controller:
         self.set_scene(self.scene.replace(texture=texture, texture_kind=kind))
         self.say(f"pattern: {texture or 'off'}")
 
+    def action_cycle_section(self, key: int, mods: int) -> None:
+        cycle = self._section_cycle()
+        index = cycle.index(self.section_choice) if self.section_choice in cycle else 0
+        choice = cycle[(index + (-1 if mods & glfw.MOD_SHIFT else 1)) % len(cycle)]
+        if choice is None:
+            self._set_section_plane(None)
+            self.say("section off")
+            return
+        offset = self.section.offset if self.section is not None else (
+            self.initial_section.offset if self.initial_section is not None else 0.0)
+        if choice == "start":
+            normal = self.initial_section.normal  # type: ignore[union-attr]
+        else:
+            normal = dict(SECTION_ORIENTATIONS)[choice]
+            if normal is None:  # facing the camera: the normal points back at the eye
+                normal = tuple(-self.camera.basis()[0])
+        limit = section_limit(self.scene, normal)
+        plane = section_plane(normal, min(max(offset, -limit), limit))
+        self.section, self.section_choice = plane, choice
+        self._touch()
+        self.say(f"section: {describe_plane(plane)}")
+
+    def action_section_forward(self, key: int, mods: int) -> None:
+        self._move_section(+1, bool(mods & glfw.MOD_SHIFT))
+
+    def action_section_back(self, key: int, mods: int) -> None:
+        self._move_section(-1, bool(mods & glfw.MOD_SHIFT))
+
+    def _move_section(self, direction: int, fine: bool) -> None:
+        plane = self.section
+        if plane is None:
+            self.say("no section plane: X shows one")
+            return
+        offset = step_section(self.scene, plane.offset, plane.normal, direction, fine)
+        if offset == plane.offset or math.isclose(offset, plane.offset, rel_tol=0.0, abs_tol=1e-12):
+            self.say("the section plane is at the edge of the box")
+            return
+        self.section = section_plane(plane.normal, offset)
+        self._touch()
+
     def action_toggle_fly(self, key: int, mods: int) -> None:
         self.fly_mode = not self.fly_mode
         self._velocity = np.zeros(3)
@@ -513,6 +668,7 @@ class Controller:
         self.set_camera(self.initial_camera)
         if mods & glfw.MOD_SHIFT:
             self.set_scene(self.initial_scene)
+            self._set_section_plane(self.initial_section)
             if self.parameter not in self._parameters():
                 self.parameter = first_parameter(self.scene)
         self.say("reset camera and scene" if mods & glfw.MOD_SHIFT else "reset camera")
@@ -542,7 +698,7 @@ class Controller:
         lines.append(f"bounds: {describe_bounds(scene)}   mode: {'fly' if self.fly_mode else 'orbit'}")
         eye = ", ".join(f"{x:.2f}" for x in camera.eye)
         lines.append(f"eye ({eye})  distance {camera.distance():.3g}  fov {camera.fov:g}")
-        return lines
+        return lines + self.section_text()
 
 
 def first_parameter(scene: Scene) -> str | None:

@@ -34,6 +34,16 @@ MESSAGE_COLOR = (1.0, 0.85, 0.40, 1.0)
 PANEL_COLOR = (0.0, 0.0, 0.0, 0.55)
 
 
+#: What the overlay writes for characters outside its font (the plane and curve descriptions of
+#: raymarch.sections use mathematical ones).
+ASCII = {"π": "pi", "−": "-", "·": ".", "é": "e", "∞": "inf", "×": "x", "≤": "<=", "≥": ">=", "ᵢ": "i", "₀": "0"}
+
+
+def ascii_text(text: str) -> str:
+    """``text`` with the characters of :data:`ASCII` spelled out (others become '?' when drawn)."""
+    return "".join(ASCII.get(ch, ch) for ch in text) if not text.isascii() else text
+
+
 def fit(text: str, columns: int) -> str:
     """``text`` cut to ``columns`` characters, with an ellipsis where it was cut."""
     return text if len(text) <= columns else text[: max(columns - 3, 1)] + "..."
@@ -117,6 +127,7 @@ def layout(atlas: FontAtlas, lines: Sequence[tuple[str, Sequence[float]]], origi
     two triangles per glyph, pixel coordinates from the top left of the window, atlas
     coordinates in texels."""
     ox, oy = origin
+    lines = [(ascii_text(text), color) for text, color in lines]
     width = max((atlas.width(text) for text, _ in lines), default=0.0)
     height = atlas.line_height * len(lines)
     su, sv = atlas.solid

@@ -23,6 +23,7 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
+import moderngl
 import numpy as np
 
 from .camera import Camera
@@ -314,6 +315,24 @@ class SectionRenderer(ShaderPass):
         inside the scene's clip box, with the plane as a translucent sheet carrying the section
         curve (and ``match``): (H, W, 3) uint8, row 0 at the top."""
         size = self.check_size(size)
+        uniforms = self._cut_uniforms(scene, camera, plane, size, match, style, ssaa, tracing)
+        return np.ascontiguousarray(self.run(uniforms, size)[..., :3])
+
+    def draw_cut(self, framebuffer: Any, scene: Scene, camera: Camera, plane: Plane, size: tuple[int, int],
+                 match: Curve | None = None, style: SectionStyle | None = None, ssaa: int = 2,
+                 tracing: Tracing | None = None) -> None:
+        """What :meth:`cut` draws, into ``framebuffer``'s viewport (a window's canvas) instead of a
+        fresh framebuffer read back. ``size`` is the whole picture's: pixels come from gl_FragCoord,
+        which counts the viewport's offset, so a viewport over some rows of a framebuffer of
+        ``size`` draws those rows of the picture. Only uniforms change from one call to the next."""
+        size = self.check_size(size)
+        uniforms = self._cut_uniforms(scene, camera, plane, size, match, style, ssaa, tracing)
+        with self.ctx:
+            self.set_uniforms(uniforms)
+            framebuffer.use()
+            self.vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def _cut_uniforms(self, scene, camera, plane, size, match, style, ssaa, tracing) -> dict[str, Any]:
         uniforms = frame_uniforms(scene, camera, size, tracing or Tracing(), OUTPUT_COLOR, ssaa)
         uniforms.update(self._uniforms(scene, plane, match, style or SectionStyle(), ssaa))
         uniforms["u_mode"] = MODE_CUT
@@ -322,4 +341,4 @@ class SectionRenderer(ShaderPass):
         shift = np.asarray(uniforms["u_eye"]) - np.asarray(camera.eye, dtype=np.float64)
         if np.any(shift):
             uniforms["u_plane_origin"] = tuple(np.asarray(plane.origin) + shift)
-        return np.ascontiguousarray(self.run(uniforms, size)[..., :3])
+        return uniforms

@@ -8,6 +8,10 @@ stops, the full-resolution frame is traced in strips of rows, between which inpu
 read, and shown when complete. A full-resolution frame is copied texel for pixel, so what the
 window shows, and what its screenshots hold, is what ``raymarch render`` writes.
 
+With a section plane on (the X key, ``--section``), the same frames (previews, strips, full
+frames) are drawn by :meth:`raymarch.sections.SectionRenderer.draw_cut` instead, in the same
+context: the surface cut by the plane, the section curve and the matching squircle on it.
+
 GLFW is imported only when a window is opened, so ``raymarch render`` works where GLFW's
 library is missing.
 """
@@ -128,6 +132,7 @@ class Viewer:
         title: str = "raymarch",
         screenshot_folder: Path | None = None,
         out: Callable[[str], None] | None = None,
+        section: Any = None,
     ):
         from .controls import Controller  # imports glfw
 
@@ -140,6 +145,7 @@ class Viewer:
         self.ctx = None
         self.renderer = None
         self.overlay = None
+        self._sections = None  # SectionRenderer, made with the first section frame
         self._blit = self._blit_vao = None
         self._full: _Canvas | None = None
         self._preview: _Canvas | None = None
@@ -155,7 +161,7 @@ class Viewer:
             raise NoDisplayError(self._last_glfw_error("glfw.init failed"))
         try:
             self._open(scene, camera, tracing, vsync, visible, title)
-            self.controller = Controller(scene, camera, glfw.get_window_size(self.window))
+            self.controller = Controller(scene, camera, glfw.get_window_size(self.window), section=section)
             self.controller.overlay_visible = overlay
             self.callbacks = {
                 "key": self.controller.on_key,
@@ -417,9 +423,30 @@ class Viewer:
                 else:
                     self._preview_key = None
 
+    @property
+    def sections(self) -> Any:
+        """The :class:`~raymarch.sections.SectionRenderer` on the window's context, made (its
+        program compiled) on first use; from then on a section frame only sets uniforms."""
+        if self._sections is None:
+            from .sections import SectionRenderer
+
+            with self.renderer.current():
+                self._sections = SectionRenderer(self.ctx)
+        return self._sections
+
+    def _draw(self, framebuffer: Any, size: tuple[int, int]) -> None:
+        """The frame of ``size`` into ``framebuffer``'s viewport: the scene, or the scene cut by
+        the section plane."""
+        c = self.controller
+        if c.section is None:
+            self.renderer.draw(framebuffer, self.scene, self.camera, size, output=OUTPUT_COLOR, ssaa=1)
+        else:
+            self.sections.draw_cut(framebuffer, self.scene, self.camera, c.section, size, c.section_match,
+                                   ssaa=1, tracing=self.renderer.tracing)
+
     def _timed_draw(self, framebuffer: Any, size: tuple[int, int], pixels: int) -> float:
         started = time.perf_counter()
-        self.renderer.draw(framebuffer, self.scene, self.camera, size, output=OUTPUT_COLOR, ssaa=1)
+        self._draw(framebuffer, size)
         self.ctx.finish()  # the draw is done when it is timed, and before input is read again
         elapsed = time.perf_counter() - started
         cost = elapsed / max(pixels, 1)
@@ -532,20 +559,51 @@ class Viewer:
         """Write the frame on the back buffer to ``path``. ``--screenshot`` promises the picture
         ``raymarch render`` makes with the same options: where the window's framebuffer is not
         the --size (resized, or a window manager's choice), that size is traced off screen."""
+        c = self.controller
         if option == "--screenshot" and self.fb_size != self.requested_size:
-            rgb = self.renderer.color(self.scene, self.camera, self.requested_size)
+            if c.section is None:
+                rgb = self.renderer.color(self.scene, self.camera, self.requested_size)
+            else:
+                rgb = self.sections.cut(self.scene, self.camera, c.section, self.requested_size, c.section_match,
+                                        ssaa=1, tracing=self.renderer.tracing)
             self.ctx.screen.use()
         else:
             rgb = self.read_screen()
         try:
-            write_picture(path, rgb, self.scene, self.camera, ssaa=1, tracing=self.renderer.tracing,
-                          renderer_name=self.renderer.renderer_name)
+            if c.section is None:
+                write_picture(path, rgb, self.scene, self.camera, ssaa=1, tracing=self.renderer.tracing,
+                              renderer_name=self.renderer.renderer_name)
+            else:
+                self._write_section_picture(path, rgb)
         except OutputError as error:  # written as if for -o; say which screenshot it was
             detail = str(error)
             detail = detail[len(error.option) + 2:] if detail.startswith(f"{error.option}: ") else detail
             raise OutputError(option, detail) from None
         self.saved.append(Path(path))
         self.out(f"saved {Path(path).resolve()} ({rgb.shape[1]}x{rgb.shape[0]})")
+
+    def _write_section_picture(self, path: Path, rgb: np.ndarray) -> None:
+        """A screenshot with a section on: the metadata of ``write_picture`` plus the plane, and as
+        its command the ``raymarch view --section`` line that draws it again (``raymarch render``
+        draws no sections)."""
+        import shlex
+
+        from . import __version__
+        from .controls import plane_spec
+        from .output import png_metadata, reproduce_command, write_png
+        from .sections import describe_curve
+
+        c, tracing = self.controller, self.renderer.tracing
+        size = (int(rgb.shape[1]), int(rgb.shape[0]))
+        match = c.section_match
+        spec = plane_spec(c.section)
+        settings = {"size": list(size), "aov": "color", "ssaa": 1, "tracer": tracing.tracer,
+                    "max_steps": tracing.max_steps, "tolerance": tracing.tolerance,
+                    "renderer": self.renderer.renderer_name, "section": spec,
+                    "section_curve": describe_curve(match) if match is not None else None}
+        command = reproduce_command(self.scene, self.camera, size).replace("raymarch render", "raymarch view", 1)
+        command += f" --section={spec} --frames 1 --screenshot {shlex.quote(Path(path).name)}"
+        write_png(Path(path), rgb, png_metadata(self.scene, self.camera, settings, __version__, command))
 
     def _screenshot_path(self) -> Path:
         folder = self.screenshot_folder or Path.cwd()
@@ -559,7 +617,7 @@ class Viewer:
 
     def _overlay_lines(self) -> list[tuple[str, tuple[float, ...]]]:
         from .controls import key_help
-        from .overlay import DIM_COLOR, MESSAGE_COLOR, TEXT_COLOR, fit, wrap
+        from .overlay import DIM_COLOR, MESSAGE_COLOR, TEXT_COLOR, ascii_text, fit, wrap
 
         c, s = self.controller, self.stats
         atlas = self.overlay.atlas
@@ -572,7 +630,7 @@ class Viewer:
         lines.append((f"trace {s.trace_ms:.1f} ms ({shown})  frame {s.frame_ms:.1f} ms ({fps:.0f} fps)", TEXT_COLOR))
         if c.current_message:
             lines.append((c.current_message, MESSAGE_COLOR))
-        lines = [(fit(text, columns), color) for text, color in lines]
+        lines = [(fit(ascii_text(text), columns), color) for text, color in lines]
         lines += [(text, DIM_COLOR) for text in wrap([f"{keys} {text}" for keys, text in key_help()], columns)]
         return lines
 
@@ -591,11 +649,13 @@ class Viewer:
                             thing.release()
                     if self.overlay is not None:
                         self.overlay.release()
+                if self._sections is not None:
+                    self._sections.release()
                 if self.renderer is not None:
                     self.renderer.release()  # borrows the context: leaves it to us
             finally:
                 self.ctx.release()
-        self._full = self._preview = self._blit = self._blit_vao = self.overlay = None
+        self._full = self._preview = self._blit = self._blit_vao = self.overlay = self._sections = None
         self.renderer = self.ctx = None
         if self.window is not None:
             glfw.destroy_window(self.window)
@@ -639,7 +699,8 @@ def register_command(subparsers: Any) -> None:
         "view", help="explore the scene in a window (mouse and keys; H shows them)",
         description="Open a window on the scene. Left drag orbits, right drag (or shift+left) pans, the wheel "
                     "zooms, F flies (WASD), Up/Down step the current parameter, N and B cycle surfaces and bounds, "
-                    "P saves a screenshot, H toggles the overlay with the full key list.",
+                    "X shows a section plane ([ and ] move it), P saves a screenshot, H toggles the overlay with "
+                    "the full key list.",
     )
     cli.add_scene_options(parser)
     view = parser.add_argument_group("window")
@@ -652,6 +713,9 @@ def register_command(subparsers: Any) -> None:
     view.add_argument("--preview-scale", type=_preview_scale, default=None, metavar="S|auto",
                       help=f"resolution of frames while moving, as a fraction in [{MIN_PREVIEW_SCALE:g}, 1]; "
                            f"auto (default) keeps them near {1e3 * PREVIEW_BUDGET_S:.0f} ms")
+    view.add_argument("--section", metavar="PLANE",
+                      help="start with the scene cut by this plane: AXIS=VALUE (z=pi/2) or NX,NY,NZ@D (1,1,1@0); "
+                           "X cycles planes, [ and ] move it")
     view.add_argument("-q", "--quiet", action="store_true", help="print nothing but screenshot paths")
     parser.set_defaults(run=cmd_view)
 
@@ -663,6 +727,14 @@ def cmd_view(args: argparse.Namespace) -> int:
     tracing = cli.tracing_from(args)
     if args.frames is not None and args.frames < 1:
         raise ParameterError("frames", f"{args.frames} is outside 1..inf")
+    section = None
+    if args.section is not None:
+        from .sections import Plane
+
+        try:
+            section = Plane.parse(args.section)
+        except ParameterError as error:
+            raise ParameterError("section", error.detail) from None
     if args.screenshot is not None:
         if args.screenshot.suffix.lower() != ".png":
             raise OutputError("--screenshot", f"{args.screenshot}: screenshots are written as .png files")
@@ -670,7 +742,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     # --backend picks a headless context for `raymarch render`; the window draws with its own.
     try:
         viewer = Viewer(scene, camera, args.size, tracing, vsync=args.vsync, overlay=args.overlay,
-                        preview_scale=args.preview_scale)
+                        preview_scale=args.preview_scale, section=section)
     except NoDisplayError as error:
         raise cli.UsageError(
             f"no display to open a window on ({error}); `raymarch render` draws pictures without one"

@@ -26,13 +26,14 @@ from PIL import Image
 from raymarch import SURFACES, Camera, Scene, cli
 from raymarch.output import OutputError, read_png_metadata
 from raymarch.scene import CELL
+from raymarch.sections import Plane, SectionRenderer, matching_curve
 from raymarch.uniforms import OUTPUT_COLOR, frame_uniforms
 
 glfw = pytest.importorskip("glfw")
 
 from raymarch import controls, window  # noqa: E402  (controls imports glfw)
 from raymarch.controls import Controller  # noqa: E402
-from raymarch.overlay import FontAtlas, fit, layout, wrap  # noqa: E402
+from raymarch.overlay import FontAtlas, ascii_text, fit, layout, wrap  # noqa: E402
 
 SIZE = (160, 120)
 ROOT = Path(__file__).resolve().parent.parent
@@ -116,6 +117,13 @@ def open_viewer(display):
     yield make
     for viewer in reversed(made):  # GLFW ends with the viewer that started it: that one last
         viewer.release()
+
+
+@pytest.fixture(scope="module")
+def sections(renderer):
+    """SectionRenderer on the headless (EGL) renderer's context: what the window's section frames must equal."""
+    with SectionRenderer(renderer.ctx) as pass_:
+        yield pass_
 
 
 def mean_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -747,3 +755,152 @@ def test_t_cycles_patterns_and_shift_t_the_mode(open_viewer, renderer, tmp_path)
         press(viewer, glfw.KEY_N)
         visited.add(c.scene.surface)
     assert "lame" not in visited and {"schwarz", "triple-cos"} <= visited
+
+
+# -- the section plane ------------------------------------------------------------------------------
+def section_uniform(viewer, name):
+    with viewer.renderer.current():
+        return viewer.sections.program[name].value
+
+
+def test_section_key_cycles_and_move_keys_step_the_plane(open_viewer):
+    viewer = open_viewer(Scene(), overlay=False)
+    c = viewer.controller
+    key = viewer.callbacks["key"]
+    viewer.step(full=True)
+    scene_program = viewer.renderer.program.glo
+    assert c.section is None and viewer._sections is None  # no section program until one is shown
+    press(viewer, glfw.KEY_RIGHT_BRACKET)
+    assert c.section is None and "X shows one" in c.current_message
+
+    press(viewer, glfw.KEY_X)  # on: z = 0
+    assert c.section.axis == "z" and c.section.offset == 0.0 and c.section.normal == (0.0, 0.0, 1.0)
+    viewer.step(full=True)
+    program = viewer.sections.program.glo
+    assert section_uniform(viewer, "u_plane_normal") == pytest.approx((0, 0, 1))
+
+    step = controls.section_step(c.scene)
+    assert step == pytest.approx(math.pi / 12)  # a 24th of the period
+    for _ in range(5):
+        press(viewer, glfw.KEY_RIGHT_BRACKET)
+    key(viewer.window, glfw.KEY_RIGHT_BRACKET, 0, glfw.REPEAT, 0)  # held: repeats
+    assert c.section.offset == pytest.approx(math.pi / 2, abs=1e-15) and c.section.axis == "z"
+    key(viewer.window, glfw.KEY_RIGHT_BRACKET, 0, glfw.PRESS, glfw.MOD_SHIFT)  # fine: a tenth
+    assert c.section.offset == pytest.approx(math.pi / 2 + step / 10)
+    key(viewer.window, glfw.KEY_LEFT_BRACKET, 0, glfw.PRESS, glfw.MOD_SHIFT)
+    assert c.section.offset == pytest.approx(math.pi / 2)
+    viewer.step(full=True)
+    assert section_uniform(viewer, "u_plane_origin") == pytest.approx((0, 0, math.pi / 2), abs=1e-6)
+    match = matching_curve(c.scene, c.section)  # cos x + cos y = 0: the tilted square
+    assert match is not None and match.s == 1.0 and match.r == pytest.approx(math.pi) and match.h == 0.0
+    assert section_uniform(viewer, "u_match") and section_uniform(viewer, "u_match_params") == pytest.approx(
+        match.uniform_params(), abs=1e-6)
+    lines = c.status_lines()
+    assert "section: z = π/2   (step π/12)" in lines
+    assert "section curve (black) = oblique squircle s = 1, r = π (gold)" in lines
+
+    for _ in range(20):  # the plane stops at the cell's face
+        press(viewer, glfw.KEY_RIGHT_BRACKET)
+    assert c.section.offset == pytest.approx(math.pi) and "edge" in c.current_message
+    for _ in range(6):
+        press(viewer, glfw.KEY_LEFT_BRACKET)
+    assert c.section.offset == pytest.approx(math.pi / 2)
+
+    seen = []
+    for _ in range(5):  # x, y, (1,1,1), facing the camera, off; the offset n.p is kept
+        press(viewer, glfw.KEY_X)
+        seen.append(c.section_choice)
+        if c.section is not None:
+            assert c.section.offset == pytest.approx(math.pi / 2)
+            viewer.step(full=True)
+            assert section_uniform(viewer, "u_plane_normal") == pytest.approx(c.section.normal, abs=1e-6)
+            assert (section_uniform(viewer, "u_match") == (matching_curve(c.scene, c.section) is not None))
+        if c.section_choice == "(1,1,1)":
+            assert np.allclose(c.section.normal, np.ones(3) / math.sqrt(3)) and c.section_match is None
+            assert "no matching squircle: the plane is oblique" in c.status_lines()
+        if c.section_choice == "view":  # normal towards the eye: the half in front is cut away
+            assert np.allclose(c.section.normal, -c.camera.basis()[0])
+    assert seen == ["x", "y", "(1,1,1)", "view", None] and c.section is None
+    viewer.step(full=True)
+    assert viewer.renderer.program.glo == scene_program  # off: the scene's program again
+    key(viewer.window, glfw.KEY_X, 0, glfw.PRESS, glfw.MOD_SHIFT)  # shift: backwards, to the last one
+    assert c.section_choice == "view"
+    viewer.step(full=True)
+    with viewer.renderer.current():
+        assert viewer.sections.program.glo == program  # every plane was a uniform update
+
+
+def test_section_frames_equal_the_cut_view(open_viewer, sections, tmp_path, monkeypatch):
+    """Preview, strips, the refined frame, P and --screenshot with a section on: all are
+    SectionRenderer.cut of the same scene, camera and plane."""
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(window, "REFINE_BUDGET_S", 0.002)  # several strips
+    scene, camera = Scene(surface="triple-cos", h=1.5), Camera(eye=(6.0, -5.0, 7.0))
+    printed = []
+    viewer = open_viewer(scene, camera, overlay=True, preview_scale=0.5, section=Plane.parse("z=pi/3"), printed=printed)
+    c = viewer.controller
+    assert c.section == Plane.parse("z=pi/3") and c.section_choice == "z"
+    press(viewer, glfw.KEY_RIGHT_BRACKET)  # z = pi/3 + pi/12 = 5 pi/12
+    assert c.section.offset == pytest.approx(5 * math.pi / 12)
+    assert viewer.step(dt=0.0) and viewer.stats.kind == "preview" and viewer.stats.size == (80, 60)
+    strips = 0
+    while viewer._full_key != viewer._key():
+        viewer.step(dt=1.0)
+        strips += 1
+    assert strips > 1 and viewer.stats.kind == "full"
+
+    def expected(size=SIZE):
+        return sections.cut(c.scene, c.camera, c.section, size, c.section_match, ssaa=1, tracing=viewer.renderer.tracing)
+
+    press(viewer, glfw.KEY_P)  # what the window shows: the refined frame, without the overlay
+    assert viewer.step()
+    (shot,) = tmp_path.glob("raymarch-view-*.png")
+    assert_same_picture(np.asarray(Image.open(shot)), expected())
+    assert np.asarray(Image.open(shot)).std() > 10
+
+    out = tmp_path / "cli.png"
+    _, _, settings = read_png_metadata(shot)
+    assert settings["section"] == controls.plane_spec(c.section) and "squircle" in settings["section_curve"]
+    command = Image.open(shot).text["raymarch:command"].split()  # draws it again
+    assert command[:2] == ["raymarch", "view"] and f"--section={settings['section']}" in command
+    assert cli.main([*command[1:command.index("--screenshot")], "-q", "--no-vsync", "--screenshot", str(out)]) == 0
+    assert_same_picture(np.asarray(Image.open(out)), expected())
+
+    press(viewer, glfw.KEY_X)  # (1,1,1) and a view facing the camera: oblique, no squircle
+    press(viewer, glfw.KEY_X)
+    press(viewer, glfw.KEY_X)
+    assert c.section_choice == "(1,1,1)"
+    out = tmp_path / "oblique.png"
+    viewer.step(capture=out)
+    assert_same_picture(np.asarray(Image.open(out)), expected())
+    viewer.requested_size = (80, 60)  # --screenshot at another --size than the window: traced off screen
+    viewer.step(capture=out)
+    assert_same_picture(np.asarray(Image.open(out)), expected((80, 60)))
+
+
+def test_cli_section_option(display, tmp_path, capsys):
+    assert cli.main(["view", "--section", "w=1"]) == 2
+    assert cli.main(["view", "--section", "0,0,0@1"]) == 2
+    errors = capsys.readouterr().err.strip().splitlines()
+    assert len(errors) == 2 and all(line.startswith("raymarch view: error: --section: ") for line in errors)
+    out = tmp_path / "x.png"
+    assert cli.main(["view", "--size", "64x48", "--section", "x=pi/2", "--frames", "1", "-q", "--no-vsync",
+                     "--screenshot", str(out)]) == 0
+    assert read_png_metadata(out)[2]["section"] == "x=1.5707963267948966"
+
+
+def test_section_descriptions_fit_the_overlay_font():
+    assert ascii_text("z = −2π/3, n·p = 0, Lamé p = ∞") == "z = -2pi/3, n.p = 0, Lame p = inf"
+    atlas = FontAtlas.build(13)
+    assert len(layout(atlas, [("π", (1, 1, 1, 1))])) == 6 * 3  # panel + "pi"
+    c = Controller(Scene(surface="mucube"), Camera(), section=Plane.parse("1,2,2@0.5"))
+    assert c.section_choice == "start" and "no matching curve for mucube" not in c.status_lines()
+    c.on_key(None, glfw.KEY_X, 0, glfw.PRESS, 0)  # a plane from the command line joins the cycle
+    assert c.section is None
+    c.on_key(None, glfw.KEY_X, 0, glfw.PRESS, 0)
+    assert c.section.axis == "z" and c.section.offset == pytest.approx(0.5)
+    assert "no matching curve for mucube" in c.status_lines()
+    c.on_key(None, glfw.KEY_R, 0, glfw.PRESS, glfw.MOD_SHIFT)  # reset all: the starting plane again
+    assert c.section == Plane.parse("1,2,2@0.5") and c.section_choice == "start"
+    assert controls.plane_spec(Plane.parse("0,0,-1@0.5")) == "0.0,0.0,-1.0@0.5"
+    assert Plane.parse(controls.plane_spec(c.section)).normal == pytest.approx(c.section.normal)
