@@ -19,7 +19,8 @@ from .scene import Scene
 from .shaders import load_source, with_defines
 from .surfaces import ParameterError
 from . import textures
-from .uniforms import FLOOR_TRACER, OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, TRACERS, Tracing, frame_uniforms
+from .uniforms import (FLOOR_TRACER, OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV, TRACERS,
+                       Tracing, frame_uniforms, linear_to_srgb8)
 
 #: What ``render`` can return, and the array each gives.
 AOVS = ("color", "depth", "normal", "steps", "side", "uv")
@@ -176,13 +177,15 @@ class Renderer:
         camera: Camera,
         size: tuple[int, int],
         output: int = OUTPUT_COLOR,
-        ssaa: int = 1,
         offset: tuple[int, int] = (0, 0),
+        subpixel: tuple[float, float] = (0.0, 0.0),
     ) -> None:
         """Draw the image of ``size`` (or the part of it at ``offset``, in GL pixel coordinates
-        from the bottom left) into ``framebuffer``'s whole viewport."""
-        uniforms = frame_uniforms(scene, camera, size, self.tracing, output, ssaa)
+        from the bottom left) into ``framebuffer``'s whole viewport, one sample per pixel at
+        ``subpixel`` from each pixel's centre."""
+        uniforms = frame_uniforms(scene, camera, size, self.tracing, output)
         uniforms["u_pixel_offset"] = (float(offset[0]), float(offset[1]))
+        uniforms["u_subpixel"] = (float(subpixel[0]), float(subpixel[1]))
         with self.current():
             self._key = self._variant(scene, output)
             self._program_for(self._key)
@@ -203,7 +206,8 @@ class Renderer:
             self._targets[key] = self.ctx.framebuffer(color_attachments=[texture])
         return self._targets[key]
 
-    def _pass(self, scene: Scene, camera: Camera, size: tuple[int, int], output: int, ssaa: int) -> np.ndarray:
+    def _pass(self, scene: Scene, camera: Camera, size: tuple[int, int], output: int,
+              subpixel: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
         """One pass over the whole picture in tiles: (H, W, 4), row 0 at the top."""
         width, height = self.check_size(size)
         kind = "color" if output == OUTPUT_COLOR else "data"
@@ -213,7 +217,7 @@ class Renderer:
                 for x0 in range(0, width, TILE):
                     tw, th = min(TILE, width - x0), min(TILE, height - y0)
                     target = self._target(tw, th, kind)
-                    self.draw(target, scene, camera, (width, height), output, ssaa, offset=(x0, y0))
+                    self.draw(target, scene, camera, (width, height), output, offset=(x0, y0), subpixel=subpixel)
                     raw = target.read(components=4, dtype="f1" if kind == "color" else "f4")
                     image[y0 : y0 + th, x0 : x0 + tw] = np.frombuffer(raw, image.dtype).reshape(th, tw, 4)
         return image[::-1]  # GL rows run bottom to top
@@ -222,12 +226,21 @@ class Renderer:
         """The shaded picture: (H, W, 3) uint8 sRGB."""
         if not (isinstance(ssaa, int) and 1 <= ssaa <= MAX_SSAA):
             raise ParameterError("ssaa", f"{ssaa!r} is outside 1..{MAX_SSAA}")
-        return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR, ssaa)[..., :3])
+        if ssaa == 1:
+            return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR)[..., :3])
+        # An N x N grid of samples in each pixel, averaged in linear light.
+        total = None
+        for a in range(ssaa):
+            for b in range(ssaa):
+                offset = ((a + 0.5) / ssaa - 0.5, (b + 0.5) / ssaa - 0.5)
+                sample = self._pass(scene, camera, size, OUTPUT_LINEAR, offset)[..., :3]
+                total = sample.astype(np.float64) if total is None else total + sample
+        return linear_to_srgb8(total / (ssaa * ssaa))
 
     def buffers(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> Buffers:
         """Depth, steps, side and normal of the ray through each pixel's centre."""
-        data = self._pass(scene, camera, size, OUTPUT_DEPTH, 1)
-        normal = self._pass(scene, camera, size, OUTPUT_NORMAL, 1)
+        data = self._pass(scene, camera, size, OUTPUT_DEPTH)
+        normal = self._pass(scene, camera, size, OUTPUT_NORMAL)
         hit = data[..., 3] > 0.5
         depth = np.where(hit, data[..., 0], np.float32(np.inf)).astype(np.float32)
         nan = np.float32(np.nan)
@@ -243,7 +256,7 @@ class Renderer:
         miss, and the square's id, (H, W) float32 with NaN on a miss."""
         if scene.surface not in ("schwarz", "triple-cos", "mucube"):
             raise ParameterError("aov", f"uv follows the {{4,6}} tiling, which {scene.surface} does not carry")
-        data = self._pass(scene, camera, size, OUTPUT_UV, 1)
+        data = self._pass(scene, camera, size, OUTPUT_UV)
         hit = data[..., 3:4] > 0.5
         nan = np.float32(np.nan)
         uv = np.where(hit, data[..., :2], nan).astype(np.float32)
@@ -258,10 +271,10 @@ class Renderer:
         if aov == "uv":
             return self.tile_coordinates(scene, camera, size)[0]
         if aov == "normal":
-            data = self._pass(scene, camera, size, OUTPUT_NORMAL, 1)
+            data = self._pass(scene, camera, size, OUTPUT_NORMAL)
             hit = data[..., 3:4] > 0.5
             return np.where(hit, data[..., :3], np.float32(np.nan)).astype(np.float32)
-        data = self._pass(scene, camera, size, OUTPUT_DEPTH, 1)
+        data = self._pass(scene, camera, size, OUTPUT_DEPTH)
         hit = data[..., 3] > 0.5
         if aov == "depth":
             return np.where(hit, data[..., 0], np.float32(np.inf)).astype(np.float32)

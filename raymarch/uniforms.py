@@ -23,7 +23,7 @@ TRACERS: Mapping[str, int] = MappingProxyType({"hart": 0, "directional": 1, "tay
 FLOOR_TRACER = 9
 
 #: What a pass writes, as in shaders/raymarch.frag.
-OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV = 0, 1, 2, 3
+OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, OUTPUT_LINEAR = 0, 1, 2, 3, 4
 
 
 @dataclass(frozen=True)
@@ -55,6 +55,13 @@ class Tracing:
             return float(self.tolerance)
         pixel = 2.0 * math.tan(math.radians(camera.fov) / 2.0) / max(size[1], 1)
         return min(max(0.25 * pixel, 1e-6), 1e-2)
+
+
+def linear_to_srgb8(linear: np.ndarray) -> np.ndarray:
+    """Linear light in [0, 1] to 8-bit sRGB, rounded as GL stores a unorm colour."""
+    c = np.clip(linear, 0.0, 1.0)
+    srgb = np.where(c < 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
+    return np.round(srgb * 255.0).astype(np.uint8)
 
 
 def srgb_to_linear(color: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -145,6 +152,7 @@ def frame_uniforms(
         **camera_uniforms(scene, camera, size),
         **tracing_uniforms(tracing, camera, size),
         "u_output": output,
-        "u_ssaa": int(ssaa),
+        "u_ssaa": int(ssaa),  # the 2D curve and section shaders supersample in the shader
         "u_pixel_offset": (0.0, 0.0),
+        "u_subpixel": (0.0, 0.0),
     }

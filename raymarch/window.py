@@ -439,7 +439,7 @@ class Viewer:
         the section plane."""
         c = self.controller
         if c.section is None:
-            self.renderer.draw(framebuffer, self.scene, self.camera, size, output=OUTPUT_COLOR, ssaa=1)
+            self.renderer.draw(framebuffer, self.scene, self.camera, size, output=OUTPUT_COLOR)
         else:
             self.sections.draw_cut(framebuffer, self.scene, self.camera, c.section, size, c.section_match,
                                    ssaa=1, tracing=self.renderer.tracing)

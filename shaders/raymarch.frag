@@ -1,6 +1,7 @@
 #version 330 core
-// Sphere-traces one implicit surface per pixel. Depending on u_output the pixel is a shaded,
-// supersampled sRGB colour, or raw data for the AOVs (depth, steps, side, normal).
+// Sphere-traces one implicit surface per pixel. Depending on u_output the pixel is a shaded
+// colour (sRGB, or linear for supersampling), or raw data for the AOVs (depth, steps, side,
+// normal, tile coordinates).
 
 #include "lib/surfaces.glsl"
 #include "lib/trace.glsl"
@@ -11,6 +12,7 @@
 #define OUTPUT_DEPTH  1   // (depth, evaluations, side, hit)
 #define OUTPUT_NORMAL 2   // (normal, hit)
 #define OUTPUT_UV     3   // (u, v, square id, hit)
+#define OUTPUT_LINEAR 4   // linear colour, for supersampling on the host
 
 uniform vec2  u_resolution;    // full image size in pixels
 uniform vec2  u_pixel_offset;  // where this viewport sits in the full image (tiles)
@@ -24,7 +26,7 @@ const int u_output = OUTPUT_FIXED;
 #else
 uniform int   u_output;
 #endif
-uniform int   u_ssaa;
+uniform vec2  u_subpixel;     // where in the pixel this pass samples, in pixels from its centre
 uniform float u_feature_scale; // size of the surface's features (a quarter period, or r)
 uniform float u_pixel_angle;   // a pixel's width per unit distance, for texture filtering
 
@@ -65,14 +67,11 @@ vec3 radiance(vec3 rd) {
 
 void main() {
     vec2 pixel = gl_FragCoord.xy + u_pixel_offset;
-    if (u_output == OUTPUT_COLOR) {
-        vec3 sum = vec3(0.0);
-        for (int a = 0; a < u_ssaa; ++a)
-            for (int b = 0; b < u_ssaa; ++b) {
-                vec2 sub = (vec2(a, b) + 0.5) / float(u_ssaa) - 0.5;
-                sum += radiance(ray_direction(pixel + sub));
-            }
-        frag = vec4(linear_to_srgb(sum / float(u_ssaa * u_ssaa)), 1.0);
+    // One sample per pixel: supersampling is passes at sub-pixel offsets averaged by the host in
+    // linear light, because llvmpipe runs a trace nested in a sample loop about 2.5 times slower.
+    if (u_output == OUTPUT_COLOR || u_output == OUTPUT_LINEAR) {
+        vec3 c = radiance(ray_direction(pixel + u_subpixel));
+        frag = vec4(u_output == OUTPUT_COLOR ? linear_to_srgb(c) : c, 1.0);
         return;
     }
     vec3 rd = ray_direction(pixel);
