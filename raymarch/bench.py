@@ -284,7 +284,8 @@ def report(results: list[TracerResult], sweep: dict[str, Any] | None, info: dict
                   f"{sweep['mesh_ms_per_frame']:.1f} | {sweep['mesh_depth_error']:.2e} (vertices {sweep['mesh_vertex_error']:.2e}) |",
                   f"| raymarch (default tracer, soft shadows and occlusion) | {sweep['raymarch_ms_per_frame']:.1f} | {sweep['raymarch_depth_error']:.2e} |",
                   f"| raymarch without soft shadows | {sweep['raymarch_no_shadows_ms_per_frame']:.1f} | same |",
-                  "", f"Raymarching takes {1 / sweep['speedup']:.2f} times the meshing route's time per frame."]
+                  "", (f"Raymarching is {sweep['speedup']:.2f} times faster per frame." if sweep["speedup"] >= 1 else
+                       f"Raymarching takes {1 / sweep['speedup']:.2f} times the meshing route's time per frame.")]
     return "\n".join(lines)
 
 

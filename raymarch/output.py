@@ -17,6 +17,9 @@ from .camera import Camera
 from .scene import Scene
 from .uniforms import Tracing
 
+#: zlib's Z_RLE strategy.
+Z_RLE = 3
+
 #: Text chunk keys in every PNG.
 KEY_SCENE, KEY_CAMERA, KEY_RENDER, KEY_VERSION, KEY_COMMAND = (
     "raymarch:scene",
@@ -150,7 +153,9 @@ def write_png(path: Path, rgb: np.ndarray, text: Mapping[str, str], compress_lev
         info.add_text(key, value)
     image = Image.fromarray(np.ascontiguousarray(rgb))
     with atomic_path(path) as temporary:
-        image.save(temporary, format="PNG", pnginfo=info, compress_level=compress_level)
+        # zlib's run-length strategy suits rendered pictures: a third of the default's time for
+        # files about a tenth larger.
+        image.save(temporary, format="PNG", pnginfo=info, compress_level=compress_level, compress_type=Z_RLE)
     return Path(path)
 
 
