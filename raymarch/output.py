@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import shlex
+import struct
+import zlib
 import os
 import tempfile
 from contextlib import contextmanager
@@ -11,14 +13,11 @@ from pathlib import Path
 from typing import Any, Iterator, Mapping
 
 import numpy as np
-from PIL import Image, PngImagePlugin
+from PIL import Image
 
 from .camera import Camera
 from .scene import Scene
 from .uniforms import Tracing
-
-#: zlib's Z_RLE strategy.
-Z_RLE = 3
 
 #: Text chunk keys in every PNG.
 KEY_SCENE, KEY_CAMERA, KEY_RENDER, KEY_VERSION, KEY_COMMAND = (
@@ -147,15 +146,43 @@ def write_picture(
     return write_png(path, rgb, text, compress_level=compress_level)
 
 
+def _chunk(kind: bytes, body: bytes) -> bytes:
+    return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+
+def _text_chunk(key: str, value: str) -> bytes:
+    try:
+        return _chunk(b"tEXt", key.encode("latin-1") + b"\0" + value.encode("latin-1"))
+    except UnicodeEncodeError:  # iTXt: uncompressed UTF-8, no language tag
+        return _chunk(b"iTXt", key.encode("latin-1") + b"\0\0\0\0\0" + value.encode("utf-8"))
+
+
+def encode_png(rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6) -> bytes:
+    """An 8-bit RGB PNG with text chunks. Rendered pictures compress well with the Sub filter
+    (each byte less the one a pixel to its left) and zlib's run-length strategy; this takes about
+    half of Pillow's time for its fastest level, which matters when frames stream out."""
+    height, width, channels = rgb.shape
+    if channels != 3 or rgb.dtype != np.uint8:
+        raise ValueError("encode_png takes (H, W, 3) uint8 arrays")
+    rows = np.ascontiguousarray(rgb).reshape(height, width * 3)
+    scanlines = np.empty((height, width * 3 + 1), dtype=np.uint8)
+    scanlines[:, 0] = 1  # filter type Sub
+    scanlines[:, 1:4] = rows[:, :3]
+    scanlines[:, 4:] = rows[:, 3:] - rows[:, :-3]  # uint8 arithmetic wraps, as PNG wants
+    compressor = zlib.compressobj(max(0, min(9, compress_level)), zlib.DEFLATED, 15, 9, zlib.Z_RLE)
+    data = compressor.compress(scanlines.tobytes()) + compressor.flush()
+    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
+    parts = [b"\x89PNG\r\n\x1a\n", _chunk(b"IHDR", header)]
+    parts += [_text_chunk(key, value) for key, value in text.items()]
+    parts += [_chunk(b"IDAT", data), _chunk(b"IEND", b"")]
+    return b"".join(parts)
+
+
 def write_png(path: Path, rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6) -> Path:
-    info = PngImagePlugin.PngInfo()
-    for key, value in text.items():
-        info.add_text(key, value)
-    image = Image.fromarray(np.ascontiguousarray(rgb))
+    payload = encode_png(np.asarray(rgb), text, compress_level)
     with atomic_path(path) as temporary:
-        # zlib's run-length strategy suits rendered pictures: a third of the default's time for
-        # files about a tenth larger.
-        image.save(temporary, format="PNG", pnginfo=info, compress_level=compress_level, compress_type=Z_RLE)
+        with open(temporary, "wb") as handle:
+            handle.write(payload)
     return Path(path)
 
 

@@ -158,8 +158,22 @@ def test_interrupted_write_leaves_nothing(tmp_path: Path, monkeypatch):
     from raymarch import output
 
     def explode(*args, **kwargs):
-        raise KeyboardInterrupt
+        raise KeyboardInterrupt  # after the temporary file is written, before it is renamed
 
-    monkeypatch.setattr(output.Image.Image, "save", explode)
+    monkeypatch.setattr(output.os, "replace", explode)
     assert cli.main(["render", "-o", str(tmp_path / "x.png"), *SMALL]) == 130
     assert list(tmp_path.iterdir()) == []
+
+
+def test_png_encoder_round_trips_pixels_and_text(tmp_path: Path):
+    from raymarch.output import write_png
+
+    rng = np.random.default_rng(7)
+    for shape in [(1, 1, 3), (3, 5, 3), (64, 37, 3)]:
+        rgb = rng.integers(0, 256, shape, dtype=np.uint8)
+        text = {"raymarch:scene": json.dumps({"texture": "motif-π.png"}), "plain": "ascii only"}
+        write_png(tmp_path / "x.png", rgb, text, compress_level=1)
+        with Image.open(tmp_path / "x.png") as image:
+            image.load()
+            assert image.mode == "RGB" and np.array_equal(np.asarray(image), rgb)
+            assert image.text == text
