@@ -164,16 +164,14 @@ struct Sample {
     vec3  cosines;  // cos(k x_i), the factors of the second derivative along a ray
 };
 
+// The surfaces' own functions are composed here; once inlined, the compiler evaluates each
+// sine and cosine they share only once.
 Sample sample_field(vec3 p) {
-    if (u_surface == SURFACE_SCHWARZ) {
-        vec3 c = cos(p);
-        return Sample(c.x + c.y + c.z - u_level, -sin(p), c);
-    }
+    if (u_surface == SURFACE_SCHWARZ) return Sample(field_schwarz(p), gradient_schwarz(p), cos(p));
     if (u_surface == SURFACE_TRIPLE_COS) {
         float k = triple_cos_k();
-        vec3 s = half_sines(p, k);            // sin(k x / 2) / (k / 2)
-        vec3 half_sin = 0.5 * k * s;          // sin(k x / 2)
-        return Sample(triple_cos_offset(k) - dot(s, s), -2.0 * s * cos(0.5 * k * p), 1.0 - 2.0 * half_sin * half_sin);
+        vec3 half_sin = 0.5 * k * half_sines(p, k);  // sin(k x / 2); cos(k x) = 1 - 2 sin^2(k x / 2)
+        return Sample(field_triple_cos(p), gradient_triple_cos(p), 1.0 - 2.0 * half_sin * half_sin);
     }
     return Sample(field(p), gradient(p), vec3(1.0));
 }
