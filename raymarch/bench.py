@@ -122,7 +122,7 @@ def view_projection(camera: Camera, size: tuple[int, int], near: float = 0.05, f
     view = np.eye(4)
     view[0, :3], view[1, :3], view[2, :3] = right, up, -forward
     view[:3, 3] = -view[:3, :3] @ eye
-    f = 1.0 / math.tan(math.radians(camera.fov) / 2.0)
+    f = 1.0 / camera.tan_half_fov()
     aspect = size[0] / size[1]
     projection = np.zeros((4, 4))
     projection[0, 0], projection[1, 1] = f / aspect, f
@@ -213,13 +213,7 @@ class MeshRoute:
 
 def hit_point_error(camera: Camera, depth: np.ndarray, h: float) -> float:
     """Mean distance from the true surface of the points the depth buffer puts on it."""
-    forward, right, up = camera.basis()
-    height, width = depth.shape
-    tan = math.tan(math.radians(camera.fov) / 2.0)
-    x = (2.0 * (np.arange(width) + 0.5) / width - 1.0) * tan * width / height
-    y = (1.0 - 2.0 * (np.arange(height) + 0.5) / height) * tan
-    dirs = forward + x[None, :, None] * right + y[:, None, None] * up
-    dirs /= np.linalg.norm(dirs, axis=-1, keepdims=True)
+    dirs = camera.ray_directions((depth.shape[1], depth.shape[0]))
     hit = np.isfinite(depth)
     points = np.asarray(camera.eye) + depth[hit][:, None].astype(np.float64) * dirs[hit]
     return float(distance_to_surface(points, h).mean()) if len(points) else 0.0

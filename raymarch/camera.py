@@ -64,6 +64,24 @@ class Camera:
         right /= np.linalg.norm(right)
         return forward, right, np.cross(right, forward)
 
+    def tan_half_fov(self) -> float:
+        return math.tan(math.radians(self.fov) / 2.0)
+
+    def pixel_angle(self, height: int) -> float:
+        """A pixel's height per unit of distance along the view, for an image ``height`` rows tall."""
+        return 2.0 * self.tan_half_fov() / max(height, 1)
+
+    def ray_directions(self, size: tuple[int, int]) -> np.ndarray:
+        """Unit rays through the pixel centres of a ``size`` = (W, H) image, (H, W, 3), row 0 at
+        the top: the same rays the shader casts, in float64."""
+        forward, right, up = self.basis()
+        width, height = size
+        tan = self.tan_half_fov()
+        x = (2.0 * (np.arange(width) + 0.5) / width - 1.0) * tan * width / height
+        y = (1.0 - 2.0 * (np.arange(height) + 0.5) / height) * tan
+        dirs = forward + x[None, :, None] * right + y[:, None, None] * up
+        return dirs / np.linalg.norm(dirs, axis=-1, keepdims=True)
+
     def distance(self) -> float:
         return float(np.linalg.norm(np.subtract(self.target, self.eye)))
 

@@ -137,8 +137,3 @@ def release_framebuffer(framebuffer: moderngl.Framebuffer) -> None:
     framebuffer.release()
     for attachment in attachments:
         attachment.release()
-
-
-def describe(ctx: moderngl.Context) -> str:
-    info = ctx.info
-    return f"{info.get('GL_RENDERER', '?')} (OpenGL {info.get('GL_VERSION', '?')})"

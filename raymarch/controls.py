@@ -109,7 +109,7 @@ def fly(camera: Camera, forward: float, right: float, up: float) -> Camera:
 
 def pixel_size(camera: Camera, height: float) -> float:
     """World units per screen unit at the target's distance, for a view ``height`` units tall."""
-    return 2.0 * camera.distance() * math.tan(math.radians(camera.fov) / 2.0) / max(height, 1.0)
+    return camera.distance() * camera.pixel_angle(height)
 
 
 def approach(current: np.ndarray | float, goal: np.ndarray | float, dt: float, tau: float) -> Any:

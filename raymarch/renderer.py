@@ -15,12 +15,12 @@ import numpy as np
 
 from .camera import Camera
 from .context import create_context, release_framebuffer
-from .scene import Scene
+from .scene import TEXTURED_SURFACES, Scene
 from .shaders import load_source, with_defines
 from .surfaces import ParameterError
 from . import textures
-from .uniforms import (FLOOR_TRACER, OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV, TRACERS,
-                       Tracing, frame_uniforms, linear_to_srgb8)
+from .uniforms import (OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV, Tracing, frame_uniforms,
+                       linear_to_srgb8)
 
 #: What ``render`` can return, and the array each gives.
 AOVS = ("color", "depth", "normal", "steps", "side", "uv")
@@ -64,7 +64,6 @@ class Renderer:
         self._entered = 0
         try:
             with self.current():
-                self._program_for(self._key)
                 # Read while current: queries outside the context read zeros (and moderngl caches them).
                 info = self.ctx.info
                 self.renderer_name = str(info["GL_RENDERER"])
@@ -111,8 +110,7 @@ class Renderer:
     # -- programs ---------------------------------------------------------------------------
     def _variant(self, scene: Scene, output: int) -> tuple[int, int, int, int]:
         """What a program is specialised for: surface family, output, tracer, pattern on/off."""
-        tracer = FLOOR_TRACER if self.tracing.tracer == "floor" else TRACERS[self.tracing.tracer]
-        return (scene.family.shader_id, output, tracer, int(scene.texture is not None))
+        return (scene.family.shader_id, output, self.tracing.shader_id, int(scene.texture is not None))
 
     def _program_for(self, key: tuple[int, ...]) -> tuple[moderngl.Program, moderngl.VertexArray]:
         """The program specialised for ``key``, compiled on its first use and kept: a parameter
@@ -127,20 +125,16 @@ class Renderer:
             self._programs[key] = (program, self.ctx.vertex_array(program, []))
         return self._programs[key]
 
-    def prepare(self, scene: Scene, outputs: tuple[int, ...] = (OUTPUT_COLOR,)) -> None:
-        """Compile the programs for ``scene`` now rather than at its first frame."""
-        with self.current():
-            for output in outputs:
-                self._program_for(self._variant(scene, output))
-
     @property
     def program(self) -> moderngl.Program:
-        """The program drawn with last."""
-        return self._programs[self._key][0]
+        """The program drawn with last (before any frame, the default scene's colour program)."""
+        with self.current():
+            return self._program_for(self._key)[0]
 
     @property
     def vao(self) -> moderngl.VertexArray:
-        return self._programs[self._key][1]
+        with self.current():
+            return self._program_for(self._key)[1]
 
     # -- patterns ---------------------------------------------------------------------------
     #: GL_SRGB8_ALPHA8: the GPU decodes sRGB texels to linear light before filtering.
@@ -149,13 +143,14 @@ class Renderer:
     def _texture_for(self, scene: Scene) -> moderngl.Texture:
         """The pattern's GL texture, with mipmaps; built once per image (and again only if the
         file changes). A scene without a pattern gets a 1x1 white texel."""
-        if scene.texture is None:
-            image, key = np.full((1, 1, 4), 255, np.uint8), "none"
-        else:
-            image, key = textures.resolve(scene.texture, scene.texture_kind)
-        if key not in self._textures:
+        key = "none" if scene.texture is None else textures.texture_key(scene.texture, scene.texture_kind)
+        if key not in self._textures:  # only then is the image read and decoded
             while len(self._textures) >= 4:
                 self._textures.pop(next(iter(self._textures))).release()
+            if scene.texture is None:
+                image = np.full((1, 1, 4), 255, np.uint8)
+            else:
+                image, _ = textures.resolve(scene.texture, scene.texture_kind)
             data = textures.for_gpu(image)
             texture = self.ctx.texture(data.shape[1::-1], 4, data.tobytes(), internal_format=self._SRGB8_ALPHA8)
             texture.repeat_x = texture.repeat_y = False
@@ -237,24 +232,26 @@ class Renderer:
                 total = sample.astype(np.float64) if total is None else total + sample
         return linear_to_srgb8(total / (ssaa * ssaa))
 
-    def buffers(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> Buffers:
-        """Depth, steps, side and normal of the ray through each pixel's centre."""
+    def _depth_steps_side(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         data = self._pass(scene, camera, size, OUTPUT_DEPTH)
-        normal = self._pass(scene, camera, size, OUTPUT_NORMAL)
         hit = data[..., 3] > 0.5
         depth = np.where(hit, data[..., 0], np.float32(np.inf)).astype(np.float32)
-        nan = np.float32(np.nan)
-        return Buffers(
-            depth=depth,
-            steps=np.ascontiguousarray(data[..., 1]),
-            side=np.where(hit, data[..., 2], np.float32(0.0)).astype(np.float32),
-            normal=np.where(hit[..., None], normal[..., :3], nan).astype(np.float32),
-        )
+        side = np.where(hit, data[..., 2], np.float32(0.0)).astype(np.float32)
+        return depth, np.ascontiguousarray(data[..., 1]), side
+
+    def _normals(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> np.ndarray:
+        data = self._pass(scene, camera, size, OUTPUT_NORMAL)
+        return np.where(data[..., 3:4] > 0.5, data[..., :3], np.float32(np.nan)).astype(np.float32)
+
+    def buffers(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> Buffers:
+        """Depth, steps, side and normal of the ray through each pixel's centre."""
+        depth, steps, side = self._depth_steps_side(scene, camera, size)
+        return Buffers(depth=depth, steps=steps, side=side, normal=self._normals(scene, camera, size))
 
     def tile_coordinates(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
         """(u, v) in each pixel's square of the {4,6} tiling, (H, W, 2) float32 with NaN on a
         miss, and the square's id, (H, W) float32 with NaN on a miss."""
-        if scene.surface not in ("schwarz", "triple-cos", "mucube"):
+        if scene.surface not in TEXTURED_SURFACES:
             raise ParameterError("aov", f"uv follows the {{4,6}} tiling, which {scene.surface} does not carry")
         data = self._pass(scene, camera, size, OUTPUT_UV)
         hit = data[..., 3:4] > 0.5
@@ -271,16 +268,9 @@ class Renderer:
         if aov == "uv":
             return self.tile_coordinates(scene, camera, size)[0]
         if aov == "normal":
-            data = self._pass(scene, camera, size, OUTPUT_NORMAL)
-            hit = data[..., 3:4] > 0.5
-            return np.where(hit, data[..., :3], np.float32(np.nan)).astype(np.float32)
-        data = self._pass(scene, camera, size, OUTPUT_DEPTH)
-        hit = data[..., 3] > 0.5
-        if aov == "depth":
-            return np.where(hit, data[..., 0], np.float32(np.inf)).astype(np.float32)
-        if aov == "steps":
-            return np.ascontiguousarray(data[..., 1])
-        return np.where(hit, data[..., 2], np.float32(0.0)).astype(np.float32)
+            return self._normals(scene, camera, size)
+        depth, steps, side = self._depth_steps_side(scene, camera, size)
+        return {"depth": depth, "steps": steps, "side": side}[aov]
 
     # -- resources ----------------------------------------------------------------------------
     def release(self) -> None:

@@ -19,8 +19,6 @@ from PIL import Image, UnidentifiedImageError
 
 from .surfaces import ParameterError
 
-KINDS = ("tile", "disk")
-MODES = ("kaleidoscope", "chiral")
 
 #: Largest image accepted (pixels per side), and the side textures are reduced to for the GPU.
 MAX_IMAGE_SIDE = 16384
@@ -186,12 +184,16 @@ def builtin(name: str, size: int = 1024) -> np.ndarray:
 
 
 # -- users' images ----------------------------------------------------------------------------
+def _check_exists(path: Path) -> None:
+    if not path.is_file():
+        raise TextureError(f"{path} does not exist (built-in patterns: {', '.join(BUILTIN)})")
+
+
 def load_image(path: str | os.PathLike[str], kind: str = "tile") -> np.ndarray:
     """A user's tile or disk image as a square RGBA uint8 array; palette, greyscale, 16-bit and
     alpha images are converted, anything unusable raises TextureError."""
     path = Path(path)
-    if not path.is_file():
-        raise TextureError(f"{path} does not exist (built-in patterns: {', '.join(BUILTIN)})")
+    _check_exists(path)
     try:
         with Image.open(path) as image:
             width, height = image.size
@@ -230,17 +232,23 @@ def _to_rgba(image: Image.Image) -> np.ndarray:
     return np.asarray(image.convert("RGBA"), dtype=np.uint8)
 
 
-def resolve(texture: str, kind: str) -> tuple[np.ndarray, str]:
-    """The RGBA array for ``texture`` (a built-in name or a path) and a key that changes when
-    the file does."""
+def texture_key(texture: str, kind: str) -> str:
+    """A key for ``texture`` (a built-in name or a path) that changes when the file does, found
+    without reading the image."""
     if texture in BUILTIN:
-        return builtin(texture), f"builtin:{texture}"
+        return f"builtin:{texture}"
     path = Path(texture)
     if not path.exists() and os.sep not in texture and "." not in texture:
         raise TextureError(f"unknown pattern {texture!r}; built-in patterns are {', '.join(BUILTIN)}, or give an image path")
-    image = load_image(path, kind)
+    _check_exists(path)
     stat = path.stat()
-    return image, f"file:{path.resolve()}:{stat.st_mtime_ns}:{stat.st_size}:{kind}"
+    return f"file:{path.resolve()}:{stat.st_mtime_ns}:{stat.st_size}:{kind}"
+
+
+def resolve(texture: str, kind: str) -> tuple[np.ndarray, str]:
+    """The RGBA array for ``texture`` (a built-in name or a path) and its :func:`texture_key`."""
+    key = texture_key(texture, kind)
+    return (builtin(texture) if texture in BUILTIN else load_image(texture, kind)), key
 
 
 def for_gpu(image: np.ndarray) -> np.ndarray:

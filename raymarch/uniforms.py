@@ -50,11 +50,15 @@ class Tracing:
         if self.tolerance is not None and not (math.isfinite(self.tolerance) and 1e-7 <= self.tolerance <= 0.1):
             raise ParameterError("tolerance", f"{self.tolerance} is outside [1e-07, 0.1]")
 
+    @property
+    def shader_id(self) -> int:
+        """The step rule's id in shaders/lib/trace.glsl."""
+        return FLOOR_TRACER if self.tracer == "floor" else TRACERS[self.tracer]
+
     def tolerance_for(self, camera: Camera, size: tuple[int, int]) -> float:
         if self.tolerance is not None:
             return float(self.tolerance)
-        pixel = 2.0 * math.tan(math.radians(camera.fov) / 2.0) / max(size[1], 1)
-        return min(max(0.25 * pixel, 1e-6), 1e-2)
+        return min(max(0.25 * camera.pixel_angle(size[1]), 1e-6), 1e-2)
 
 
 def linear_to_srgb8(linear: np.ndarray) -> np.ndarray:
@@ -124,11 +128,11 @@ def camera_uniforms(scene: Scene, camera: Camera, size: tuple[int, int]) -> dict
         "u_resolution": (float(size[0]), float(size[1])),
         "u_eye": tuple(eye),
         "u_lattice_offset": tuple(cells),
-        "u_pixel_angle": 2.0 * math.tan(math.radians(camera.fov) / 2.0) / max(size[1], 1),
+        "u_pixel_angle": camera.pixel_angle(size[1]),
         "u_forward": tuple(forward),
         "u_right": tuple(right),
         "u_up": tuple(up),
-        "u_tan_half_fov": math.tan(math.radians(camera.fov) / 2.0),
+        "u_tan_half_fov": camera.tan_half_fov(),
         "u_far": camera.far,
         "u_light_dir": tuple(light / np.linalg.norm(light)),
     }
@@ -136,7 +140,7 @@ def camera_uniforms(scene: Scene, camera: Camera, size: tuple[int, int]) -> dict
 
 def tracing_uniforms(tracing: Tracing, camera: Camera, size: tuple[int, int]) -> dict[str, Any]:
     return {
-        "u_tracer": FLOOR_TRACER if tracing.tracer == "floor" else TRACERS[tracing.tracer],
+        "u_tracer": tracing.shader_id,
         "u_max_steps": int(tracing.max_steps),
         "u_refine_steps": int(tracing.refine_steps),
         "u_tolerance": tracing.tolerance_for(camera, size),

@@ -4,6 +4,7 @@ no seams across mirror lines, symmetric views render alike, and bad images are r
 from __future__ import annotations
 
 import math
+import os
 import struct
 import zlib
 from pathlib import Path
@@ -248,3 +249,20 @@ def test_builtins_have_their_symmetries():
     assert not np.array_equal(wheel, wheel[:, ::-1])  # chiral: no mirror symmetry
     edge = wheel[0]
     assert np.array_equal(edge, edge[::-1])  # symmetric about the edge midpoint
+
+
+def test_an_image_is_decoded_once_for_many_frames(renderer, tmp_path, monkeypatch):
+    import raymarch.textures as textures
+
+    Image.new("RGB", (32, 32), "orange").save(tmp_path / "tile.png")
+    reads = []
+    original = textures.load_image
+    monkeypatch.setattr(textures, "load_image", lambda *a, **k: reads.append(a) or original(*a, **k))
+    scene = Scene(texture=str(tmp_path / "tile.png"))
+    for _ in range(3):  # three frames, four supersampling passes each
+        renderer.render(scene, Camera(), (24, 18), ssaa=2)
+    assert len(reads) == 1
+    Image.new("RGB", (32, 32), "blue").save(tmp_path / "tile.png")  # a changed file is read again
+    os.utime(tmp_path / "tile.png", ns=(1, 10**18))
+    renderer.render(scene, Camera(), (24, 18))
+    assert len(reads) == 2
