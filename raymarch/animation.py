@@ -38,7 +38,7 @@ from .encoders import (APNG, DEFAULT_CRF, DEFAULT_WEBP_QUALITY, FOLDER, FRAME_PA
 from .keyframes import CAMERA_NAMES, EASINGS, ORBIT, SCENE_NAMES, KeyTrack, Keyframes, ease, lerp
 from .keyframes import load as load_keyframes
 from .output import OutputError, check_writable
-from .renderer import MAX_SSAA, Renderer
+from .renderer import MAX_SSAA, Renderer, check_ssaa
 from .scene import Scene
 from .surfaces import PARAMETERS, ParameterError
 from .uniforms import Tracing
@@ -381,8 +381,7 @@ def register_command(subparsers: Any) -> None:
 
 
 def _check_settings(args: argparse.Namespace) -> None:
-    if not 1 <= args.ssaa <= MAX_SSAA:
-        raise ParameterError("ssaa", f"{args.ssaa} is outside 1..{MAX_SSAA}")
+    check_ssaa(args.ssaa)
     if not 0 <= args.compress_level <= 9:
         raise ParameterError("compress-level", f"{args.compress_level} is outside 0..9")
     if not 1 <= args.quality <= 100:

@@ -17,7 +17,7 @@ from .camera import Camera
 from .context import BACKENDS, ContextError
 from .output import OutputError, check_writable, read_png_metadata, write_npy, write_picture
 from . import textures
-from .renderer import AOVS, MAX_SSAA, Renderer
+from .renderer import AOVS, MAX_SSAA, Renderer, check_ssaa
 from .scene import Scene
 from .surfaces import PARAMETERS, SURFACES, ParameterError
 from .uniforms import TRACERS, Tracing
@@ -151,8 +151,7 @@ def default_output(aov: str) -> Path:
 def cmd_render(args: argparse.Namespace) -> int:
     scene, camera = scene_and_camera(args)
     tracing = tracing_from(args)
-    if not 1 <= args.ssaa <= MAX_SSAA:
-        raise ParameterError("ssaa", f"{args.ssaa} is outside 1..{MAX_SSAA}")
+    check_ssaa(args.ssaa)
     out = Path(args.output) if args.output else default_output(args.aov)
     wanted = ".png" if args.aov == "color" else ".npy"
     if out.suffix.lower() != wanted:

@@ -32,6 +32,13 @@ TILE = 1024
 MAX_SSAA = 8
 
 
+def check_ssaa(ssaa: object) -> int:
+    """``ssaa`` if it is a supersampling factor the renderer takes (1..MAX_SSAA)."""
+    if isinstance(ssaa, bool) or not isinstance(ssaa, int) or not 1 <= ssaa <= MAX_SSAA:
+        raise ParameterError("ssaa", f"{ssaa!r} is outside 1..{MAX_SSAA}")
+    return ssaa
+
+
 @dataclass
 class Buffers:
     """Per-pixel data of one traced frame, row 0 at the top."""
@@ -219,9 +226,7 @@ class Renderer:
 
     def color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1) -> np.ndarray:
         """The shaded picture: (H, W, 3) uint8 sRGB."""
-        if not (isinstance(ssaa, int) and 1 <= ssaa <= MAX_SSAA):
-            raise ParameterError("ssaa", f"{ssaa!r} is outside 1..{MAX_SSAA}")
-        if ssaa == 1:
+        if check_ssaa(ssaa) == 1:
             return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR)[..., :3])
         # An N x N grid of samples in each pixel, averaged in linear light.
         total = None
