@@ -133,16 +133,19 @@ def write_picture(
     tracing: Tracing | None = None,
     renderer_name: str = "",
     extra: Mapping[str, Any] | None = None,
+    command: str | None = None,
     compress_level: int = 6,
 ) -> Path:
-    """Write a rendered picture as a PNG that says how to make it again (atomically)."""
+    """Write a rendered picture as a PNG that says how to make it again (atomically).
+    ``command`` replaces the ``raymarch render`` line for pictures that command cannot draw."""
     from . import __version__
 
     tracing = tracing or Tracing()
     size = (int(rgb.shape[1]), int(rgb.shape[0]))
     settings = {"size": list(size), "aov": "color", "ssaa": ssaa, "tracer": tracing.tracer,
                 "max_steps": tracing.max_steps, "tolerance": tracing.tolerance, "renderer": renderer_name, **(extra or {})}
-    text = png_metadata(scene, camera, settings, __version__, reproduce_command(scene, camera, size, "color", ssaa))
+    command = command or reproduce_command(scene, camera, size, "color", ssaa)
+    text = png_metadata(scene, camera, settings, __version__, command)
     return write_png(path, rgb, text, compress_level=compress_level)
 
 

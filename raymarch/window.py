@@ -588,22 +588,19 @@ class Viewer:
         draws no sections)."""
         import shlex
 
-        from . import __version__
         from .controls import plane_spec
-        from .output import png_metadata, reproduce_command, write_png
+        from .output import reproduce_command, write_picture
         from .sections import describe_curve
 
-        c, tracing = self.controller, self.renderer.tracing
+        c = self.controller
         size = (int(rgb.shape[1]), int(rgb.shape[0]))
         match = c.section_match
         spec = plane_spec(c.section)
-        settings = {"size": list(size), "aov": "color", "ssaa": 1, "tracer": tracing.tracer,
-                    "max_steps": tracing.max_steps, "tolerance": tracing.tolerance,
-                    "renderer": self.renderer.renderer_name, "section": spec,
-                    "section_curve": describe_curve(match) if match is not None else None}
         command = reproduce_command(self.scene, self.camera, size).replace("raymarch render", "raymarch view", 1)
         command += f" --section={spec} --frames 1 --screenshot {shlex.quote(Path(path).name)}"
-        write_png(Path(path), rgb, png_metadata(self.scene, self.camera, settings, __version__, command))
+        write_picture(Path(path), rgb, self.scene, self.camera, tracing=self.renderer.tracing,
+                      renderer_name=self.renderer.renderer_name, command=command,
+                      extra={"section": spec, "section_curve": describe_curve(match) if match is not None else None})
 
     def _screenshot_path(self) -> Path:
         folder = self.screenshot_folder or Path.cwd()
