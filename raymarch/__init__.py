@@ -1,16 +1,13 @@
 """raymarch: sphere-traced pictures of the sham Schwarz surface and its relatives."""
 
-from importlib.metadata import PackageNotFoundError, version as _version
 
-from .camera import Camera
-from .renderer import AOVS, Buffers, Renderer, render
-from .scene import Scene
-from .surfaces import SURFACES, ParameterError
-from .uniforms import Tracing
 
-try:
-    __version__ = _version("raymarch")
-except PackageNotFoundError:  # running from a checkout that is not installed
-    __version__ = "0.1.0"
+from .model.camera import Camera
+from .gl.renderer import AOVS, Buffers, Renderer, render
+from .model.scene import Scene
+from .model.surfaces import SURFACES, ParameterError
+from .gl.uniforms import Tracing
+from .version import __version__
+
 
 __all__ = ["AOVS", "Buffers", "Camera", "ParameterError", "Renderer", "SURFACES", "Scene", "Tracing", "render", "__version__"]

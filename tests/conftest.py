@@ -11,7 +11,7 @@ import os
 import pytest
 
 from raymarch import Renderer
-from raymarch.context import ContextError
+from raymarch.gl.context import ContextError
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 

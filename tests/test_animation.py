@@ -16,9 +16,9 @@ import pytest
 from PIL import Image
 
 from raymarch import Camera, Renderer, Scene, cli
-from raymarch import animation as anim
-from raymarch.encoders import frame_delay, frame_name, read_frame_text
-from raymarch.output import KEY_SCENE, read_png_metadata
+from raymarch.animate import animation as anim
+from raymarch.io.encoders import frame_delay, frame_name, read_frame_text
+from raymarch.io.output import KEY_SCENE, read_png_metadata
 
 W, H = 32, 24
 SMALL = ["--size", f"{W}x{H}"]
@@ -266,7 +266,7 @@ def test_interrupted_file_leaves_nothing(tmp_path: Path, monkeypatch, suffix: st
 
 
 def test_encoder_failure_is_one_line(tmp_path: Path, monkeypatch, capsys):
-    from raymarch import encoders
+    from raymarch.io import encoders
 
     def full_disk(self, frame, rgb):
         raise encoders.OutputError("-o", "cannot write frame (No space left on device)")

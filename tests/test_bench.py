@@ -8,8 +8,8 @@ import json
 import pytest
 
 from raymarch import cli
-from raymarch.bench import SCENES
-from raymarch.uniforms import TRACERS
+from raymarch.bench.tracers import SCENES
+from raymarch.model.tracing import TRACERS
 
 
 def test_bench_reports_every_tracer_on_every_scene(capsys):

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from raymarch import Camera, Renderer, Scene, cli
-from raymarch import context
-from raymarch.context import ContextError, create_context
+from raymarch.gl import context
+from raymarch.gl.context import ContextError, create_context
 
 
 def test_egl_and_osmesa_both_give_gl_330(renderer, osmesa_renderer):

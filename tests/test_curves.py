@@ -12,10 +12,12 @@ import numpy as np
 import pytest
 
 from raymarch import Camera, Renderer, Scene, Tracing
-from raymarch.context import ContextError, create_context
-from raymarch.curves import Curve, CurveRenderer, Style, View2D
-from raymarch.sections import Plane, SectionRenderer, matching_curve, parse_angle
-from raymarch.surfaces import ParameterError
+from raymarch.gl.context import ContextError, create_context
+from raymarch.gl.curves import CurveRenderer
+from raymarch.model.curves import Curve, Style, View2D
+from raymarch.gl.sections import SectionRenderer
+from raymarch.model.planes import Plane, matching_curve, parse_angle
+from raymarch.model.surfaces import ParameterError
 
 PI = math.pi
 GRID = (257, 257)

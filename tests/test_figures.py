@@ -15,11 +15,11 @@ from PIL import Image
 import reference_mucube
 from reference import rays
 from raymarch import Camera, Scene, cli
-from raymarch.context import ContextError
-from raymarch.curves import View2D
-from raymarch.figures import FIGURES, FigureContext, FigureOptions, build
-from raymarch.sections import Plane
-from raymarch.surfaces import SURFACES
+from raymarch.gl.context import ContextError
+from raymarch.model.curves import View2D
+from raymarch.figures.paper import FIGURES, FigureContext, FigureOptions, build
+from raymarch.model.planes import Plane
+from raymarch.model.surfaces import SURFACES
 
 PI = math.pi
 TINY = ["--panel-size", "40", "--ssaa", "1"]
@@ -293,7 +293,7 @@ def test_gallery_writes_figures_and_an_index(tmp_path: Path, capsys):
 
 
 def test_layout_falls_back_to_pillows_font(monkeypatch):
-    from raymarch import layout
+    from raymarch.figures import layout
 
     monkeypatch.setattr(layout, "_FONT_FILES", ("no-such-font.ttf",))
     monkeypatch.setattr(layout, "_BOLD_FILES", ())

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from raymarch import Camera, Renderer, Scene, render
-from raymarch.renderer import TILE
+from raymarch.gl.renderer import TILE
 
 
 def rss_mib() -> float:
@@ -66,7 +66,7 @@ def test_parameter_changes_are_uniform_updates(renderer):
 def test_tiled_picture_equals_untiled(renderer, monkeypatch):
     scene, camera = Scene(), Camera()
     whole = renderer.buffers(scene, camera, (70, 50))
-    monkeypatch.setattr("raymarch.renderer.TILE", 16)
+    monkeypatch.setattr("raymarch.gl.renderer.TILE", 16)
     tiled = renderer.buffers(scene, camera, (70, 50))
     assert np.array_equal(whole.hit, tiled.hit)
     assert np.allclose(whole.depth[whole.hit], tiled.depth[tiled.hit], rtol=1e-6)
@@ -107,7 +107,7 @@ def test_wheel_ships_the_shaders(tmp_path: Path):
     target = tmp_path / "site"
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target), str(wheel)],
                    check=True, capture_output=True, timeout=300)
-    probe = ("import sys; sys.path.insert(0, sys.argv[1]); import raymarch; from raymarch.shaders import shader_dir; "
+    probe = ("import sys; sys.path.insert(0, sys.argv[1]); import raymarch; from raymarch.gl.shaders import shader_dir; "
              "print(shader_dir()); print(raymarch.render(size=(8, 6)).shape)")
     shown = subprocess.run([sys.executable, "-c", probe, str(target)], capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert shown.returncode == 0, shown.stderr

@@ -15,7 +15,7 @@ from PIL import Image
 
 import reference
 from raymarch import Camera, Scene, cli
-from raymarch.textures import BUILTIN, builtin, load_image, resolve
+from raymarch.io.textures import BUILTIN, builtin, load_image, resolve
 
 PI = math.pi
 ODD = (41, 31)  # odd sizes put a pixel centre exactly on the target
@@ -252,7 +252,7 @@ def test_builtins_have_their_symmetries():
 
 
 def test_an_image_is_decoded_once_for_many_frames(renderer, tmp_path, monkeypatch):
-    import raymarch.textures as textures
+    import raymarch.io.textures as textures
 
     Image.new("RGB", (32, 32), "orange").save(tmp_path / "tile.png")
     reads = []

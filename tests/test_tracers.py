@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from raymarch import Camera, Renderer, Scene, Tracing
-from raymarch.uniforms import TRACERS
+from raymarch.model.tracing import TRACERS
 from views import VIEWS, View, reference_for
 
 

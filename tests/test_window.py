@@ -24,16 +24,17 @@ import pytest
 from PIL import Image
 
 from raymarch import SURFACES, Camera, Scene, cli
-from raymarch.output import OutputError, read_png_metadata
-from raymarch.scene import CELL
-from raymarch.sections import Plane, SectionRenderer, matching_curve
-from raymarch.uniforms import OUTPUT_COLOR, frame_uniforms
+from raymarch.io.output import OutputError, read_png_metadata
+from raymarch.model.scene import CELL
+from raymarch.gl.sections import SectionRenderer
+from raymarch.model.planes import Plane, matching_curve
+from raymarch.gl.uniforms import OUTPUT_COLOR, frame_uniforms
 
 glfw = pytest.importorskip("glfw")
 
-from raymarch import controls, window  # noqa: E402  (controls imports glfw)
-from raymarch.controls import Controller  # noqa: E402
-from raymarch.overlay import FontAtlas, ascii_text, fit, layout, wrap  # noqa: E402
+from raymarch.window import controller as controls, viewer as window  # noqa: E402  (controls imports glfw)
+from raymarch.window.controller import Controller  # noqa: E402
+from raymarch.gl.overlay import FontAtlas, ascii_text, fit, layout, wrap  # noqa: E402
 
 SIZE = (160, 120)
 ROOT = Path(__file__).resolve().parent.parent
@@ -748,7 +749,7 @@ def test_t_cycles_patterns_and_shift_t_the_mode(open_viewer, renderer, tmp_path)
     assert c.scene.texture == "tiling46" and c.scene.texture_mode == "kaleidoscope"
     out = tmp_path / "pattern.png"
     viewer.step(capture=out)
-    assert viewer.renderer._key[3] == 1 and uniform(viewer, "u_texture_mode") == 0  # the pattern's program
+    assert viewer.renderer._key["TEXTURE_FIXED"] == 1 and uniform(viewer, "u_texture_mode") == 0  # the pattern's program
     assert_same_picture(np.asarray(Image.open(out)), renderer.render(c.scene, c.camera, SIZE))
     visited = set()
     for _ in range(len(SURFACES)):  # with a pattern on, surfaces that cannot carry it are skipped

@@ -30,11 +30,12 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .camera import Camera
-from .output import OutputError, check_writable, write_picture
-from .scene import Scene
-from .surfaces import ParameterError
-from .uniforms import OUTPUT_COLOR, Tracing
+from ..model.camera import Camera
+from ..io.output import OutputError, check_writable, write_picture
+from ..model.scene import Scene
+from ..model.errors import ParameterError
+from ..gl.uniforms import OUTPUT_COLOR
+from ..model.tracing import Tracing
 
 #: Seconds a reduced-resolution frame should take; its resolution follows the measured cost.
 PREVIEW_BUDGET_S = 1.0 / 30.0
@@ -134,7 +135,7 @@ class Viewer:
         out: Callable[[str], None] | None = None,
         section: Any = None,
     ):
-        from .controls import Controller  # imports glfw
+        from ..window.controller import Controller  # imports glfw
 
         self.glfw = glfw = _glfw()
         self.requested_size = (int(size[0]), int(size[1]))
@@ -222,10 +223,10 @@ class Viewer:
     def _open(self, scene: Scene, camera: Camera, tracing: Tracing | None, vsync: bool, visible: bool, title: str) -> None:
         import moderngl
 
-        from .context import ContextError
-        from .overlay import Overlay
-        from .renderer import Renderer
-        from .shaders import load_source
+        from ..gl.context import ContextError
+        from ..gl.overlay import Overlay
+        from ..gl.renderer import Renderer
+        from ..gl.shaders import load_source
 
         glfw = self.glfw
         width, height = self.requested_size
@@ -313,7 +314,7 @@ class Viewer:
         ``--screenshot`` does (see :meth:`_save`). ``dt`` replaces the measured time since the
         last step (tests).
         """
-        from .controls import SETTLE_S
+        from ..window.controller import SETTLE_S
 
         glfw, c = self.glfw, self.controller
         self._check_interrupt()
@@ -428,7 +429,7 @@ class Viewer:
         """The :class:`~raymarch.sections.SectionRenderer` on the window's context, made (its
         program compiled) on first use; from then on a section frame only sets uniforms."""
         if self._sections is None:
-            from .sections import SectionRenderer
+            from ..gl.sections import SectionRenderer
 
             with self.renderer.current():
                 self._sections = SectionRenderer(self.ctx)
@@ -588,9 +589,9 @@ class Viewer:
         draws no sections)."""
         import shlex
 
-        from .controls import plane_spec
-        from .output import reproduce_command, write_picture
-        from .sections import describe_curve
+        from ..window.controller import plane_spec
+        from ..io.output import reproduce_command, write_picture
+        from ..model.planes import describe_curve
 
         c = self.controller
         size = (int(rgb.shape[1]), int(rgb.shape[0]))
@@ -613,8 +614,8 @@ class Viewer:
         return path
 
     def _overlay_lines(self) -> list[tuple[str, tuple[float, ...]]]:
-        from .controls import key_help
-        from .overlay import DIM_COLOR, MESSAGE_COLOR, TEXT_COLOR, ascii_text, fit, wrap
+        from ..window.controller import key_help
+        from ..gl.overlay import DIM_COLOR, MESSAGE_COLOR, TEXT_COLOR, ascii_text, fit, wrap
 
         c, s = self.controller, self.stats
         atlas = self.overlay.atlas
@@ -683,7 +684,7 @@ def _preview_scale(text: str) -> float | None:
 
 
 def _cli() -> Any:
-    from . import cli
+    from ..cli import options as cli
 
     return cli
 
@@ -726,7 +727,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         raise ParameterError("frames", f"{args.frames} is outside 1..inf")
     section = None
     if args.section is not None:
-        from .sections import Plane
+        from ..model.planes import Plane
 
         try:
             section = Plane.parse(args.section)

@@ -30,15 +30,18 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .camera import Camera
-from .context import BACKENDS, create_context
-from .curves import MAX_CURVES, OVERSHOOT_2D, Curve, CurveRenderer, Style, View2D, family_color, format_value
-from .layout import Label, Panel, Placement, compose
-from .renderer import MAX_SSAA, Renderer
-from .scene import Scene
-from .sections import Plane, SectionRenderer, SectionStyle, describe_curve, format_angle, matching_curve, parse_angle
-from .surfaces import PARAMETERS, ParameterError
-from .uniforms import Tracing
+from ..model.camera import Camera
+from ..gl.context import BACKENDS, create_context
+from ..gl.curves import CurveRenderer
+from ..model.curves import MAX_CURVES, OVERSHOOT_2D, Curve, Style, View2D, family_color, format_value
+from ..figures.layout import Label, Panel, Placement, compose
+from ..gl.renderer import MAX_SSAA, Renderer
+from ..model.scene import Scene
+from ..gl.sections import SectionRenderer
+from ..model.planes import Plane, SectionStyle, describe_curve, format_angle, matching_curve, parse_angle
+from ..model.errors import ParameterError
+from ..model.surfaces import PARAMETERS
+from ..model.tracing import Tracing
 
 PI = math.pi
 TAU = 2.0 * math.pi
@@ -573,7 +576,7 @@ def known() -> str:
 
 
 def get_figure(number: int | str) -> Figure:
-    from . import cli
+    from ..cli import options as cli
 
     try:
         n = int(str(number).strip())
@@ -585,7 +588,7 @@ def get_figure(number: int | str) -> Figure:
 
 
 def check_options(spec: Figure, options: FigureOptions) -> None:
-    from . import cli
+    from ..cli import options as cli
 
     extra = sorted(options.given() - spec.takes)
     if extra:
@@ -614,8 +617,8 @@ def build(fc: FigureContext, number: int | str, options: FigureOptions | None = 
 
 
 def write(result: FigureResult, path: Path, renderer_name: str = "") -> Path:
-    from . import __version__
-    from .output import write_png
+    from ..version import __version__
+    from ..io.output import write_png
 
     text = {
         "raymarch:figure": str(result.number),
@@ -705,8 +708,8 @@ def options_from(args: argparse.Namespace) -> FigureOptions:
 
 
 def cmd_figure(args: argparse.Namespace) -> int:
-    from . import cli
-    from .output import OutputError, check_writable
+    from ..cli import options as cli
+    from ..io.output import OutputError, check_writable
 
     spec = get_figure(args.number)
     if args.animate:
@@ -716,7 +719,8 @@ def cmd_figure(args: argparse.Namespace) -> int:
         forwarded = ["animate", "-o", args.output or "figure_9.gif", "--backend", args.backend, "--ssaa", str(args.ssaa)]
         if args.panel_size:
             forwarded += ["--size", f"{args.panel_size}x{args.panel_size}"]
-        return cli.main(forwarded + (["--quiet"] if args.quiet else []))
+        from ..cli.main import main as run_cli
+        return run_cli(forwarded + (["--quiet"] if args.quiet else []))
     options = options_from(args)
     check_options(spec, options)
     out = Path(args.output) if args.output else Path(f"figure_{spec.number}.png")
@@ -736,7 +740,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
 
 
 def cmd_gallery(args: argparse.Namespace) -> int:
-    from .output import OutputError, atomic_path
+    from ..io.output import OutputError, atomic_path
 
     numbers = [get_figure(format_number(n)).number for n in args.figures] if args.figures else sorted(FIGURES)
     folder = Path(args.folder)
@@ -768,7 +772,7 @@ def cmd_gallery(args: argparse.Namespace) -> int:
 
 
 def gallery_html(entries: Sequence[tuple[FigureResult, str]], renderer_name: str = "") -> str:
-    from . import __version__
+    from ..version import __version__
 
     items = []
     for result, filename in entries:

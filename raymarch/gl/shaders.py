@@ -11,11 +11,11 @@ _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
 
 def shader_dir() -> Path:
     """The shaders shipped inside the package, or the repository's ``shaders/`` in a checkout."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "shaders", here.parent / "shaders"):
+    package = Path(__file__).resolve().parent.parent
+    for candidate in (package / "shaders", package.parent / "shaders"):
         if (candidate / "raymarch.frag").is_file():
             return candidate
-    raise FileNotFoundError(f"raymarch's GLSL sources are missing (looked in {here / 'shaders'})")
+    raise FileNotFoundError(f"raymarch's GLSL sources are missing (looked in {package / 'shaders'})")
 
 
 def _expand(path: Path, stack: tuple[Path, ...], done: set[Path]) -> str:

@@ -7,71 +7,20 @@ uniform update and never a shader rebuild.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
-from .camera import Camera
-from .scene import TEXTURE_KINDS, TEXTURE_MODES, Scene
-from .surfaces import ParameterError
+from ..model.camera import Camera
+from ..model.color import srgb_to_linear
+from ..model.scene import TEXTURE_KINDS, TEXTURE_MODES, Scene
+from ..model.tracing import TRACERS, Tracing
 
-#: Ids of the step rules in shaders/lib/trace.glsl.
-TRACERS: Mapping[str, int] = MappingProxyType({"hart": 0, "directional": 1, "taylor": 2, "cubic": 3, "quartic": 4})
-#: The benchmark's floor: one evaluation of f per pixel, then shading (not a tracer).
-FLOOR_TRACER = 9
+__all__ = ["TRACERS", "Tracing", "OUTPUT_COLOR", "OUTPUT_DEPTH", "OUTPUT_NORMAL", "OUTPUT_UV", "OUTPUT_LINEAR",
+           "shader_eye", "feature_scale", "scene_uniforms", "camera_uniforms", "tracing_uniforms", "frame_uniforms"]
 
 #: What a pass writes, as in shaders/raymarch.frag.
 OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, OUTPUT_LINEAR = 0, 1, 2, 3, 4
-
-
-@dataclass(frozen=True)
-class Tracing:
-    """How rays are marched.
-
-    ``tolerance`` is the hit tolerance relative to the distance from the eye: the tracer never
-    steps less than that, so it may only miss crossings narrower. ``None`` takes a quarter of a
-    pixel's footprint (the pixel's cone), which lets grazing rays stop instead of crawling.
-    """
-
-    tracer: str = "quartic"
-    max_steps: int = 256
-    refine_steps: int = 0
-    tolerance: float | None = None
-
-    def __post_init__(self) -> None:
-        if self.tracer not in TRACERS and self.tracer != "floor":
-            raise ParameterError("tracer", f"unknown tracer {self.tracer!r}; choose one of {', '.join(TRACERS)}")
-        if not 1 <= int(self.max_steps) <= 1_000_000:
-            raise ParameterError("max-steps", f"{self.max_steps} is outside [1, 1000000]")
-        if not 0 <= int(self.refine_steps) <= 40:
-            raise ParameterError("refine-steps", f"{self.refine_steps} is outside [0, 40]")
-        if self.tolerance is not None and not (math.isfinite(self.tolerance) and 1e-7 <= self.tolerance <= 0.1):
-            raise ParameterError("tolerance", f"{self.tolerance} is outside [1e-07, 0.1]")
-
-    @property
-    def shader_id(self) -> int:
-        """The step rule's id in shaders/lib/trace.glsl."""
-        return FLOOR_TRACER if self.tracer == "floor" else TRACERS[self.tracer]
-
-    def tolerance_for(self, camera: Camera, size: tuple[int, int]) -> float:
-        if self.tolerance is not None:
-            return float(self.tolerance)
-        return min(max(0.25 * camera.pixel_angle(size[1]), 1e-6), 1e-2)
-
-
-def linear_to_srgb8(linear: np.ndarray) -> np.ndarray:
-    """Linear light in [0, 1] to 8-bit sRGB, rounded as GL stores a unorm colour."""
-    c = np.clip(linear, 0.0, 1.0)
-    srgb = np.where(c < 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
-    return np.round(srgb * 255.0).astype(np.uint8)
-
-
-def srgb_to_linear(color: tuple[float, float, float]) -> tuple[float, float, float]:
-    c = np.asarray(color, dtype=np.float64)
-    linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-    return tuple(float(x) for x in linear)  # type: ignore[return-value]
 
 
 def shader_eye(scene: Scene, camera: Camera) -> tuple[np.ndarray, np.ndarray]:

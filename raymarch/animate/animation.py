@@ -31,17 +31,18 @@ from typing import Any, Iterable, Iterator, Sequence
 
 import numpy as np
 
-from .camera import Camera
-from .encoders import (APNG, DEFAULT_CRF, DEFAULT_WEBP_QUALITY, FOLDER, FRAME_PATTERN, GIF, MP4, TICKS, WEBP,
+from ..model.camera import Camera
+from ..io.encoders import (APNG, DEFAULT_CRF, DEFAULT_WEBP_QUALITY, FOLDER, FRAME_PATTERN, GIF, MP4, TICKS, WEBP,
                        ApngSink, FolderSink, GifSink, Mp4Sink, Sink, WebpSink, check_video_support, frame_name, frame_record,
                        output_kind, read_frame_text, stored_settings)
-from .keyframes import CAMERA_NAMES, EASINGS, ORBIT, SCENE_NAMES, KeyTrack, Keyframes, ease, lerp
-from .keyframes import load as load_keyframes
-from .output import OutputError, check_writable
-from .renderer import MAX_SSAA, Renderer, check_ssaa
-from .scene import Scene
-from .surfaces import PARAMETERS, ParameterError
-from .uniforms import Tracing
+from ..model.keyframes import CAMERA_NAMES, EASINGS, ORBIT, SCENE_NAMES, KeyTrack, Keyframes, ease, lerp
+from ..model.keyframes import load as load_keyframes
+from ..io.output import OutputError, check_writable
+from ..gl.renderer import MAX_SSAA, Renderer, check_ssaa
+from ..model.scene import Scene
+from ..model.errors import ParameterError
+from ..model.surfaces import PARAMETERS
+from ..model.tracing import Tracing
 
 #: The paper's Figure 9: the overshoot h of the triple cos surface (s = 1, r = pi) from 0 to 4.
 DEFAULT_SWEEP = ("h", 0.0, 4.0)
@@ -182,7 +183,7 @@ def parse_range(text: str | None, frames: int) -> tuple[int, int]:
         stop = int(match.group(2)) if match.group(2) else frames
         if 0 <= start < stop <= frames:
             return start, stop
-    from .cli import UsageError
+    from ..model.errors import UsageError
 
     raise UsageError(f"--range: {text!r} is not START:STOP with 0 <= START < STOP <= {frames} (the number of frames)")
 
@@ -330,7 +331,7 @@ def progress_bar(total: int, quiet: bool, description: str) -> Any:
 
 # -- the command --------------------------------------------------------------------------------
 def register_command(subparsers: Any) -> None:
-    from . import cli
+    from ..cli import options as cli
 
     parser = subparsers.add_parser(
         "animate", help="render a parameter sweep, orbit or keyframes as PNG frames, GIF, WebP, APNG or MP4",
@@ -401,7 +402,7 @@ def _check_settings(args: argparse.Namespace) -> None:
 
 
 def _sweeps(args: argparse.Namespace) -> tuple[Sweep, ...]:
-    from .cli import UsageError
+    from ..model.errors import UsageError
 
     names = args.param or []
     starts, stops = args.sweep_from or [], args.sweep_to or []
@@ -431,7 +432,7 @@ def _sweeps(args: argparse.Namespace) -> tuple[Sweep, ...]:
 def _base(args: argparse.Namespace, keyframes: Keyframes | None) -> tuple[Scene, Camera]:
     """Scene and camera before animation: --from-png, under the keyframe file's [scene] and
     [camera], under the options given; the triple cos surface when nothing names one."""
-    from . import cli
+    from ..cli import options as cli
 
     options = argparse.Namespace(**vars(args))
     rest_scene: dict[str, Any] = {}
@@ -451,7 +452,7 @@ def _base(args: argparse.Namespace, keyframes: Keyframes | None) -> tuple[Scene,
 
 def build_animation(args: argparse.Namespace, default_frames: int = DEFAULT_FRAMES) -> tuple[Animation, float]:
     """The animation and its frame rate from the command line; raises on any bad input."""
-    from .cli import UsageError
+    from ..model.errors import UsageError
 
     keyframes = load_keyframes(args.keyframes) if args.keyframes is not None else None
     scene, camera = _base(args, keyframes)
@@ -620,7 +621,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _tracing(args: argparse.Namespace) -> Tracing:
-    from . import cli
+    from ..cli import options as cli
 
     return cli.tracing_from(args)
 
@@ -641,7 +642,7 @@ def run_stitch(args: argparse.Namespace) -> int:
     """``--stitch FOLDER -o FILE``: join complete PNG frames into one GIF, WebP, APNG or MP4."""
     from PIL import Image
 
-    from .cli import UsageError
+    from ..model.errors import UsageError
 
     given = [option for option, value in (("--param", args.param), ("--orbit", args.orbit), ("--keyframes", args.keyframes),
                                           ("--frames", args.frames), ("--pingpong", args.pingpong), ("--ease", args.ease),

@@ -13,7 +13,7 @@ from typing import Any, Sequence
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from .shaders import load_source
+from ..gl.shaders import load_source
 
 #: Printable ASCII; everything the overlay writes.
 CHARACTERS = "".join(chr(c) for c in range(32, 127))

@@ -6,21 +6,19 @@ differ only in the framebuffer the frame goes to.
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any, Iterator
 
 import moderngl
 import numpy as np
 
-from .camera import Camera
-from .context import create_context, release_framebuffer
-from .scene import TEXTURED_SURFACES, Scene
-from .shaders import load_source, with_defines
-from .surfaces import ParameterError
-from . import textures
-from .uniforms import (OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV, Tracing, frame_uniforms,
-                       linear_to_srgb8)
+from ..io import textures
+from ..model.camera import Camera
+from ..model.color import linear_to_srgb8
+from ..model.errors import ParameterError
+from ..model.scene import TEXTURED_SURFACES, Scene
+from ..model.tracing import Tracing
+from .glpass import GLPass
+from .uniforms import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV, frame_uniforms
 
 #: What ``render`` can return, and the array each gives.
 AOVS = ("color", "depth", "normal", "steps", "side", "uv")
@@ -53,95 +51,37 @@ class Buffers:
         return np.isfinite(self.depth)
 
 
-class Renderer:
-    """Owns (or borrows) a moderngl context and the raymarching program.
+class Renderer(GLPass):
+    """Owns (or borrows) a moderngl context and the raymarching programs.
 
     Pass ``ctx`` to draw into a context someone else made (a window); otherwise a headless
-    context is created with ``backend`` and released with the renderer.
+    context is created with ``backend`` and released with the renderer. Programs are
+    specialised per surface, output, tracer and pattern (:meth:`_variant`).
     """
 
+    fragment = "raymarch.frag"
+
     def __init__(self, ctx: moderngl.Context | None = None, backend: str = "auto", tracing: Tracing | None = None):
-        self._owns_context = ctx is None
-        self.ctx = create_context(backend) if ctx is None else ctx
+        super().__init__(ctx, backend)
         self.tracing = tracing or Tracing()
-        self._targets: dict[tuple[int, int, str], moderngl.Framebuffer] = {}
-        self._programs: dict[tuple[int, ...], tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._textures: dict[str, moderngl.Texture] = {}
         self._key = self._variant(Scene(), OUTPUT_COLOR)
-        self._entered = 0
-        try:
-            with self.current():
-                # Read while current: queries outside the context read zeros (and moderngl caches them).
-                info = self.ctx.info
-                self.renderer_name = str(info["GL_RENDERER"])
-                self._max_viewport = int(min(info["GL_MAX_VIEWPORT_DIMS"]))
-        except Exception:
-            if self._owns_context:
-                self.ctx.release()
-            raise
-
-    @contextmanager
-    def current(self) -> Iterator[moderngl.Context]:
-        """Make the context current for a block. Re-entrant: leaving an inner ``with ctx`` would
-        otherwise un-bind the context in the middle of the outer block's work."""
-        if self._entered:
-            self._entered += 1
-            try:
-                yield self.ctx
-            finally:
-                self._entered -= 1
-            return
-        with self.ctx:
-            self._entered = 1
-            try:
-                yield self.ctx
-            finally:
-                self._entered = 0
-
-    # -- limits -------------------------------------------------------------------------------
-    @property
-    def max_size(self) -> int:
-        """Largest width or height accepted: the GL viewport limit (pictures are drawn in tiles)."""
-        return self._max_viewport
-
-    def check_size(self, size: tuple[int, int]) -> tuple[int, int]:
-        try:
-            width, height = (int(x) for x in size)
-        except (TypeError, ValueError):
-            raise ParameterError("size", f"{size!r} is not WIDTHxHEIGHT") from None
-        limit = self.max_size
-        if not (1 <= width <= limit and 1 <= height <= limit):
-            raise ParameterError("size", f"{width}x{height} is outside 1..{limit} pixels per side")
-        return width, height
 
     # -- programs ---------------------------------------------------------------------------
-    def _variant(self, scene: Scene, output: int) -> tuple[int, int, int, int]:
+    def _variant(self, scene: Scene, output: int) -> dict[str, int]:
         """What a program is specialised for: surface family, output, tracer, pattern on/off."""
-        return (scene.family.shader_id, output, self.tracing.shader_id, int(scene.texture is not None))
-
-    def _program_for(self, key: tuple[int, ...]) -> tuple[moderngl.Program, moderngl.VertexArray]:
-        """The program specialised for ``key``, compiled on its first use and kept: a parameter
-        is only ever a uniform, and switching back and forth never recompiles."""
-        if key not in self._programs:
-            surface, output, tracer, texture = key
-            defines = {"SURFACE_FIXED": surface, "OUTPUT_FIXED": output, "TRACER_FIXED": tracer, "TEXTURE_FIXED": texture}
-            program = self.ctx.program(
-                vertex_shader=load_source("fullscreen.vert"),
-                fragment_shader=with_defines(load_source("raymarch.frag"), defines),
-            )
-            self._programs[key] = (program, self.ctx.vertex_array(program, []))
-        return self._programs[key]
+        return {"SURFACE_FIXED": scene.family.shader_id, "OUTPUT_FIXED": output,
+                "TRACER_FIXED": self.tracing.shader_id, "TEXTURE_FIXED": int(scene.texture is not None)}
 
     @property
     def program(self) -> moderngl.Program:
         """The program drawn with last (before any frame, the default scene's colour program)."""
-        with self.current():
-            return self._program_for(self._key)[0]
+        return self.program_for(self._key)[0]
 
     @property
     def vao(self) -> moderngl.VertexArray:
-        with self.current():
-            return self._program_for(self._key)[1]
+        """The vertex array of :attr:`program`."""
+        return self.program_for(self._key)[1]
 
     # -- patterns ---------------------------------------------------------------------------
     #: GL_SRGB8_ALPHA8: the GPU decodes sRGB texels to linear light before filtering.
@@ -167,11 +107,6 @@ class Renderer:
         return self._textures[key]
 
     # -- drawing ------------------------------------------------------------------------------
-    def set_uniforms(self, uniforms: dict[str, Any]) -> None:
-        for name, value in uniforms.items():
-            if name in self.program:  # the compiler drops uniforms a pass does not read
-                self.program[name].value = value
-
     def draw(
         self,
         framebuffer: moderngl.Framebuffer,
@@ -190,23 +125,10 @@ class Renderer:
         uniforms["u_subpixel"] = (float(subpixel[0]), float(subpixel[1]))
         with self.current():
             self._key = self._variant(scene, output)
-            self._program_for(self._key)
             texture = self._texture_for(scene)
             texture.use(location=0)
             uniforms["u_texture_size"] = float(texture.width)
-            self.set_uniforms(uniforms)
-            framebuffer.use()
-            self.vao.render(moderngl.TRIANGLES, vertices=3)
-
-    def _target(self, width: int, height: int, kind: str) -> moderngl.Framebuffer:
-        key = (width, height, kind)
-        if key not in self._targets:
-            while len(self._targets) >= 4:  # tile sizes vary at the picture's edges
-                release_framebuffer(self._targets.pop(next(iter(self._targets))))
-            dtype = "f1" if kind == "color" else "f4"
-            texture = self.ctx.texture((width, height), 4, dtype=dtype)
-            self._targets[key] = self.ctx.framebuffer(color_attachments=[texture])
-        return self._targets[key]
+            self.draw_program(self._key, uniforms, framebuffer)
 
     def _pass(self, scene: Scene, camera: Camera, size: tuple[int, int], output: int,
               subpixel: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
@@ -218,7 +140,7 @@ class Renderer:
             for y0 in range(0, height, TILE):
                 for x0 in range(0, width, TILE):
                     tw, th = min(TILE, width - x0), min(TILE, height - y0)
-                    target = self._target(tw, th, kind)
+                    target = self.target(tw, th, kind)
                     self.draw(target, scene, camera, (width, height), output, offset=(x0, y0), subpixel=subpixel)
                     raw = target.read(components=4, dtype="f1" if kind == "color" else "f4")
                     image[y0 : y0 + th, x0 : x0 + tw] = np.frombuffer(raw, image.dtype).reshape(th, tw, 4)
@@ -278,29 +200,13 @@ class Renderer:
         return {"depth": depth, "steps": steps, "side": side}[aov]
 
     # -- resources ----------------------------------------------------------------------------
-    def release(self) -> None:
-        if self.ctx is None:
-            return
-        with self.current():
-            for target in self._targets.values():
-                release_framebuffer(target)
-            self._targets.clear()
-            for texture in self._textures.values():
-                texture.release()
-            self._textures.clear()
-            for program, vao in self._programs.values():
-                vao.release()
-                program.release()
-            self._programs.clear()
-        if self._owns_context:
-            self.ctx.release()
-        self.ctx = None  # type: ignore[assignment]
+    def _release_resources(self) -> None:
+        for texture in self._textures.values():
+            texture.release()
+        self._textures.clear()
 
     def __enter__(self) -> "Renderer":
         return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.release()
 
 
 def render(

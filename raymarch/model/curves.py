@@ -1,13 +1,10 @@
-"""Plane curves of the paper drawn in a fragment shader: the Lamé curve and the oblique squircle.
+"""Plane curves of the paper, the Lamé curve and the oblique squircle, and the 2D views they are drawn in.
 
 Each curve is the zero set of a field F (positive inside), drawn as an anti-aliased line of constant
 pixel width from the distance estimate F/|∇F| (with a second-order correction where the curve
 shrinks to points). Several curves are overlaid in their own colours over a grid and axes.
 
->>> from raymarch.context import create_context
->>> ctx = create_context()
->>> with CurveRenderer(ctx) as curves:
-...     rgb = curves.render([Curve.lame(1.5), Curve.oblique(0.5)], View2D.square(1.2), (320, 320))
+:class:`raymarch.gl.curves.CurveRenderer` draws them.
 """
 
 from __future__ import annotations
@@ -16,13 +13,9 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any, Sequence
 
-import moderngl
 import numpy as np
 
-from .context import release_framebuffer
-from .shaders import load_source
 from .surfaces import PARAMETERS, Parameter, ParameterError
-from .uniforms import srgb_to_linear
 
 #: Kinds, as in shaders/lib/curves.glsl.
 KIND_LAME, KIND_OBLIQUE = 0, 1
@@ -180,112 +173,6 @@ class Style:
             raise ParameterError("line-width", f"{self.line_width} is outside [0.1, 64] pixels")
         object.__setattr__(self, "line_width", width)
 
-
-
-class ShaderPass:
-    """One fullscreen-triangle program on a borrowed moderngl context, drawn into FBOs."""
-
-    fragment = ""
-
-    def __init__(self, ctx: moderngl.Context):
-        self.ctx = ctx
-        with ctx:
-            self.program = ctx.program(vertex_shader=load_source("fullscreen.vert"),
-                                       fragment_shader=load_source(self.fragment))
-            self.vao = ctx.vertex_array(self.program, [])
-            self.max_size = int(min(ctx.info["GL_MAX_VIEWPORT_DIMS"]))
-
-    def set_uniforms(self, uniforms: dict[str, Any]) -> None:
-        for name, value in uniforms.items():
-            if name in self.program:  # the compiler drops what a pass does not read
-                self.program[name].value = value
-
-    def check_size(self, size: tuple[int, int]) -> tuple[int, int]:
-        try:
-            width, height = (int(x) for x in size)
-        except (TypeError, ValueError):
-            raise ParameterError("size", f"{size!r} is not WIDTHxHEIGHT") from None
-        if not (1 <= width <= self.max_size and 1 <= height <= self.max_size):
-            raise ParameterError("size", f"{width}x{height} is outside 1..{self.max_size} pixels per side")
-        return width, height
-
-    def run(self, uniforms: dict[str, Any], size: tuple[int, int], data: bool = False) -> np.ndarray:
-        """Draw once into a fresh FBO of ``size``; (H, W, 4) uint8 or float32, row 0 at the top."""
-        width, height = self.check_size(size)
-        dtype = "f4" if data else "f1"
-        with self.ctx:
-            texture = self.ctx.texture((width, height), 4, dtype=dtype)
-            framebuffer = self.ctx.framebuffer(color_attachments=[texture])
-            try:
-                self.set_uniforms(uniforms)
-                framebuffer.use()
-                self.vao.render(moderngl.TRIANGLES, vertices=3)
-                raw = framebuffer.read(components=4, dtype=dtype)
-            finally:
-                release_framebuffer(framebuffer)
-        array = np.frombuffer(raw, np.float32 if data else np.uint8).reshape(height, width, 4)
-        return np.ascontiguousarray(array[::-1])
-
-    def release(self) -> None:
-        if self.program is None:
-            return
-        with self.ctx:
-            self.vao.release()
-            self.program.release()
-        self.program = None  # type: ignore[assignment]
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.release()
-
-
-class CurveRenderer(ShaderPass):
-    """Draws families of plane curves (shaders/curves.frag) on a borrowed context."""
-
-    fragment = "curves.frag"
-
-    def uniforms(self, curves: Sequence[Curve], view: View2D, size: tuple[int, int], style: Style, ssaa: int) -> dict[str, Any]:
-        curves = list(curves)
-        if len(curves) > MAX_CURVES:
-            raise ParameterError("curves", f"{len(curves)} curves in one panel; at most {MAX_CURVES}")
-        pad = MAX_CURVES - len(curves)
-        return {
-            "u_resolution": (float(size[0]), float(size[1])),
-            "u_center": view.center,
-            "u_pixel": view.pixel_size(size),
-            "u_count": len(curves),
-            "u_kind": [KINDS[c.kind] for c in curves] + [0] * pad,
-            "u_params": [c.uniform_params() for c in curves] + [(2.0, 1.0, 0.0, 0.0)] * pad,
-            "u_color": [srgb_to_linear(c.color) for c in curves] + [(0.0, 0.0, 0.0)] * pad,
-            "u_outside_alpha": float(style.outside_alpha),
-            "u_line_width": style.line_width,
-            "u_background": srgb_to_linear(style.background),
-            "u_grid_color": srgb_to_linear(style.grid_color),
-            "u_axis_color": srgb_to_linear(style.axis_color),
-            "u_grid_spacing": float(style.grid_spacing),
-            "u_axes": bool(style.axes),
-            "u_ssaa": int(ssaa),
-            "u_output": OUTPUT_COLOR,
-            "u_probe": 0,
-        }
-
-    def render(self, curves: Sequence[Curve], view: View2D, size: tuple[int, int],
-               style: Style | None = None, ssaa: int = 2) -> np.ndarray:
-        """The panel as (H, W, 3) uint8 sRGB, row 0 at the top."""
-        if not (isinstance(ssaa, int) and 1 <= ssaa <= 8):
-            raise ParameterError("ssaa", f"{ssaa!r} is outside 1..8")
-        size = self.check_size(size)
-        image = self.run(self.uniforms(curves, view, size, style or Style(), ssaa), size)
-        return np.ascontiguousarray(image[..., :3])
-
-    def data(self, curve: Curve, view: View2D, size: tuple[int, int], style: Style | None = None) -> np.ndarray:
-        """(H, W, 4) float32 per pixel centre: F, |∇F|, distance to the curve in pixels, coverage."""
-        size = self.check_size(size)
-        uniforms = self.uniforms([curve], view, size, style or Style(), 1)
-        uniforms["u_output"] = OUTPUT_DATA
-        return self.run(uniforms, size, data=True)
 
 
 def family(kind: str, values: Sequence[float], **common: Any) -> list[Curve]:

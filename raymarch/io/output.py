@@ -15,9 +15,9 @@ from typing import Any, Iterator, Mapping
 import numpy as np
 from PIL import Image
 
-from .camera import Camera
-from .scene import Scene
-from .uniforms import Tracing
+from ..model.camera import Camera
+from ..model.scene import Scene
+from ..model.tracing import Tracing
 
 #: Text chunk keys in every PNG.
 KEY_SCENE, KEY_CAMERA, KEY_RENDER, KEY_VERSION, KEY_COMMAND = (
@@ -138,7 +138,7 @@ def write_picture(
 ) -> Path:
     """Write a rendered picture as a PNG that says how to make it again (atomically).
     ``command`` replaces the ``raymarch render`` line for pictures that command cannot draw."""
-    from . import __version__
+    from ..version import __version__
 
     tracing = tracing or Tracing()
     size = (int(rgb.shape[1]), int(rgb.shape[0]))

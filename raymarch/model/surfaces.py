@@ -11,14 +11,11 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Mapping
 
+from .errors import ParameterError
 
-class ParameterError(ValueError):
-    """A scene or camera value outside what it may be; ``option`` names it for the CLI."""
+__all__ = ["ParameterError", "Parameter", "Surface", "SURFACES", "PARAMETERS", "get_surface"]
 
-    def __init__(self, option: str, message: str) -> None:
-        super().__init__(f"{option}: {message}")
-        self.option = option
-        self.detail = message
+
 
 
 @dataclass(frozen=True)

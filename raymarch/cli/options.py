@@ -1,26 +1,28 @@
-"""The ``raymarch`` command: argument parsing, one-line errors, and the subcommands."""
+"""Options shared by the subcommands that draw, and the parsers of their values.
+
+Every parser raises ``argparse.ArgumentTypeError`` (reported by argparse as one line) or
+:class:`~raymarch.model.errors.UsageError`; :func:`raymarch.cli.main.main` turns them into one
+line on stderr and exit status 2.
+"""
 
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
 import math
 import re
-import sys
-import time
 from pathlib import Path
 from typing import Any, Sequence
 
-from . import __version__
-from .camera import Camera
-from .context import BACKENDS, ContextError
-from .output import OutputError, check_writable, read_png_metadata, write_npy, write_picture
-from . import textures
-from .renderer import AOVS, MAX_SSAA, Renderer, check_ssaa
-from .scene import Scene
-from .surfaces import PARAMETERS, SURFACES, ParameterError
-from .uniforms import TRACERS, Tracing
+from ..gl.context import BACKENDS
+from ..model.tracing import TRACERS, Tracing
+from ..io.output import read_png_metadata
+from ..model.camera import Camera
+from ..model.errors import UsageError
+from ..model.scene import Scene
+from ..model.surfaces import PARAMETERS, SURFACES
+
+__all__ = ["UsageError", "Parser", "EXIT_USAGE", "EXIT_ENVIRONMENT", "parse_vector", "parse_size", "parse_real",
+           "join_negative_vectors", "add_scene_options", "scene_and_camera", "tracing_from"]
 
 EXIT_USAGE = 2
 EXIT_ENVIRONMENT = 1
@@ -28,11 +30,9 @@ VECTOR_OPTIONS = ("--eye", "--target", "--up")
 _VECTOR = re.compile(r"^[-+.\d]")
 
 
-class UsageError(Exception):
-    """Bad input: reported as one line, exit status 2."""
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (raised as UsageError), not a usage dump."""
 
-
-class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, no usage dump
         raise UsageError(message)
 
@@ -69,7 +69,7 @@ def parse_real(text: str) -> float:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
 
 
-def _join_negative_vectors(argv: Sequence[str]) -> list[str]:
+def join_negative_vectors(argv: Sequence[str]) -> list[str]:
     """Let ``--eye -3,2,1`` mean ``--eye=-3,2,1``: argparse would take -3,2,1 for an option."""
     joined: list[str] = []
     items = list(argv)
@@ -143,110 +143,3 @@ def tracing_from(args: argparse.Namespace) -> Tracing:
     return Tracing(tracer=args.tracer, max_steps=args.max_steps, tolerance=args.tolerance)
 
 
-# -- subcommands --------------------------------------------------------------------------------
-def default_output(aov: str) -> Path:
-    return Path("raymarch.png" if aov == "color" else f"raymarch-{aov}.npy")
-
-
-def cmd_render(args: argparse.Namespace) -> int:
-    scene, camera = scene_and_camera(args)
-    tracing = tracing_from(args)
-    check_ssaa(args.ssaa)
-    out = Path(args.output) if args.output else default_output(args.aov)
-    wanted = ".png" if args.aov == "color" else ".npy"
-    if out.suffix.lower() != wanted:
-        raise OutputError("-o", f"{out}: the {args.aov} AOV is written as a {wanted} file")
-    check_writable(out)
-    if scene.texture is not None:
-        textures.resolve(scene.texture, scene.texture_kind)  # a bad image fails before any work
-    started = time.perf_counter()
-    with Renderer(backend=args.backend, tracing=tracing) as renderer:
-        size = renderer.check_size(args.size)
-        image = renderer.render(scene, camera, size, args.aov, args.ssaa)
-        gl_name = renderer.renderer_name
-    if args.aov == "color":
-        write_picture(out, image, scene, camera, ssaa=args.ssaa, tracing=tracing, renderer_name=gl_name)
-    else:
-        write_npy(out, image)
-    elapsed = time.perf_counter() - started
-    if not args.quiet:
-        print(f"wrote {out.resolve()} ({size[0]}x{size[1]} {args.aov}, {elapsed:.2f} s on {gl_name})")
-    return 0
-
-
-def cmd_info(args: argparse.Namespace) -> int:
-    print(f"raymarch {__version__}")
-    for backend in ("egl", "osmesa"):
-        try:
-            with Renderer(backend=backend) as renderer:
-                print(f"{backend}: {renderer.renderer_name}, up to {renderer.max_size} px per side")
-        except ContextError as error:
-            print(f"{backend}: unavailable: {error}")
-    return 0
-
-
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="raymarch", description="Sphere-traced pictures of the sham Schwarz surface and its relatives.")
-    parser.add_argument("--version", action="version", version=f"raymarch {__version__}")
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    render = commands.add_parser("render", help="render one picture or AOV headless")
-    add_scene_options(render)
-    render.add_argument("-o", "--output", metavar="OUT", help="output file: .png for color, .npy for the other AOVs")
-    render.add_argument("--aov", choices=[a for a in AOVS], default="color", help="what to write (default color)")
-    render.add_argument("--ssaa", type=int, default=1, metavar="N", help=f"N x N samples per pixel, 1..{MAX_SSAA}")
-    render.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
-    render.set_defaults(run=cmd_render)
-    info = commands.add_parser("info", help="show the OpenGL backends that work here")
-    info.set_defaults(run=cmd_info)
-    for module in _command_modules():
-        module.register_command(commands)
-    return parser
-
-
-#: Modules that each add one subcommand through ``register_command(subparsers)``. They build
-#: their options with :func:`add_scene_options` and raise UsageError, ParameterError or
-#: OutputError for bad input, which :func:`main` reports in one line with exit status 2.
-COMMAND_MODULES = ("window", "animation", "bench", "figures")
-
-
-def _command_modules() -> list[Any]:
-    found = []
-    for name in COMMAND_MODULES:
-        qualified = f"{__package__}.{name}"
-        if importlib.util.find_spec(qualified) is not None:
-            found.append(importlib.import_module(qualified))
-    return found
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    command = next((a for a in argv if not a.startswith("-")), "")
-    known = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices
-    prefix = f"raymarch {command}" if command in known else "raymarch"
-    try:
-        args = parser.parse_args(_join_negative_vectors(argv))
-        if not getattr(args, "run", None):
-            parser.print_help()
-            return EXIT_USAGE
-        return int(args.run(args))
-    except ParameterError as error:
-        print(f"{prefix}: error: --{error.option}: {error.detail}", file=sys.stderr)
-        return EXIT_USAGE
-    except (UsageError, OutputError) as error:
-        print(f"{prefix}: error: {error}", file=sys.stderr)
-        return EXIT_USAGE
-    except ContextError as error:
-        print(f"{prefix}: error: {error}", file=sys.stderr)
-        return EXIT_ENVIRONMENT
-    except KeyboardInterrupt:
-        print(f"{prefix}: interrupted", file=sys.stderr)
-        return 130
-
-
-if __name__ == "__main__":
-    # Run the package's module, not this file's __main__ copy, so subcommand modules and this
-    # one share their exception classes.
-    from raymarch.cli import main as _main
-
-    sys.exit(_main())

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Union
 
-from .surfaces import PARAMETERS, ParameterError, Surface, get_surface
+from ..model.surfaces import PARAMETERS, ParameterError, Surface, get_surface
 
 Color = tuple[float, float, float]
 

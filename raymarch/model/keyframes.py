@@ -35,9 +35,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from .camera import Camera
-from .scene import Scene
-from .surfaces import PARAMETERS, ParameterError
+from ..model.camera import Camera
+from ..model.scene import Scene
+from ..model.errors import ParameterError
+from ..model.surfaces import PARAMETERS
 
 
 def _linear(t: float) -> float:

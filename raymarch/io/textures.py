@@ -17,7 +17,7 @@ from typing import Callable, Mapping
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 
-from .surfaces import ParameterError
+from ..model.errors import ParameterError
 
 
 #: Largest image accepted (pixels per side), and the side textures are reduced to for the GPU.

@@ -9,7 +9,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .surfaces import ParameterError
+from ..model.errors import ParameterError
 
 Vector = tuple[float, float, float]
 

@@ -29,7 +29,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from PIL import Image
 
-from .output import OutputError, atomic_path, write_picture
+from ..io.output import OutputError, atomic_path, write_picture
 
 FOLDER, GIF, WEBP, APNG, MP4 = "folder", "gif", "webp", "apng", "mp4"
 
@@ -545,7 +545,7 @@ def read_frame_text(path: Path) -> dict[str, str] | None:
 
 
 def stored_settings(text: dict[str, str]) -> dict[str, Any]:
-    from .output import KEY_CAMERA, KEY_RENDER, KEY_SCENE
+    from ..io.output import KEY_CAMERA, KEY_RENDER, KEY_SCENE
 
     try:
         render = json.loads(text.get(KEY_RENDER, "{}"))

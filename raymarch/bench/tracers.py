@@ -16,10 +16,10 @@ from typing import Any, Callable
 import moderngl
 import numpy as np
 
-from .camera import Camera
-from .renderer import Renderer
-from .scene import Scene
-from .uniforms import TRACERS, Tracing
+from ..model.camera import Camera
+from ..gl.renderer import Renderer
+from ..model.scene import Scene
+from ..model.tracing import TRACERS, Tracing
 
 #: The standard scenes of the performance table.
 SCENES: dict[str, tuple[Scene, Camera]] = {
@@ -284,7 +284,7 @@ def report(results: list[TracerResult], sweep: dict[str, Any] | None, info: dict
 
 
 def run_bench(args: argparse.Namespace) -> int:
-    from .cli import UsageError
+    from ..model.errors import UsageError
 
     if args.repeats < 1:
         raise UsageError(f"--repeats: {args.repeats} is outside 1..1000")
@@ -306,7 +306,7 @@ def run_bench(args: argparse.Namespace) -> int:
 
 
 def register_command(commands: Any) -> None:
-    from .cli import parse_size
+    from ..cli.options import parse_size
 
     parser = commands.add_parser("bench", help="steps and frame times of each tracer; raymarching against meshing")
     parser.add_argument("--size", type=parse_size, default=(512, 512), metavar="WxH", help="frame size (default 512x512)")

@@ -1,0 +1,1 @@
+"""Benchmarks: tracers, frame times and the meshing route, reported as tables."""

@@ -1,0 +1,5 @@
+"""Temporary: delegates to the application module until it is split."""
+
+from ..figures.paper import register_command
+
+__all__ = ["register_command"]

@@ -1,0 +1,1 @@
+"""The paper's figures: panels laid out with captions, rendered through the GL passes."""
