@@ -2,12 +2,11 @@
 
 
 
-from .model.camera import Camera
 from .gl.renderer import AOVS, Buffers, Renderer, render
+from .gl.uniforms import Tracing
+from .model.camera import Camera
 from .model.scene import Scene
 from .model.surfaces import SURFACES, ParameterError
-from .gl.uniforms import Tracing
 from .version import __version__
-
 
 __all__ = ["AOVS", "Buffers", "Camera", "ParameterError", "Renderer", "SURFACES", "Scene", "Tracing", "render", "__version__"]

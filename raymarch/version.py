@@ -1,6 +1,7 @@
 """The installed package's version, or the checkout's when it is not installed."""
 
-from importlib.metadata import PackageNotFoundError, version as _version
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
 
 try:
     __version__ = _version("raymarch")

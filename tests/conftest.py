@@ -9,7 +9,6 @@ from __future__ import annotations
 import os
 
 import pytest
-
 from raymarch import Renderer
 from raymarch.gl.context import ContextError
 

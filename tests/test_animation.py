@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-
 from raymarch import Camera, Renderer, Scene, cli
 from raymarch.animate import animation as anim
 from raymarch.io.encoders import frame_delay, frame_name, read_frame_text

@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import json
 
-import pytest
-
 from raymarch import cli
 from raymarch.bench.tracers import SCENES
 from raymarch.model.tracing import TRACERS

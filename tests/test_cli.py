@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-
 from raymarch import cli
 from raymarch.io.output import KEY_CAMERA, KEY_COMMAND, KEY_RENDER, KEY_SCENE, KEY_VERSION, read_png_metadata
 

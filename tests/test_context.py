@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pytest
-
 from raymarch import Camera, Renderer, Scene, cli
 from raymarch.gl import context
 from raymarch.gl.context import ContextError, create_context

@@ -10,12 +10,11 @@ import math
 
 import numpy as np
 import pytest
-
 from raymarch import Camera, Renderer, Scene, Tracing
 from raymarch.gl.context import ContextError, create_context
 from raymarch.gl.curves import CurveRenderer
-from raymarch.model.curves import Curve, Style, View2D
 from raymarch.gl.sections import SectionRenderer
+from raymarch.model.curves import Curve, Style, View2D
 from raymarch.model.planes import Plane, matching_curve, parse_angle
 from raymarch.model.surfaces import ParameterError
 

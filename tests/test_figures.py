@@ -11,15 +11,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from raymarch import Camera, Scene, cli
+from raymarch.figures.paper import FIGURES, FigureContext, FigureOptions, build
+from raymarch.gl.context import ContextError
+from raymarch.model.curves import View2D
+from raymarch.model.planes import Plane
+from raymarch.model.surfaces import SURFACES
 
 import reference_mucube
 from reference import rays
-from raymarch import Camera, Scene, cli
-from raymarch.gl.context import ContextError
-from raymarch.model.curves import View2D
-from raymarch.figures.paper import FIGURES, FigureContext, FigureOptions, build
-from raymarch.model.planes import Plane
-from raymarch.model.surfaces import SURFACES
 
 PI = math.pi
 TINY = ["--panel-size", "40", "--ssaa", "1"]
@@ -310,7 +310,6 @@ def test_layout_falls_back_to_pillows_font(monkeypatch):
 
 def test_figure_9_animated_form_is_the_overshoot_sweep(tmp_path, capsys):
     from PIL import Image
-
     from raymarch import cli
 
     out = tmp_path / "fig9.gif"

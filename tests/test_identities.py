@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 import pytest
+from raymarch import Camera, Scene
 
 import reference
-from raymarch import Camera, Scene
 
 PI = math.pi
 

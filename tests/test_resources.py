@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import gc
-import zipfile
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
-
 from raymarch import Camera, Renderer, Scene, render
 from raymarch.gl.renderer import TILE
 

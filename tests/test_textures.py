@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
+from raymarch import Camera, Scene, cli
+from raymarch.io.textures import BUILTIN, builtin, load_image
 
 import reference
-from raymarch import Camera, Scene, cli
-from raymarch.io.textures import BUILTIN, builtin, load_image, resolve
 
 PI = math.pi
 ODD = (41, 31)  # odd sizes put a pixel centre exactly on the target

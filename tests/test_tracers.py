@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
-
 from raymarch import Camera, Renderer, Scene, Tracing
 from raymarch.model.tracing import TRACERS
+
 from views import VIEWS, View, reference_for
 
 

@@ -22,19 +22,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-
 from raymarch import SURFACES, Camera, Scene, cli
-from raymarch.io.output import OutputError, read_png_metadata
-from raymarch.model.scene import CELL
 from raymarch.gl.sections import SectionRenderer
-from raymarch.model.planes import Plane, matching_curve
 from raymarch.gl.uniforms import OUTPUT_COLOR, frame_uniforms
+from raymarch.io.output import OutputError, read_png_metadata
+from raymarch.model.planes import Plane, matching_curve
+from raymarch.model.scene import CELL
 
 glfw = pytest.importorskip("glfw")
 
-from raymarch.window import controller as controls, viewer as window  # noqa: E402  (controls imports glfw)
-from raymarch.window.controller import Controller  # noqa: E402
 from raymarch.gl.overlay import FontAtlas, ascii_text, fit, layout, wrap  # noqa: E402
+from raymarch.window import controller as controls  # noqa: E402  (controls imports glfw)
+from raymarch.window import viewer as window
+from raymarch.window.controller import Controller  # noqa: E402
 
 SIZE = (160, 120)
 ROOT = Path(__file__).resolve().parent.parent

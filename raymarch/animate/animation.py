@@ -31,16 +31,36 @@ from typing import Any, Iterable, Iterator, Sequence
 
 import numpy as np
 
-from ..model.camera import Camera
-from ..io.encoders import (APNG, DEFAULT_CRF, DEFAULT_WEBP_QUALITY, FOLDER, FRAME_PATTERN, GIF, MP4, TICKS, WEBP,
-                       ApngSink, FolderSink, GifSink, Mp4Sink, Sink, WebpSink, check_video_support, frame_name, frame_record,
-                       output_kind, read_frame_text, stored_settings)
-from ..model.keyframes import CAMERA_NAMES, EASINGS, ORBIT, SCENE_NAMES, KeyTrack, Keyframes, ease, lerp
-from ..model.keyframes import load as load_keyframes
-from ..io.output import OutputError, check_writable
 from ..gl.renderer import MAX_SSAA, Renderer, check_ssaa
-from ..model.scene import Scene
+from ..io.encoders import (
+    APNG,
+    DEFAULT_CRF,
+    DEFAULT_WEBP_QUALITY,
+    FOLDER,
+    FRAME_PATTERN,
+    GIF,
+    MP4,
+    TICKS,
+    WEBP,
+    ApngSink,
+    FolderSink,
+    GifSink,
+    Mp4Sink,
+    Sink,
+    WebpSink,
+    check_video_support,
+    frame_name,
+    frame_record,
+    output_kind,
+    read_frame_text,
+    stored_settings,
+)
+from ..io.output import OutputError, check_writable
+from ..model.camera import Camera
 from ..model.errors import ParameterError
+from ..model.keyframes import CAMERA_NAMES, EASINGS, ORBIT, SCENE_NAMES, Keyframes, KeyTrack, ease, lerp
+from ..model.keyframes import load as load_keyframes
+from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 from ..model.tracing import Tracing
 

@@ -16,8 +16,8 @@ from typing import Any, Callable
 import moderngl
 import numpy as np
 
-from ..model.camera import Camera
 from ..gl.renderer import Renderer
+from ..model.camera import Camera
 from ..model.scene import Scene
 from ..model.tracing import TRACERS, Tracing
 

@@ -14,12 +14,12 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..gl.context import BACKENDS
-from ..model.tracing import TRACERS, Tracing
 from ..io.output import read_png_metadata
 from ..model.camera import Camera
 from ..model.errors import UsageError
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS, SURFACES
+from ..model.tracing import TRACERS, Tracing
 
 __all__ = ["UsageError", "Parser", "EXIT_USAGE", "EXIT_ENVIRONMENT", "parse_vector", "parse_size", "parse_real",
            "join_negative_vectors", "add_scene_options", "scene_and_camera", "tracing_from"]

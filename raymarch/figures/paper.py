@@ -30,16 +30,16 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ..model.camera import Camera
+from ..figures.layout import Label, Panel, Placement, compose
 from ..gl.context import BACKENDS, create_context
 from ..gl.curves import CurveRenderer
-from ..model.curves import MAX_CURVES, OVERSHOOT_2D, Curve, Style, View2D, family_color, format_value
-from ..figures.layout import Label, Panel, Placement, compose
 from ..gl.renderer import MAX_SSAA, Renderer
-from ..model.scene import Scene
 from ..gl.sections import SectionRenderer
-from ..model.planes import Plane, SectionStyle, describe_curve, format_angle, matching_curve, parse_angle
+from ..model.camera import Camera
+from ..model.curves import MAX_CURVES, OVERSHOOT_2D, Curve, Style, View2D, family_color, format_value
 from ..model.errors import ParameterError
+from ..model.planes import Plane, SectionStyle, describe_curve, format_angle, matching_curve, parse_angle
+from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 from ..model.tracing import Tracing
 
@@ -617,8 +617,8 @@ def build(fc: FigureContext, number: int | str, options: FigureOptions | None = 
 
 
 def write(result: FigureResult, path: Path, renderer_name: str = "") -> Path:
-    from ..version import __version__
     from ..io.output import write_png
+    from ..version import __version__
 
     text = {
         "raymarch:figure": str(result.number),

@@ -12,8 +12,7 @@ import numpy as np
 from ..model.camera import Camera
 from ..model.color import srgb_to_linear
 from ..model.curves import KINDS, Curve, View2D
-from ..model.errors import ParameterError
-from ..model.planes import CURVATURE, Plane, SectionStyle
+from ..model.planes import Plane, SectionStyle
 from ..model.scene import Scene
 from ..model.tracing import Tracing
 from .glpass import GLPass

@@ -19,7 +19,6 @@ from PIL import Image, UnidentifiedImageError
 
 from ..model.errors import ParameterError
 
-
 #: Largest image accepted (pixels per side), and the side textures are reduced to for the GPU.
 MAX_IMAGE_SIDE = 16384
 MAX_TEXTURE_SIDE = 2048

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+
 def linear_to_srgb8(linear: np.ndarray) -> np.ndarray:
     """Linear light in [0, 1] to 8-bit sRGB, rounded as GL stores a unorm colour."""
     c = np.clip(linear, 0.0, 1.0)

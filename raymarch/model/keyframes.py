@@ -36,8 +36,8 @@ from pathlib import Path
 from typing import Any, Callable, Mapping
 
 from ..model.camera import Camera
-from ..model.scene import Scene
 from ..model.errors import ParameterError
+from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 
 

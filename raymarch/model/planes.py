@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from .curves import Curve
-from .scene import Scene
 from .errors import ParameterError
+from .scene import Scene
 
 AXES = {"x": 0, "y": 1, "z": 2}
 _PLANE_AXIS = re.compile(r"^\s*([xyzXYZ])\s*=\s*(.+)$")

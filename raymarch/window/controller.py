@@ -18,8 +18,8 @@ import glfw
 import numpy as np
 
 from ..model.camera import Camera
-from ..model.scene import CELL, Scene
 from ..model.planes import AXES, Plane, describe_curve, format_angle, matching_curve
+from ..model.scene import CELL, Scene
 from ..model.surfaces import PARAMETERS, SURFACES, ParameterError
 
 # -- camera math ---------------------------------------------------------------------------------
@@ -595,8 +595,8 @@ class Controller:
         self.say(f"bounds: {describe_bounds(self.scene)}")
 
     def action_cycle_texture(self, key: int, mods: int) -> None:
-        from ..model.scene import TEXTURED_SURFACES
         from ..io.textures import BUILTIN
+        from ..model.scene import TEXTURED_SURFACES
 
         if self.scene.surface not in TEXTURED_SURFACES:
             self.say(f"{self.scene.surface} does not carry the {{4,6}} tiling; patterns need {', '.join(TEXTURED_SURFACES)}")

@@ -22,7 +22,6 @@ import argparse
 import math
 import os
 import signal
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,11 +29,11 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..model.camera import Camera
-from ..io.output import OutputError, check_writable, write_picture
-from ..model.scene import Scene
-from ..model.errors import ParameterError
 from ..gl.uniforms import OUTPUT_COLOR
+from ..io.output import OutputError, check_writable, write_picture
+from ..model.camera import Camera
+from ..model.errors import ParameterError
+from ..model.scene import Scene
 from ..model.tracing import Tracing
 
 #: Seconds a reduced-resolution frame should take; its resolution follows the measured cost.
@@ -589,9 +588,9 @@ class Viewer:
         draws no sections)."""
         import shlex
 
-        from ..window.controller import plane_spec
         from ..io.output import reproduce_command, write_picture
         from ..model.planes import describe_curve
+        from ..window.controller import plane_spec
 
         c = self.controller
         size = (int(rgb.shape[1]), int(rgb.shape[0]))
@@ -614,8 +613,8 @@ class Viewer:
         return path
 
     def _overlay_lines(self) -> list[tuple[str, tuple[float, ...]]]:
-        from ..window.controller import key_help
         from ..gl.overlay import DIM_COLOR, MESSAGE_COLOR, TEXT_COLOR, ascii_text, fit, wrap
+        from ..window.controller import key_help
 
         c, s = self.controller, self.stats
         atlas = self.overlay.atlas
