@@ -1,4 +1,3 @@
-#version 330 core
 // Puts a rendered frame on the window. Exact mode copies texel for pixel (a full-resolution
 // frame, so the screen holds what the headless renderer would write); otherwise the first
 // u_extent texels of the image (a reduced-resolution frame) are stretched over the viewport

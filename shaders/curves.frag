@@ -1,12 +1,9 @@
-#version 330 core
 // Plane curves (Lame, oblique squircle) drawn as anti-aliased lines of constant pixel width,
 // several overlaid in their own colours, over a grid and axes. Blending is in linear light.
 
 #include "lib/curves.glsl"
 
-#define MAX_CURVES 8
-#define OUTPUT_COLOR 0
-#define OUTPUT_DATA  1   // (F, |grad F|, distance in pixels, coverage) of curve u_probe
+// CURVES_OUTPUT_DATA writes (F, |grad F|, distance in pixels, coverage) of curve u_probe.
 
 uniform vec2  u_resolution;      // panel size in pixels
 uniform vec2  u_center;          // world point at the panel's centre
@@ -49,7 +46,7 @@ vec3 pixel_color(vec2 pixel) {
 }
 
 void main() {
-    if (u_output == OUTPUT_DATA) {
+    if (u_output == CURVES_OUTPUT_DATA) {
         vec2 q = u_center + (gl_FragCoord.xy - 0.5 * u_resolution) * u_pixel;
         vec3 fg = curve_field(u_kind[u_probe], u_params[u_probe], q);
         float distance = curve_distance(fg, curve_hessian(u_kind[u_probe], u_params[u_probe], q)) / u_pixel;
@@ -60,5 +57,5 @@ void main() {
     for (int a = 0; a < u_ssaa; ++a)
         for (int b = 0; b < u_ssaa; ++b)
             sum += pixel_color(gl_FragCoord.xy + (vec2(a, b) + 0.5) / float(u_ssaa) - 0.5);
-    frag = vec4(curves_to_srgb(sum / float(u_ssaa * u_ssaa)), 1.0);
+    frag = vec4(linear_to_srgb(sum / float(u_ssaa * u_ssaa)), 1.0);
 }

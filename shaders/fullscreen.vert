@@ -1,4 +1,3 @@
-#version 330 core
 // One triangle that covers the whole viewport: no vertex buffer, no seam along a diagonal.
 void main() {
     vec2 corner = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));

@@ -1,4 +1,3 @@
-#version 330 core
 // Glyph coverage from the atlas times the vertex colour; blended over the frame.
 uniform sampler2D u_atlas;
 

@@ -1,4 +1,3 @@
-#version 330 core
 // Text and panels of the window's overlay: positions in pixels from the top left corner,
 // texture coordinates in texels of the font atlas.
 uniform vec2 u_screen;      // framebuffer size in pixels

@@ -1,26 +1,17 @@
-#version 330 core
 // Sphere-traces one implicit surface per pixel. Depending on u_output the pixel is a shaded
 // colour (sRGB, or linear for supersampling), or raw data for the AOVs (depth, steps, side,
 // normal, tile coordinates).
 
-#include "lib/surfaces.glsl"
+// The OUTPUT_* ids are injected from raymarch/gl/ids.py: COLOR (sRGB), DEPTH writes (depth,
+// evaluations, side, hit), NORMAL (normal, hit), UV (u, v, square id, hit), LINEAR linear
+// colour for supersampling on the host.
+
+#include "lib/camera.glsl"
 #include "lib/trace.glsl"
 #include "lib/shade.glsl"
 #include "lib/tiling.glsl"
 
-#define OUTPUT_COLOR  0
-#define OUTPUT_DEPTH  1   // (depth, evaluations, side, hit)
-#define OUTPUT_NORMAL 2   // (normal, hit)
-#define OUTPUT_UV     3   // (u, v, square id, hit)
-#define OUTPUT_LINEAR 4   // linear colour, for supersampling on the host
-
-uniform vec2  u_resolution;    // full image size in pixels
 uniform vec2  u_pixel_offset;  // where this viewport sits in the full image (tiles)
-uniform vec3  u_eye;
-uniform vec3  u_forward;
-uniform vec3  u_right;
-uniform vec3  u_up;
-uniform float u_tan_half_fov;
 #ifdef OUTPUT_FIXED
 const int u_output = OUTPUT_FIXED;
 #else
@@ -32,19 +23,8 @@ uniform float u_pixel_angle;   // a pixel's width per unit distance, for texture
 
 out vec4 frag;
 
-// Pixel coordinates (x right, y up from the bottom edge) to a unit ray direction.
-vec3 ray_direction(vec2 pixel) {
-    vec2 ndc = 2.0 * pixel / u_resolution - 1.0;
-    vec2 film = ndc * u_tan_half_fov * vec2(u_resolution.x / u_resolution.y, 1.0);
-    return normalize(u_forward + film.x * u_right + film.y * u_up);
-}
-
 Hit cast_ray(vec3 rd) {
-    vec2 span = vec2(0.0, u_far);
-    if (u_bounds >= 0.0) {
-        vec2 box = box_interval(u_eye, rd, u_bounds);
-        span = vec2(max(box.x, 0.0), min(box.y, u_far));
-    }
+    vec2 span = clip_span(u_eye, rd, u_far);
     if (span.x >= span.y) return Hit(false, u_far, 0.0, 0);
     return trace(u_eye, rd, span.x, span.y);
 }

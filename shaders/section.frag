@@ -1,4 +1,3 @@
-#version 330 core
 // Cross sections of the 3D surfaces by a plane, two ways:
 //  - MODE_PLANE: the plane seen face on. Its two sides (f > 0, f < 0) are tinted, the section
 //    curve f = 0 is an anti-aliased line of constant pixel width (f / |grad f| with the gradient
@@ -8,34 +7,24 @@
 //    with the plane drawn as a translucent sheet carrying the same two curves.
 // MODE_DATA writes (f, |grad f| in the plane, distance in pixels, 1) for the plane view.
 
-#include "lib/surfaces.glsl"
+// The MODE_* ids are injected from raymarch/gl/ids.py.
+
+#include "lib/camera.glsl"
 #include "lib/trace.glsl"
 #include "lib/shade.glsl"
 #include "lib/curves.glsl"
 
-#define MODE_PLANE 0
-#define MODE_CUT   1
-#define MODE_DATA  2
-
 uniform int   u_mode;
-uniform vec2  u_resolution;      // panel size in pixels
 uniform int   u_ssaa;
 // The plane: p = origin + x u + y v, unit normal n = u x v, offset d = dot(n, origin).
 uniform vec3  u_plane_origin;
 uniform vec3  u_plane_u;
 uniform vec3  u_plane_v;
 uniform vec3  u_plane_normal;
-uniform float u_section_period; // lattice period for folding (0: none)
 uniform float u_section_curvature; // bound on the field's second derivative (0: first order)
 // Plane view: the world point (x, y) at the panel centre and the size of a pixel.
 uniform vec2  u_center;
 uniform float u_pixel;
-// Cut view: the camera, as in raymarch.frag.
-uniform vec3  u_eye;
-uniform vec3  u_forward;
-uniform vec3  u_right;
-uniform vec3  u_up;
-uniform float u_tan_half_fov;
 uniform float u_feature_scale;
 // Drawing.
 uniform vec3  u_section_color;
@@ -55,13 +44,9 @@ uniform bool  u_axes;
 
 out vec4 frag;
 
-vec3 section_fold(vec3 p) {
-    return u_section_period > 0.0 ? p - u_section_period * floor(p / u_section_period + 0.5) : p;
-}
-
 // Field at a point of the plane with in-plane coordinates xy: (f, df/dx, df/dy).
 vec3 section_field(vec2 xy) {
-    vec3 p = section_fold(u_plane_origin + xy.x * u_plane_u + xy.y * u_plane_v);
+    vec3 p = fold(u_plane_origin + xy.x * u_plane_u + xy.y * u_plane_v);
     vec3 g = gradient(p);
     return vec3(field(p), dot(g, u_plane_u), dot(g, u_plane_v));
 }
@@ -92,20 +77,10 @@ vec3 plane_color(vec2 pixel) {
     return draw_curves(color, xy, fg, u_pixel);
 }
 
-vec3 ray_direction(vec2 pixel) {
-    vec2 ndc = 2.0 * pixel / u_resolution - 1.0;
-    vec2 film = ndc * u_tan_half_fov * vec2(u_resolution.x / u_resolution.y, 1.0);
-    return normalize(u_forward + film.x * u_right + film.y * u_up);
-}
-
 vec3 cut_color(vec2 pixel) {
     vec3 rd = ray_direction(pixel);
     vec3 sky = background(rd, u_up);
-    vec2 box = vec2(0.0, u_far);
-    if (u_bounds >= 0.0) {
-        vec2 b = box_interval(u_eye, rd, u_bounds);
-        box = vec2(max(b.x, 0.0), min(b.y, u_far));
-    }
+    vec2 box = clip_span(u_eye, rd, u_far);
     if (box.x >= box.y) return sky;
     float offset = dot(u_plane_normal, u_plane_origin);
     float above = dot(u_plane_normal, u_eye) - offset;   // > 0: the eye is on the removed side
@@ -127,7 +102,7 @@ vec3 cut_color(vec2 pixel) {
         if (hit.found) {
             t_hit = hit.t;
             vec3 p = u_eye + hit.t * rd;
-            vec3 n = normalize(gradient(section_fold(p)));
+            vec3 n = normalize(gradient(fold(p)));
             float reach = u_bounds >= 0.0 ? max(box_interval(p, u_light_dir, u_bounds).y, 0.0) : u_far;
             float towards = dot(u_plane_normal, u_light_dir);
             if (towards > 0.0) reach = min(reach, max((offset - dot(u_plane_normal, p)) / towards, 0.0));
@@ -160,5 +135,5 @@ void main() {
             vec2 pixel = gl_FragCoord.xy + (vec2(a, b) + 0.5) / float(u_ssaa) - 0.5;
             sum += u_mode == MODE_CUT ? cut_color(pixel) : plane_color(pixel);
         }
-    frag = vec4(curves_to_srgb(sum / float(u_ssaa * u_ssaa)), 1.0);
+    frag = vec4(linear_to_srgb(sum / float(u_ssaa * u_ssaa)), 1.0);
 }

@@ -17,9 +17,7 @@ from ..model.color import srgb_to_linear
 from ..model.curves import KINDS, MAX_CURVES, Curve, Style, View2D
 from ..model.errors import ParameterError
 from .glpass import GLPass
-
-#: What a pass writes, as in shaders/curves.frag.
-OUTPUT_COLOR, OUTPUT_DATA = 0, 1
+from .ids import CURVES_OUTPUT_COLOR, CURVES_OUTPUT_DATA
 
 
 class CurveRenderer(GLPass):
@@ -48,7 +46,7 @@ class CurveRenderer(GLPass):
             "u_grid_spacing": float(style.grid_spacing),
             "u_axes": bool(style.axes),
             "u_ssaa": int(ssaa),
-            "u_output": OUTPUT_COLOR,
+            "u_output": CURVES_OUTPUT_COLOR,
             "u_probe": 0,
         }
 
@@ -65,5 +63,5 @@ class CurveRenderer(GLPass):
         """(H, W, 4) float32 per pixel centre: F, |∇F|, distance to the curve in pixels, coverage."""
         size = self.check_size(size)
         uniforms = self.uniforms([curve], view, size, style or Style(), 1)
-        uniforms["u_output"] = OUTPUT_DATA
+        uniforms["u_output"] = CURVES_OUTPUT_DATA
         return self.run(uniforms, size, data=True)

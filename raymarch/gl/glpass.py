@@ -16,7 +16,7 @@ import numpy as np
 
 from ..model.errors import ParameterError
 from .context import create_context, release_framebuffer
-from .shaders import load_source, with_defines
+from .shaders import explain_log, load_source, source_names, with_defines
 
 #: Framebuffers kept per pass: tile sizes vary at a picture's edges, so a few are reused.
 MAX_TARGETS = 4
@@ -24,6 +24,10 @@ MAX_TARGETS = 4
 
 class ReleasedError(RuntimeError):
     """A GL object used after :meth:`GLResource.release`."""
+
+
+class ShaderError(RuntimeError):
+    """A program that does not compile or link; the log names the source files and lines."""
 
 
 class GLResource:
@@ -135,9 +139,12 @@ class GLPass(GLResource):
         key = tuple(sorted((defines or {}).items()))
         if key not in self._programs:
             with self.current():
-                fragment = load_source(self.fragment)
-                program = self.ctx.program(vertex_shader=load_source(self.vertex),
-                                           fragment_shader=with_defines(fragment, dict(defines or {})))
+                fragment = with_defines(load_source(self.fragment), dict(defines or {}))
+                try:
+                    program = self.ctx.program(vertex_shader=load_source(self.vertex), fragment_shader=fragment)
+                except moderngl.Error as error:
+                    names = source_names(self.fragment) if "fragment" in str(error).lower() else source_names(self.vertex)
+                    raise ShaderError(explain_log(str(error), names)) from None
                 self._programs[key] = (program, self.ctx.vertex_array(program, []))
         return self._programs[key]
 

@@ -18,7 +18,8 @@ from ..model.errors import ParameterError
 from ..model.scene import TEXTURED_SURFACES, Scene
 from ..model.tracing import Tracing
 from .glpass import GLPass
-from .uniforms import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV, frame_uniforms
+from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
+from .uniforms import frame_uniforms
 
 #: What ``render`` can return, and the array each gives.
 AOVS = ("color", "depth", "normal", "steps", "side", "uv")

@@ -16,10 +16,8 @@ from ..model.planes import Plane, SectionStyle
 from ..model.scene import Scene
 from ..model.tracing import Tracing
 from .glpass import GLPass
-from .uniforms import OUTPUT_COLOR, frame_uniforms
-
-#: What a pass draws, as in shaders/section.frag.
-MODE_PLANE, MODE_CUT, MODE_DATA = 0, 1, 2
+from .ids import MODE_CUT, MODE_DATA, MODE_PLANE, OUTPUT_COLOR
+from .uniforms import frame_uniforms
 
 
 class SectionRenderer(GLPass):
@@ -32,7 +30,6 @@ class SectionRenderer(GLPass):
         # only used by the cut view.
         uniforms: dict[str, Any] = {
             **plane.uniforms(),
-            "u_section_period": scene.period() or 0.0,
             "u_section_curvature": 0.0,
             "u_section_color": srgb_to_linear(style.section_color),
             "u_section_width": float(style.section_width),

@@ -15,12 +15,11 @@ from ..model.camera import Camera
 from ..model.color import srgb_to_linear
 from ..model.scene import TEXTURE_KINDS, TEXTURE_MODES, Scene
 from ..model.tracing import TRACERS, Tracing
+from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
 
 __all__ = ["TRACERS", "Tracing", "OUTPUT_COLOR", "OUTPUT_DEPTH", "OUTPUT_NORMAL", "OUTPUT_UV", "OUTPUT_LINEAR",
            "shader_eye", "feature_scale", "scene_uniforms", "camera_uniforms", "tracing_uniforms", "frame_uniforms"]
 
-#: What a pass writes, as in shaders/raymarch.frag.
-OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, OUTPUT_LINEAR = 0, 1, 2, 3, 4
 
 
 def shader_eye(scene: Scene, camera: Camera) -> tuple[np.ndarray, np.ndarray]:

@@ -1,17 +1,8 @@
 // Plane curves of the paper and how to draw them: anti-aliased lines of constant pixel width
 // from a distance estimate, over a background with axes and a grid.
 // Every field is positive inside the curve (near the origin), like the 3D fields.
-// Curve kinds are kept in step with raymarch/curves.py.
-#define CURVE_LAME    0
-#define CURVE_OBLIQUE 1
-
-const float CURVE_PI = 3.14159265358979;
-
-// sin(a)/a, accurate for tiny a.
-float curve_sinc(float a) {
-    float a2 = a * a;
-    return abs(a) < 0.05 ? 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0) : sin(a) / a;
-}
+// The CURVE_* ids are injected from raymarch/model/curves.py (raymarch.gl.ids).
+#include "common.glsl"
 
 // Oblique squircle cos(kx) + cos(ky) = 1 + cos(s pi) - floor(s) h, k = s pi / r, written without
 // cancellation (cos a - 1 = -2 sin^2(a/2)) and divided by k^2/2:
@@ -20,9 +11,9 @@ float curve_sinc(float a) {
 // Its Hessian is diag(-2 cos kx, -2 cos ky): second derivatives are at most 2 along any line.
 // Returns (F, dF/dx, dF/dy).
 vec3 oblique_squircle(vec2 q, float s, float r, float h) {
-    float k = s * CURVE_PI / r;
-    vec2 half_sine = q * vec2(curve_sinc(0.5 * k * q.x), curve_sinc(0.5 * k * q.y));
-    float sr = r * curve_sinc(0.5 * k * r);
+    float k = s * PI / r;
+    vec2 half_sine = q * vec2(sinc(0.5 * k * q.x), sinc(0.5 * k * q.y));
+    float sr = r * sinc(0.5 * k * r);
     float gate = s >= 1.0 ? 1.0 : 0.0;
     float offset = sr * sr + (k > 0.0 ? 2.0 * gate * h / (k * k) : 0.0);
     vec2 grad = -2.0 * half_sine * cos(0.5 * k * q);
@@ -54,7 +45,7 @@ vec3 curve_field(int kind, vec4 params, vec2 q) {
 
 // Diagonal of the oblique squircle's Hessian: (-2 cos kx, -2 cos ky).
 vec2 oblique_hessian(vec2 q, float s, float r) {
-    float k = s * CURVE_PI / r;
+    float k = s * PI / r;
     return -2.0 * cos(k * q);
 }
 vec2 curve_hessian(int kind, vec4 params, vec2 q) {
@@ -92,9 +83,4 @@ float grid_coverage(vec2 q, float spacing, float pixel, float width) {
 }
 float axes_coverage(vec2 q, float pixel, float width) {
     return max(line_coverage(abs(q.x) / pixel, width), line_coverage(abs(q.y) / pixel, width));
-}
-
-vec3 curves_to_srgb(vec3 c) {
-    c = clamp(c, 0.0, 1.0);
-    return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
 }

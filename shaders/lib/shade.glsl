@@ -1,5 +1,7 @@
 // Shading: two colours for the two sides of the surface, a soft key light, hemispheric ambient
 // and a background gradient. Everything here is in linear light; sRGB encoding comes last.
+#include "camera.glsl"
+#include "trace.glsl"
 
 uniform vec3  u_color_positive;  // side where f > 0 (linear RGB)
 uniform vec3  u_color_negative;  // side where f < 0
@@ -79,9 +81,4 @@ vec3 shade(vec3 p, vec3 rd, vec3 n, vec3 base, vec3 up, float scale, float shado
 
 vec3 apply_fog(vec3 color, vec3 sky, float t) {
     return mix(sky, color, exp(-u_fog * t));
-}
-
-vec3 linear_to_srgb(vec3 c) {
-    c = clamp(c, 0.0, 1.0);
-    return mix(12.92 * c, 1.055 * pow(c, vec3(1.0 / 2.4)) - 0.055, step(0.0031308, c));
 }

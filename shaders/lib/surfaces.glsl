@@ -1,13 +1,8 @@
 // The implicit surfaces, one function pair per surface: the field and its analytic gradient.
 // Each field is f = lhs - rhs of the paper's equation, up to a positive factor chosen so that
 // |f| is close to a distance near the surface; the signs follow the equations.
-// Surface ids are kept in step with raymarch/surfaces.py.
-#define SURFACE_SCHWARZ    0
-#define SURFACE_TRIPLE_COS 1
-#define SURFACE_LAME       2
-#define SURFACE_MUCUBE     3
-
-const float PI = 3.14159265358979;
+// The SURFACE_* ids are injected from raymarch/model/surfaces.py (raymarch.gl.ids).
+#include "common.glsl"
 
 // The host compiles one program per surface (and output, tracer, pattern on or off) with
 // SURFACE_FIXED (OUTPUT_FIXED, TRACER_FIXED, TEXTURE_FIXED) defined: llvmpipe runs the body of
@@ -24,12 +19,6 @@ uniform float u_radius;      // triple cos and lame: r
 uniform float u_overshoot;   // triple cos: h, gated by floor(s)
 uniform float u_power;       // lame: p
 uniform bool  u_power_inf;   // lame: p = infinity, the cube
-
-// sin(a)/a, accurate for tiny a where GPU sin has only absolute accuracy.
-float sinc(float a) {
-    float a2 = a * a;
-    return abs(a) < 0.05 ? 1.0 - a2 / 6.0 * (1.0 - a2 / 20.0) : sin(a) / a;
-}
 
 // ---- sham Schwarz: cos x + cos y + cos z = c
 float field_schwarz(vec3 p) {

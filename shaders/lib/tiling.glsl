@@ -3,10 +3,7 @@
 // k x, so the whole triple cos family shares it.
 #include "surfaces.glsl"
 
-#define TEXTURE_KALEIDOSCOPE 0
-#define TEXTURE_CHIRAL       1
-#define TEXTURE_TILE 0
-#define TEXTURE_DISK 1
+// The TEXTURE_* ids are injected from raymarch/model/scene.py (raymarch.gl.ids).
 
 #ifdef TEXTURE_FIXED
 const bool u_texture_on = TEXTURE_FIXED != 0;
@@ -33,7 +30,6 @@ float tiling_scale() {
 void swap_slots(inout float a, inout float b) { float t = a; a = b; b = t; }
 
 TilePoint tile_point(vec3 p) {
-    const float TAU = 6.28318530717959;
     vec3 q = p * tiling_scale();
     // 1. translate into [-pi, pi]^3; 2. mirrors x = 0, y = 0, z = 0; 3. sort x >= y >= z.
     vec3 local_cell = floor(q / TAU + 0.5);

@@ -5,13 +5,10 @@
 // the largest of several is safe too.
 #include "surfaces.glsl"
 
-// Tracer ids are kept in step with raymarch/uniforms.py.
-#define TRACER_HART        0   // global Lipschitz bound (Hart 1996)
-#define TRACER_DIRECTIONAL 1   // Lipschitz bound along the ray's own direction
-#define TRACER_TAYLOR      2   // second-order bound on g(t) = f(o + t d)
-#define TRACER_CUBIC       3   // third-order bound
-#define TRACER_QUARTIC     4   // exact third derivative, fourth-order bound
-#define TRACER_FLOOR       9   // one evaluation per pixel: the cost floor for benchmarks
+// The TRACER_* ids are injected from raymarch/model/tracing.py: HART is the global Lipschitz
+// bound (Hart 1996), DIRECTIONAL the Lipschitz bound along the ray, TAYLOR a second-order
+// bound on g(t) = f(o + t d), CUBIC third order, QUARTIC the exact third derivative with a
+// fourth-order bound, and FLOOR one evaluation per pixel (the benchmarks' cost floor).
 
 #ifdef TRACER_FIXED
 const int u_tracer = TRACER_FIXED;
@@ -21,11 +18,7 @@ uniform int   u_tracer;
 uniform int   u_max_steps;     // cap on evaluations of the field per ray
 uniform int   u_refine_steps;  // bisection steps once a crossing is bracketed
 uniform float u_tolerance;     // hit tolerance, relative to the distance from the eye
-uniform float u_far;           // rays end here
 uniform float u_period;        // period of the lattice; 0 for a surface that does not repeat
-uniform float u_bounds;        // half-size of the clip box; negative for none
-
-const float NO_LIMIT = 1e30;
 
 // Positions are folded into the period cell around the origin before the cosines see them,
 // which keeps float32 arguments small wherever the ray has travelled.
@@ -128,15 +121,6 @@ struct Hit {
     float side;    // sign of the field on the eye's side of the hit
     int   evals;   // evaluations of the field
 };
-
-// Ray against the box [-b, b]^3: the parameter interval inside it, empty when x > y.
-vec2 box_interval(vec3 ro, vec3 rd, float b) {
-    vec3 inv = 1.0 / rd;
-    vec3 t0 = (-vec3(b) - ro) * inv;
-    vec3 t1 = (vec3(b) - ro) * inv;
-    vec3 lo = min(t0, t1), hi = max(t0, t1);
-    return vec2(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
-}
 
 // Newton's step only places a hit well where the field is smooth; edges and vertices (the
 // octahedron, the cube, polyhedra) get a few bisections first.
