@@ -4,7 +4,7 @@
 
 // The OUTPUT_* ids are injected from raymarch/gl/ids.py: COLOR (sRGB), DEPTH writes (depth,
 // evaluations, side, hit), NORMAL (normal, hit), UV (u, v, square id, hit), LINEAR linear
-// colour for supersampling on the host.
+// colour for supersampling on the host, LIGHT (key light visibility, ambient occlusion, 0, hit).
 
 #include "lib/camera.glsl"
 #include "lib/trace.glsl"
@@ -41,8 +41,8 @@ vec3 radiance(vec3 rd) {
         vec4 tile = pattern(p, footprint);
         base = mix(base, tile.rgb, tile.a);
     }
-    float reach = u_bounds >= 0.0 ? max(box_interval(p, u_light_dir, u_bounds).y, 0.0) : u_far;
-    return apply_fog(shade(p, rd, n, base, u_up, u_feature_scale, reach), sky, hit.t);
+    Light light = light_at(p, rd, n, u_feature_scale, u_far);
+    return apply_fog(shade(rd, n, base, u_up, light), sky, hit.t);
 }
 
 void main() {
@@ -59,6 +59,11 @@ void main() {
     float found = hit.found ? 1.0 : 0.0;
     if (u_output == OUTPUT_DEPTH) {
         frag = vec4(hit.t, float(hit.evals), hit.side, found);
+    } else if (u_output == OUTPUT_LIGHT) {
+        if (!hit.found) { frag = vec4(0.0); return; }
+        vec3 p = u_eye + hit.t * rd;
+        Light light = light_at(p, rd, normalize(gradient_at(p)), u_feature_scale, u_far);
+        frag = vec4(light.visibility, light.ambient, 0.0, 1.0);
     } else if (u_output == OUTPUT_UV) {
         TilePoint tp = tile_point(u_eye + hit.t * rd);
         frag = hit.found ? vec4(tp.uv, tp.square, 1.0) : vec4(0.0);

@@ -103,11 +103,12 @@ vec3 cut_color(vec2 pixel) {
             t_hit = hit.t;
             vec3 p = u_eye + hit.t * rd;
             vec3 n = normalize(gradient(fold(p)));
-            float reach = u_bounds >= 0.0 ? max(box_interval(p, u_light_dir, u_bounds).y, 0.0) : u_far;
+            // What lies beyond the plane is cut away, so it casts no shadow either.
+            float reach = u_far;
             float towards = dot(u_plane_normal, u_light_dir);
-            if (towards > 0.0) reach = min(reach, max((offset - dot(u_plane_normal, p)) / towards, 0.0));
+            if (towards > 0.0) reach = max((offset - dot(u_plane_normal, p)) / towards, 0.0);
             vec3 base = hit.side > 0.0 ? u_color_positive : u_color_negative;
-            color = shade(p, rd, n, base, u_up, u_feature_scale, reach);
+            color = shade(rd, n, base, u_up, light_at(p, rd, n, u_feature_scale, reach));
         }
     }
     if (sheet && t_plane <= t_hit) {

@@ -40,7 +40,7 @@ def validate(source: str, stage: str, tmp_path: Path) -> subprocess.CompletedPro
 def specialisations() -> list[dict[str, int]]:
     """Every surface with every output, every tracer on two surfaces, patterns on and off."""
     variants: list[dict[str, int]] = [{}]
-    for surface, output in itertools.product(SURFACES.values(), range(5)):
+    for surface, output in itertools.product(SURFACES.values(), range(6)):
         variants.append({"SURFACE_FIXED": surface.shader_id, "OUTPUT_FIXED": output, "TRACER_FIXED": 4, "TEXTURE_FIXED": 1})
     for surface, tracer in itertools.product(("schwarz", "lame"), [*TRACERS.values(), FLOOR_TRACER]):
         variants.append({"SURFACE_FIXED": SURFACES[surface].shader_id, "OUTPUT_FIXED": 0, "TRACER_FIXED": tracer,

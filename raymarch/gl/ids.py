@@ -13,7 +13,7 @@ from ..model.surfaces import SURFACES
 from ..model.tracing import FLOOR_TRACER, TRACERS
 
 #: What a pass of shaders/raymarch.frag writes.
-OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, OUTPUT_LINEAR = 0, 1, 2, 3, 4
+OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, OUTPUT_LINEAR, OUTPUT_LIGHT = 0, 1, 2, 3, 4, 5
 #: What a pass of shaders/curves.frag writes.
 CURVES_OUTPUT_COLOR, CURVES_OUTPUT_DATA = 0, 1
 #: What a pass of shaders/section.frag draws.
@@ -35,7 +35,7 @@ def glsl_ids() -> dict[str, int]:
     ids.update({f"TEXTURE_{_name(name)}": index for index, name in enumerate(TEXTURE_MODES)})
     ids.update({f"TEXTURE_{_name(name)}": index for index, name in enumerate(TEXTURE_KINDS)})
     ids.update(OUTPUT_COLOR=OUTPUT_COLOR, OUTPUT_DEPTH=OUTPUT_DEPTH, OUTPUT_NORMAL=OUTPUT_NORMAL,
-               OUTPUT_UV=OUTPUT_UV, OUTPUT_LINEAR=OUTPUT_LINEAR)
+               OUTPUT_UV=OUTPUT_UV, OUTPUT_LINEAR=OUTPUT_LINEAR, OUTPUT_LIGHT=OUTPUT_LIGHT)
     ids.update(CURVES_OUTPUT_COLOR=CURVES_OUTPUT_COLOR, CURVES_OUTPUT_DATA=CURVES_OUTPUT_DATA)
     ids.update(MODE_PLANE=MODE_PLANE, MODE_CUT=MODE_CUT, MODE_DATA=MODE_DATA)
     return ids

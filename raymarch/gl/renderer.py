@@ -18,11 +18,11 @@ from ..model.errors import ParameterError
 from ..model.scene import TEXTURED_SURFACES, Scene
 from ..model.tracing import Tracing
 from .glpass import GLPass
-from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
+from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LIGHT, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
 from .uniforms import frame_uniforms
 
 #: What ``render`` can return, and the array each gives.
-AOVS = ("color", "depth", "normal", "steps", "side", "uv")
+AOVS = ("color", "depth", "normal", "steps", "side", "uv", "shadow", "ao")
 
 #: Largest tile drawn at once; bigger pictures are assembled from tiles, which bounds GPU
 #: memory and the time of one draw call.
@@ -171,6 +171,15 @@ class Renderer(GLPass):
         data = self._pass(scene, camera, size, OUTPUT_NORMAL)
         return np.where(data[..., 3:4] > 0.5, data[..., :3], np.float32(np.nan)).astype(np.float32)
 
+    def light(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        """The key light's visibility and the ambient occlusion at each pixel's hit, each (H, W)
+        float32 in [0, 1] (1: fully lit, unoccluded), NaN on a miss. Shadows are computed
+        whether or not the scene draws them."""
+        data = self._pass(scene.replace(shadows=True), camera, size, OUTPUT_LIGHT)
+        hit = data[..., 3] > 0.5
+        nan = np.float32(np.nan)
+        return (np.where(hit, data[..., 0], nan).astype(np.float32), np.where(hit, data[..., 1], nan).astype(np.float32))
+
     def buffers(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> Buffers:
         """Depth, steps, side and normal of the ray through each pixel's centre."""
         depth, steps, side = self._depth_steps_side(scene, camera, size)
@@ -197,6 +206,8 @@ class Renderer(GLPass):
             return self.tile_coordinates(scene, camera, size)[0]
         if aov == "normal":
             return self._normals(scene, camera, size)
+        if aov in ("shadow", "ao"):
+            return self.light(scene, camera, size)[aov == "ao"]
         depth, steps, side = self._depth_steps_side(scene, camera, size)
         return {"depth": depth, "steps": steps, "side": side}[aov]
 

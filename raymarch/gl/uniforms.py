@@ -59,7 +59,7 @@ def scene_uniforms(scene: Scene) -> dict[str, Any]:
         "u_sky_bottom": srgb_to_linear(scene.sky_bottom),
         "u_fog": scene.fog,
         "u_feature_scale": feature_scale(scene),
-        "u_shadow_steps": 48 if scene.shadows else 0,
+        "u_shadows": bool(scene.shadows),
         "u_texture_on": scene.texture is not None,
         "u_texture_mode": TEXTURE_MODES.index(scene.texture_mode),
         "u_texture_kind": TEXTURE_KINDS.index(scene.texture_kind),

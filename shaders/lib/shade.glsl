@@ -9,50 +9,58 @@ uniform vec3  u_sky_top;
 uniform vec3  u_sky_bottom;
 uniform vec3  u_light_dir;       // towards the key light, world space, unit
 uniform float u_fog;             // extinction per unit distance; 0 for none
-uniform int   u_shadow_steps;    // 0 turns soft shadows off
+uniform bool  u_shadows;         // shadows from the key light
 
-// First-order distance to the surface, |f| / |grad f|. Shading only needs an estimate, and
-// this one, unlike the tracer's safe bound, does not shrink where the gradient is weak (which
-// drew contour bands into the shadows).
-// Only the surface inside the clip box is drawn, so only it may occlude: counts is false when
-// the nearest surface point (one Newton step away) lies outside the box.
-float distance_estimate(vec3 p, out bool counts) {
-    vec3 q = fold(p);
-    float g = field(q);
-    vec3 grad = gradient(q);
-    vec3 foot = p - grad * (g / max(dot(grad, grad), 1e-12));
-    counts = u_bounds < 0.0 || all(lessThanEqual(abs(foot), vec3(u_bounds)));
-    return min(abs(g) / max(length(grad), 1e-6), hart_step(q, g) * 4.0);
-}
+// Radians of clearance that a shadow ray needs to see the full light: the penumbra's width.
+const float SHADOW_SOFTNESS = 8.0;
 
-// Ambient occlusion from a few distance probes along the normal (Quilez's five-tap estimate).
+// Ambient occlusion from a few distance probes along the normal (Quilez's five-tap estimate),
+// with distances to the drawn surface only (drawn_distance).
 float occlusion(vec3 p, vec3 n, float scale) {
     float occluded = 0.0, weight = 1.0;
     for (int i = 1; i <= 5; ++i) {
         float h = scale * 0.06 * float(i);
-        bool counts;
-        float d = distance_estimate(p + n * h, counts);
-        occluded += counts ? weight * max(h - d, 0.0) : 0.0;
+        vec3 q = p + n * h;
+        vec3 folded = fold(q);
+        float d = drawn_distance(q, field(folded), gradient(folded));
+        occluded += weight * max(h - d, 0.0);
         weight *= 0.6;
     }
     return clamp(1.0 - 2.2 * occluded / scale, 0.0, 1.0);
 }
 
-// Penumbra from the closest approach of a ray towards the light (Quilez's soft shadow, with
-// the closest approach estimated between consecutive probes, which removes banding).
-float soft_shadow(vec3 p, vec3 l, float t_max, float softness, float scale) {
-    float lit = 1.0, t = 0.0, previous = 1e10;
-    for (int i = 0; i < u_shadow_steps && t < t_max; ++i) {
-        bool counts;
-        float d = distance_estimate(p + l * t, counts);
-        float y = d * d / (2.0 * previous);
-        float closest = sqrt(max(d * d - y * y, 0.0));
-        if (counts) lit = min(lit, softness * closest / max(t - y, 1e-4));
-        if (lit < 0.005) return 0.0;
-        previous = d;
-        t += clamp(d, 0.01 * scale, 0.2 * scale);
-    }
-    return smoothstep(0.0, 1.0, clamp(lit, 0.0, 1.0));
+// Visibility of the key light from p, in [0, 1]. The ray towards the light is traced with the
+// camera's safe steps over the part of it inside the clip box (and before t_max): a crossing
+// there is a drawn surface point, and the light is blocked (0). Otherwise the penumbra comes
+// from the angle by which the ray clears drawn geometry: `softness` / radian to full light.
+float light_visibility(vec3 p, vec3 l, float t_max, float softness) {
+    vec2 span = clip_span(p, l, t_max);
+    if (span.x >= span.y) return 1.0;
+    float clearance = NO_LIMIT;
+    Hit hit = trace_tracked(p, l, span.x, span.y, true, clearance);
+    if (hit.found) return 0.0;
+    return smoothstep(0.0, 1.0, clamp(softness * clearance, 0.0, 1.0));
+}
+
+// Where shading starts a ray from a hit: lifted off the surface along the normal that faces the
+// eye, so the ray does not find the hit itself again.
+vec3 lift_off(vec3 p, vec3 nf, float scale) {
+    return p + nf * (2e-3 * scale);
+}
+
+struct Light {
+    float visibility;  // the key light's: the factor its direct light is multiplied by
+    float ambient;     // ambient occlusion: the factor of the ambient light
+};
+
+// scale: the size of the scene's features, which sets the reach of occlusion; shadow_reach:
+// how far towards the light geometry is drawn (the clip box, or a cut, ends shadows too).
+Light light_at(vec3 p, vec3 rd, vec3 n, float scale, float shadow_reach) {
+    vec3 nf = dot(n, rd) > 0.0 ? -n : n;
+    vec3 lift = lift_off(p, nf, scale);
+    Light light = Light(1.0, occlusion(lift, nf, scale));
+    if (u_shadows) light.visibility = light_visibility(lift, u_light_dir, shadow_reach, SHADOW_SOFTNESS);
+    return light;
 }
 
 vec3 background(vec3 rd, vec3 up) {
@@ -60,23 +68,19 @@ vec3 background(vec3 rd, vec3 up) {
     return mix(u_sky_bottom, u_sky_top, smoothstep(0.0, 1.0, h));
 }
 
-// scale: the size of the scene's features, which sets the reach of occlusion and shadows;
-// shadow_reach: how far towards the light the surface is drawn (the clip box ends shadows too).
-vec3 shade(vec3 p, vec3 rd, vec3 n, vec3 base, vec3 up, float scale, float shadow_reach) {
+// The colour of a hit with normal n seen along rd, of colour `base`, lit by `light`.
+vec3 shade(vec3 rd, vec3 n, vec3 base, vec3 up, Light light) {
     // Light the side that faces the eye; the stored normal keeps the field's orientation.
     vec3 nf = dot(n, rd) > 0.0 ? -n : n;
-    vec3 lift = p + nf * (1e-3 * scale);
-    float ao = occlusion(lift, nf, scale);
+    float ao = light.ambient;
     // Wrapped diffuse reads as a broad, soft key light rather than a point.
     float wrap = 0.25;
-    float diffuse = max((dot(nf, u_light_dir) + wrap) / (1.0 + wrap), 0.0);
-    if (u_shadow_steps > 0 && diffuse > 0.0)
-        diffuse *= mix(0.25, 1.0, soft_shadow(lift + nf * 0.02 * scale, u_light_dir, min(4.0 * scale, shadow_reach), 8.0, scale));
-    vec3 ambient = mix(u_sky_bottom, u_sky_top, 0.5 + 0.5 * dot(nf, up)) * 0.6 * ao;
+    float diffuse = max((dot(nf, u_light_dir) + wrap) / (1.0 + wrap), 0.0) * light.visibility;
+    vec3 ambient = mix(u_sky_bottom, u_sky_top, 0.5 + 0.5 * dot(nf, up)) * 0.7 * ao;
     vec3 halfway = normalize(u_light_dir - rd);
     float specular = pow(max(dot(nf, halfway), 0.0), 48.0) * 0.25 * diffuse;
     float rim = pow(1.0 - max(dot(nf, -rd), 0.0), 4.0) * 0.10 * ao;
-    return base * (0.9 * diffuse * mix(0.6, 1.0, ao) + ambient) + vec3(specular + rim);
+    return base * (0.85 * diffuse * mix(0.6, 1.0, ao) + ambient) + vec3(specular + rim);
 }
 
 vec3 apply_fog(vec3 color, vec3 sky, float t) {

@@ -3,6 +3,7 @@
 // crossing narrower than the tolerance is the only kind it may miss, and the step that lands
 // just short of the surface lands beyond it instead. Every rule here is safe on its own, so
 // the largest of several is safe too.
+#include "camera.glsl"
 #include "surfaces.glsl"
 
 // The TRACER_* ids are injected from raymarch/model/tracing.py: HART is the global Lipschitz
@@ -165,7 +166,42 @@ float refine(vec3 ro, vec3 rd, float t0, Sample at_t0, float a, float b, Sample 
     return t0 + u * h;
 }
 
-Hit trace(vec3 ro, vec3 rd, float t_start, float t_end) {
+// Distance from q (folded) to the drawn surface, estimated to first order as |g| / |grad g|,
+// and pushed out by how far the nearest surface point (one Newton step away) lies outside the
+// clip box: that part is not drawn, so it may not shadow. Continuous, so penumbrae have no
+// hard edge at the box. `p` is q before folding (the box lives in world space).
+float drawn_distance(vec3 p, float g, vec3 grad) {
+    float grad2 = dot(grad, grad);
+    float d = abs(g) / max(sqrt(grad2), 1e-6);
+    if (u_bounds < 0.0) return d;
+    vec3 foot = p - grad * (g / max(grad2, 1e-12));
+    return d + length(max(abs(foot) - vec3(u_bounds), vec3(0.0)));
+}
+
+// The smallest ratio drawn distance / t over the segment [t0, t1] of a ray, from the Hermite
+// cubic of g through both ends (values and slopes known): arithmetic only, no evaluations, and
+// continuous from one pixel to the next, so a penumbra has no steps, teeth or bands.
+float segment_clearance(vec3 ro, vec3 rd, float t0, Sample a, float t1, Sample b) {
+    float h = t1 - t0;
+    float s0 = dot(a.grad, rd) * h, s1 = dot(b.grad, rd) * h;
+    float ga = length(a.grad), gb = length(b.grad);
+    float best = NO_LIMIT;
+    for (int i = 1; i <= 4; ++i) {
+        float u = float(i) * 0.25;
+        float u2 = u * u, u3 = u2 * u;
+        float g = (2.0 * u3 - 3.0 * u2 + 1.0) * a.value + (u3 - 2.0 * u2 + u) * s0
+                + (-2.0 * u3 + 3.0 * u2) * b.value + (u3 - u2) * s1;
+        vec3 grad = mix(a.grad, b.grad, u) * (mix(ga, gb, u) / max(length(mix(a.grad, b.grad, u)), 1e-6));
+        float t = t0 + u * h;
+        best = min(best, drawn_distance(ro + t * rd, g, grad) / max(t, 1e-6));
+    }
+    return best;
+}
+
+// Sphere tracing from t_start to t_end. With `track`, `clearance` is the smallest ratio of the
+// distance to drawn geometry over t along the way (the angle by which the ray misses it), for
+// soft shadows; camera rays pass track = false and the compiler drops that arithmetic.
+Hit trace_tracked(vec3 ro, vec3 rd, float t_start, float t_end, bool track, inout float clearance) {
     Hit hit = Hit(false, t_end, 0.0, 0);
     if (t_start >= t_end) return hit;
     float t = t_start;
@@ -185,9 +221,15 @@ Hit trace(vec3 ro, vec3 rd, float t_start, float t_end) {
             hit.t = refine(ro, rd, t, here, min(reach, t_next), t_next, next, hit.evals);
             return hit;
         }
+        if (track) clearance = min(clearance, segment_clearance(ro, rd, t, here, t_next, next));
         if (t_next >= t_end) return hit;
         t = t_next;
         here = next;
     }
     return hit;
+}
+
+Hit trace(vec3 ro, vec3 rd, float t_start, float t_end) {
+    float unused = NO_LIMIT;
+    return trace_tracked(ro, rd, t_start, t_end, false, unused);
 }
