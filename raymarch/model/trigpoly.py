@@ -50,7 +50,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
@@ -175,6 +175,10 @@ class TrigPoly:
 
     terms: tuple[Term, ...]
     constant: float = 0.0
+    # the terms as arrays, for evaluation: frequencies (K, 3), amplitudes (K,), phases (K,)
+    _w: np.ndarray = field(init=False, repr=False, compare=False)
+    _a: np.ndarray = field(init=False, repr=False, compare=False)
+    _phi: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         constant = float(self.constant)
@@ -249,7 +253,8 @@ class TrigPoly:
     def derivative_bounds(self, d) -> tuple[float, float, float, float]:
         """Σ|a_k||ω_k·d|ⁿ for n = 1, 2, 3, 4: bounds on |dⁿ/dtⁿ f(p + t d)| for every p and t."""
         s = np.abs(self._along(np.asarray(d, dtype=np.float64).reshape(3)))
-        return tuple(float(np.sum(self._a * s**n)) for n in (1, 2, 3, 4))
+        b1, b2, b3, b4 = (float(np.sum(self._a * s**n)) for n in (1, 2, 3, 4))
+        return b1, b2, b3, b4
 
     def lipschitz(self) -> float:
         """Σ|a_k||ω_k|, a bound on |∇f| everywhere."""
@@ -268,8 +273,8 @@ class TrigPoly:
                 raise FormulaError(f"the formula must depend on x, y and z; it does not vary with {axis}")
             lcm = math.lcm(*(c.denominator for c in comps))
             g = Fraction(math.gcd(*(int(c * lcm) for c in comps)), lcm)
-            out.append(_TAU / float(g) if g.numerator == 1 else float(_TAU * g.denominator / g.numerator))
-        return tuple(out)
+            out.append(_TAU * g.denominator / g.numerator)
+        return out[0], out[1], out[2]
 
     # -- serialisation ---------------------------------------------------------------------
 
@@ -282,8 +287,7 @@ class TrigPoly:
         return {
             "constant": self.constant,
             "terms": [
-                {"amplitude": t.amplitude, "frequency": [component(c) for c in t.frequency], "phase": t.phase}
-                for t in self.terms
+                {"amplitude": t.amplitude, "frequency": [component(c) for c in t.frequency], "phase": t.phase} for t in self.terms
             ],
         }
 
@@ -314,7 +318,9 @@ class TrigPoly:
             w = term["frequency"]
             if not isinstance(w, list) or len(w) != 3:
                 raise FormulaError(f"the frequency of {where} must be a list of three components")
-            built.append(Term(a, tuple(_stored_component(c, where) for c in w), phi))
+            built.append(
+                Term(a, (_stored_component(w[0], where), _stored_component(w[1], where), _stored_component(w[2], where)), phi)
+            )
         poly = cls(tuple(built), constant)
         _check_poly(poly, None)
         return poly
@@ -394,9 +400,7 @@ def _stored_component(value, where: str) -> Fraction:
 def _check_poly(poly: TrigPoly, position: int | None) -> None:
     """The limits every usable field meets (shared by :func:`parse` and :meth:`TrigPoly.from_dict`)."""
     if not poly.terms:
-        raise FormulaError(
-            f"the formula reduces to the constant {poly.constant:.6g}; it must depend on x, y and z", position
-        )
+        raise FormulaError(f"the formula reduces to the constant {poly.constant:.6g}; it must depend on x, y and z", position)
     if len(poly.terms) > MAX_TERMS:
         raise FormulaError(f"the field has {len(poly.terms)} terms; the limit is {MAX_TERMS}", position)
     if abs(poly.constant) > MAX_COEFFICIENT:
@@ -424,22 +428,48 @@ _FUNCTIONS = ("sin", "cos")
 _VARIABLES = ("x", "y", "z")
 _ALLOWED = "numbers, x, y, z, pi, sin, cos, + - * / ^, parentheses and spaces"
 _OTHER_FUNCTIONS = {
-    "tan", "cot", "sec", "csc", "sqrt", "exp", "log", "ln", "abs", "pow", "min", "max", "floor",
-    "ceil", "sinh", "cosh", "tanh", "asin", "acos", "atan", "arcsin", "arccos", "arctan", "sign",
-    "mod", "fract", "round",
+    "tan",
+    "cot",
+    "sec",
+    "csc",
+    "sqrt",
+    "exp",
+    "log",
+    "ln",
+    "abs",
+    "pow",
+    "min",
+    "max",
+    "floor",
+    "ceil",
+    "sinh",
+    "cosh",
+    "tanh",
+    "asin",
+    "acos",
+    "atan",
+    "arcsin",
+    "arccos",
+    "arctan",
+    "sign",
+    "mod",
+    "fract",
+    "round",
 }
 
 
 @dataclass
 class _Token:
-    kind: str  # "num", "name", "op", "(", ")", "end"
+    kind: str  # "num", "name", "op", "(", ")", "end", or "bad" (text is the error)
     text: str
     pos: int
     value: float = 0.0
 
 
 def _tokenize(text: str) -> list[_Token]:
-    tokens = []
+    """The tokens; the first character that cannot start one ends the list with a "bad" token
+    holding its error, raised only when the parser reaches it (so errors come in reading order)."""
+    tokens: list[_Token] = []
     i, n = 0, len(text)
     while i < n:
         ch = text[i]
@@ -448,20 +478,22 @@ def _tokenize(text: str) -> list[_Token]:
             continue
         if ch in "0123456789" or (ch == "." and i + 1 < n and text[i + 1] in "0123456789"):
             m = _NUMBER.match(text, i)
+            assert m is not None
             value = float(m.group())
             if not math.isfinite(value):
-                raise FormulaError(f"the number {m.group()[:30]} is too large (numbers must be finite)", i)
+                return tokens + [_Token("bad", f"the number {m.group()[:30]} is too large (numbers must be finite)", i)]
             tokens.append(_Token("num", m.group(), i, value))
             i = m.end()
             continue
         if ch.isascii() and (ch.isalpha() or ch == "_"):
             m = _NAME.match(text, i)
+            assert m is not None
             tokens.append(_Token("name", m.group(), i))
             i = m.end()
             continue
         if ch in "+-*/^":
             if ch == "*" and text.startswith("**", i):
-                raise FormulaError("use ^ for powers, not **", i)
+                return tokens + [_Token("bad", "use ^ for powers, not **", i)]
             tokens.append(_Token("op", ch, i))
             i += 1
             continue
@@ -469,7 +501,7 @@ def _tokenize(text: str) -> list[_Token]:
             tokens.append(_Token(ch, ch, i))
             i += 1
             continue
-        raise FormulaError(f"unexpected character {ch!r} (allowed: {_ALLOWED})", i)
+        return tokens + [_Token("bad", f"unexpected character {ch!r} (allowed: {_ALLOWED})", i)]
     tokens.append(_Token("end", "", n))
     return tokens
 
@@ -520,10 +552,13 @@ class _Parser:
 
     @property
     def tok(self) -> _Token:
-        return self.tokens[self.i]
+        t = self.tokens[self.i]
+        if t.kind == "bad":
+            raise FormulaError(t.text, t.pos)
+        return t
 
     def advance(self) -> _Token:
-        t = self.tokens[self.i]
+        t = self.tok
         self.i += 1
         return t
 
@@ -695,9 +730,7 @@ class _Parser:
 
     def outside(self, a: _Affine) -> FormulaError:
         if self.trig:
-            return FormulaError(
-                "the argument of sin and cos must be linear in x, y and z (like 2x - y + pi/3)", a.pos
-            )
+            return FormulaError("the argument of sin and cos must be linear in x, y and z (like 2x - y + pi/3)", a.pos)
         return FormulaError(f"{a.var} may appear only inside sin or cos", a.pos)
 
     def const(self, value: float, pos: int) -> float:
@@ -762,9 +795,7 @@ class _Parser:
         ta, tb = _rescale(a, den), _rescale(b, den)
         self.work += len(ta) * len(tb)
         if self.work > MAX_EXPANSION_WORK:
-            raise FormulaError(
-                f"the formula takes too much work to expand (more than {MAX_EXPANSION_WORK} term products)", pos
-            )
+            raise FormulaError(f"the formula takes too much work to expand (more than {MAX_EXPANSION_WORK} term products)", pos)
         limit = MAX_FREQUENCY * den
         const = a.const * b.const
         terms: dict = {}
@@ -817,9 +848,7 @@ class _Parser:
         if isinstance(arg, float):
             return self.const(math.cos(arg) if fn == "cos" else math.sin(arg), pos)
         if isinstance(arg, _Poly):
-            raise FormulaError(
-                f"sin and cos cannot be nested: the argument of {fn} must be linear in x, y and z", arg_pos
-            )
+            raise FormulaError(f"sin and cos cannot be nested: the argument of {fn} must be linear in x, y and z", arg_pos)
         w = []
         for c, axis in zip(arg.w, _AXES):
             f = Fraction(c).limit_denominator(MAX_DENOMINATOR)
@@ -864,7 +893,10 @@ def parse(text: str) -> TrigPoly:
     if isinstance(value, float):
         raise FormulaError(f"the formula is the constant {value:.6g}; it must depend on x, y and z", 0)
     terms = tuple(
-        Term(abs(c), tuple(Fraction(k, value.den) for k in n), math.atan2(c.imag, c.real)) for n, c in value.terms.items()
+        Term(
+            abs(c), (Fraction(n[0], value.den), Fraction(n[1], value.den), Fraction(n[2], value.den)), math.atan2(c.imag, c.real)
+        )
+        for n, c in value.terms.items()
     )
     poly = TrigPoly(terms, value.const)
     _check_poly(poly, 0)
@@ -899,46 +931,61 @@ _BUILTIN_POLYS: dict[str, TrigPoly] = {}
 
 _NESPER = "von Schnering & Nesper 1991, Z. Phys. B 83, 407-412 (nodal surfaces)"
 
-# Minimum and maximum of each field over its period cell, found by dense float64 sampling and
-# Newton refinement; each range lies strictly inside them, so every level in it is attained.
-#   schwarz         [-3, 3]             gyroid          [-1.5, 1.5]
-#   schwarz-d       [-1.41421, 1.41421] neovius         [-13, 13]   (at 0 and (π, π, π))
-#   iwp             [-5, 3]             fischer-koch-s  [-1.5, 1.5]
-#   lidinoid        [-1.35, 0.9]        split-p         [-2.64, 1.92]  (see the note below)
+# Minimum and maximum of each field over its period cell (2π along each axis), found by float64
+# sampling on a 96³ grid and Newton refinement of the 200 best samples; each level range lies
+# strictly inside them (by about 2% of the span), so every level in it is attained.
+#   schwarz         [-3, 3]              gyroid          [-1.5, 1.5]
+#   schwarz-d       [-√2, √2]            neovius         [-13, 13]    (at (π, π, π) and 0)
+#   iwp             [-5, 3]              fischer-koch-s  [-√2, √2]
+#   lidinoid        [-1.35, 1.15]        split-p         [-1.8, 1.81]
 BUILTINS: dict[str, NodalSurface] = {
     s.name: s
     for s in (
         NodalSurface(
-            "schwarz", "cos x + cos y + cos z", (-2.95, 2.95), 0.0,
+            "schwarz",
+            "cos x + cos y + cos z",
+            (-2.95, 2.95),
+            0.0,
             "Schwarz's primitive (P) surface, nodal approximation; |level| < 1 keeps the P topology",
             f"Schwarz 1890, Gesammelte Mathematische Abhandlungen; {_NESPER}",
         ),
         NodalSurface(
-            "gyroid", "sin x cos y + sin y cos z + sin z cos x", (-1.45, 1.45), 0.0,
+            "gyroid",
+            "sin x cos y + sin y cos z + sin z cos x",
+            (-1.45, 1.45),
+            0.0,
             "Schoen's gyroid, nodal approximation",
             f"Schoen 1970, NASA TN D-5541; {_NESPER}",
         ),
         NodalSurface(
             "schwarz-d",
             "sin x sin y sin z + sin x cos y cos z + cos x sin y cos z + cos x cos y sin z",
-            (-1.37, 1.37), 0.0,
+            (-1.38, 1.38),
+            0.0,
             "Schwarz's diamond (D) surface, nodal approximation",
             f"Schwarz 1890, Gesammelte Mathematische Abhandlungen; {_NESPER}",
         ),
         NodalSurface(
-            "neovius", "3(cos x + cos y + cos z) + 4 cos x cos y cos z", (-12.8, 12.8), 0.0,
+            "neovius",
+            "3(cos x + cos y + cos z) + 4 cos x cos y cos z",
+            (-12.8, 12.8),
+            0.0,
             "Neovius's surface (C(P)), nodal approximation",
             f"Neovius 1883, Bestimmung zweier speciellen periodischen Minimalflächen; {_NESPER}",
         ),
         NodalSurface(
-            "iwp", "2(cos x cos y + cos y cos z + cos z cos x) - (cos 2x + cos 2y + cos 2z)",
-            (-4.9, 2.9), 0.0,
+            "iwp",
+            "2(cos x cos y + cos y cos z + cos z cos x) - (cos 2x + cos 2y + cos 2z)",
+            (-4.9, 2.9),
+            0.0,
             "Schoen's I-WP surface, nodal approximation",
             f"Schoen 1970, NASA TN D-5541; {_NESPER}",
         ),
         NodalSurface(
-            "fischer-koch-s", "cos 2x sin y cos z + cos x cos 2y sin z + sin x cos y cos 2z",
-            (-1.45, 1.45), 0.0,
+            "fischer-koch-s",
+            "cos 2x sin y cos z + cos x cos 2y sin z + sin x cos y cos 2z",
+            (-1.38, 1.38),
+            0.0,
             "Fischer and Koch's S surface, nodal approximation",
             f"Fischer & Koch 1989, Z. Kristallogr. 179; {_NESPER}",
         ),
@@ -946,7 +993,8 @@ BUILTINS: dict[str, NodalSurface] = {
             "lidinoid",
             "0.5(sin 2x cos y sin z + sin 2y cos z sin x + sin 2z cos x sin y)"
             " - 0.5(cos 2x cos 2y + cos 2y cos 2z + cos 2z cos 2x) + 0.15",
-            (-1.3, 0.85), 0.0,
+            (-1.3, 1.1),
+            0.0,
             "Lidin's lidinoid, nodal approximation",
             "Lidin & Larsson 1990, J. Chem. Soc. Faraday Trans. 86; "
             "Wohlgemuth et al. 2001, Macromolecules 34, 6083-6089; Lord & Mackay 2003, Current Science 85, 346-362",
@@ -955,7 +1003,8 @@ BUILTINS: dict[str, NodalSurface] = {
             "split-p",
             "1.1(sin 2x sin z cos y + sin 2y sin x cos z + sin 2z sin y cos x)"
             " - 0.2(cos 2x cos 2y + cos 2y cos 2z + cos 2z cos 2x) - 0.4(cos 2x + cos 2y + cos 2z)",
-            (-2.6, 1.85), 0.0,
+            (-1.75, 1.76),
+            0.0,
             "Split P surface, nodal approximation",
             "Lord & Mackay 2003, Current Science 85, 346-362; Wohlgemuth et al. 2001, Macromolecules 34, 6083-6089",
         ),
@@ -1011,7 +1060,6 @@ def glsl_functions(poly: TrigPoly, prefix: str) -> str:
     if len(terms) <= STRAIGHT_LINE_TERMS:
         field, grad, hess, third, bounds = [], [], [], [], []
         for k, t in enumerate(terms):
-            w = _vec3(float(c) for c in t.frequency)
             a = glsl_float(t.amplitude)
             arg = f"dot({P}_w{k}, p){_phase(t.phase)}"
             field.append(f"    f += {a} * cos({arg});")
