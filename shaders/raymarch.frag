@@ -29,10 +29,11 @@ Hit cast_ray(vec3 rd) {
     return trace(u_eye, rd, span.x, span.y);
 }
 
-vec3 radiance(vec3 rd) {
+// Linear colour and coverage (0 where the ray meets nothing, for transparent backgrounds).
+vec4 radiance(vec3 rd) {
     vec3 sky = background(rd, u_up);
     Hit hit = cast_ray(rd);
-    if (!hit.found) return sky;
+    if (!hit.found) return vec4(sky, 0.0);
     vec3 p = u_eye + hit.t * rd;
     vec3 n = normalize(gradient_at(p));
     vec3 base = hit.side > 0.0 ? u_color_positive : u_color_negative;
@@ -42,7 +43,7 @@ vec3 radiance(vec3 rd) {
         base = mix(base, tile.rgb, tile.a);
     }
     Light light = light_at(p, rd, n, u_feature_scale, u_far);
-    return apply_fog(shade(rd, n, base, u_up, light), sky, hit.t);
+    return vec4(apply_fog(shade(rd, n, base, u_up, light), sky, hit.t), 1.0);
 }
 
 void main() {
@@ -50,8 +51,8 @@ void main() {
     // One sample per pixel: supersampling is passes at sub-pixel offsets averaged by the host in
     // linear light, because llvmpipe runs a trace nested in a sample loop about 2.5 times slower.
     if (u_output == OUTPUT_COLOR || u_output == OUTPUT_LINEAR) {
-        vec3 c = radiance(ray_direction(pixel + u_subpixel));
-        frag = vec4(u_output == OUTPUT_COLOR ? linear_to_srgb(c) : c, 1.0);
+        vec4 c = radiance(ray_direction(pixel + u_subpixel));
+        frag = vec4(u_output == OUTPUT_COLOR ? linear_to_srgb(c.rgb) : c.rgb, c.a);
         return;
     }
     vec3 rd = ray_direction(pixel);

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..gl.context import BACKENDS
-from ..io.output import read_png_metadata
+from ..io.metadata import read_png_metadata
 from ..model.camera import Camera
 from ..model.errors import UsageError
 from ..model.scene import Scene
@@ -26,8 +26,9 @@ __all__ = ["UsageError", "Parser", "EXIT_USAGE", "EXIT_ENVIRONMENT", "parse_vect
 
 EXIT_USAGE = 2
 EXIT_ENVIRONMENT = 1
-VECTOR_OPTIONS = ("--eye", "--target", "--up")
-_VECTOR = re.compile(r"^[-+.\d]")
+VECTOR_OPTIONS = ("--eye", "--target", "--up", "--light")
+#: A value that starts with a minus sign: a number, a vector or a pi form (-1e-3, -3,2,1, -pi/2).
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|pi\b|inf\b)")
 
 
 class Parser(argparse.ArgumentParser):
@@ -62,6 +63,26 @@ def parse_size(text: str) -> tuple[int, int]:
     return width, height
 
 
+def parse_color(text: str) -> tuple[float, float, float]:
+    """``#rrggbb`` or ``R,G,B`` with each component in 0..1, as an sRGB triple."""
+    value = text.strip()
+    if re.fullmatch(r"#[0-9a-fA-F]{6}", value):
+        return tuple(int(value[i : i + 2], 16) / 255.0 for i in (1, 3, 5))  # type: ignore[return-value]
+    parts = value.split(",")
+    try:
+        rgb = tuple(float(x) for x in parts)
+    except ValueError:
+        rgb = ()
+    if len(rgb) != 3 or not all(0.0 <= x <= 1.0 for x in rgb):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a colour: give #rrggbb or R,G,B with each in 0..1")
+    return rgb  # type: ignore[return-value]
+
+
+def parse_background(text: str) -> tuple[float, float, float] | str:
+    """A background colour, or the word ``transparent``."""
+    return "transparent" if text.strip().lower() == "transparent" else parse_color(text)
+
+
 def parse_real(text: str) -> float:
     try:
         return float(text)
@@ -70,16 +91,19 @@ def parse_real(text: str) -> float:
 
 
 def join_negative_vectors(argv: Sequence[str]) -> list[str]:
-    """Let ``--eye -3,2,1`` mean ``--eye=-3,2,1``: argparse would take -3,2,1 for an option."""
+    """Let ``--c -1e-3`` mean ``--c=-1e-3`` and ``--eye -3,2,1`` mean ``--eye=-3,2,1``: argparse
+    would take a value that starts with '-' (other than a plain negative decimal) for an option."""
     joined: list[str] = []
     items = list(argv)
     i = 0
     while i < len(items):
-        if items[i] in VECTOR_OPTIONS and i + 1 < len(items) and items[i + 1].startswith("-") and _VECTOR.match(items[i + 1]):
-            joined.append(f"{items[i]}={items[i + 1]}")
+        item = items[i]
+        if (item.startswith("--") and "=" not in item and i + 1 < len(items)
+                and _NEGATIVE_VALUE.match(items[i + 1])):
+            joined.append(f"{item}={items[i + 1]}")
             i += 2
             continue
-        joined.append(items[i])
+        joined.append(item)
         i += 1
     return joined
 
@@ -97,6 +121,15 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     scene.add_argument("--fog", type=parse_real, help="fog density per unit distance (default 0)")
     scene.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
                        help="soft shadows from the key light (default on)")
+    scene.add_argument("--light", type=parse_vector, metavar="X,Y,Z",
+                       help="world-space direction towards the key light (default: tied to the camera, "
+                            "from above, behind and to the right of the eye)")
+    scene.add_argument("--color-positive", type=parse_color, metavar="COLOR",
+                       help="colour of the side where f > 0: #rrggbb or R,G,B in 0..1")
+    scene.add_argument("--color-negative", type=parse_color, metavar="COLOR",
+                       help="colour of the side where f < 0: #rrggbb or R,G,B in 0..1")
+    scene.add_argument("--background", type=parse_background, metavar="COLOR|transparent",
+                       help="a flat background colour, or 'transparent' (a PNG with alpha where nothing is hit)")
     pattern = parser.add_argument_group("pattern (the {4,6} tiling of schwarz, triple-cos, mucube)")
     pattern.add_argument("--texture", metavar="NAME|PATH",
                          help="a built-in pattern (tiling46, triangles246, pinwheel) or an image; 'none' for plain sides")
@@ -129,8 +162,14 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
             scene, camera, _ = read_png_metadata(args.from_png)
         except (OSError, ValueError) as error:
             raise UsageError(f"--from-png: {error}") from None
-    names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "texture_kind", "texture_mode", "colors")
+    names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "texture_kind", "texture_mode", "colors", "light",
+             "color_positive", "color_negative")
     scene_changes: dict[str, Any] = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
+    background = getattr(args, "background", None)
+    if background == "transparent":
+        scene_changes["transparent"] = True
+    elif background is not None:
+        scene_changes.update(sky_top=background, sky_bottom=background, transparent=False)
     if args.texture is not None:
         scene_changes["texture"] = None if args.texture.lower() == "none" else args.texture
     camera_changes: dict[str, Any] = {

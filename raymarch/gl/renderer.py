@@ -148,17 +148,26 @@ class Renderer(GLPass):
         return image[::-1]  # GL rows run bottom to top
 
     def color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1) -> np.ndarray:
-        """The shaded picture: (H, W, 3) uint8 sRGB."""
+        """The shaded picture: (H, W, 3) uint8 sRGB, or (H, W, 4) with straight alpha (the
+        fraction of samples that meet the surface) for a scene with a transparent background."""
+        channels = 4 if scene.transparent else 3
         if check_ssaa(ssaa) == 1:
-            return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR)[..., :3])
+            return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR)[..., :channels])
         # An N x N grid of samples in each pixel, averaged in linear light.
-        total = None
+        colour, coverage = None, None
         for a in range(ssaa):
             for b in range(ssaa):
                 offset = ((a + 0.5) / ssaa - 0.5, (b + 0.5) / ssaa - 0.5)
-                sample = self._pass(scene, camera, size, OUTPUT_LINEAR, offset)[..., :3]
-                total = sample.astype(np.float64) if total is None else total + sample
-        return linear_to_srgb8(total / (ssaa * ssaa))
+                sample = self._pass(scene, camera, size, OUTPUT_LINEAR, offset).astype(np.float64)
+                weight = sample[..., 3:4] if scene.transparent else 1.0
+                colour = sample[..., :3] * weight if colour is None else colour + sample[..., :3] * weight
+                coverage = sample[..., 3:4] if coverage is None else coverage + sample[..., 3:4]
+        assert colour is not None and coverage is not None
+        if not scene.transparent:
+            return linear_to_srgb8(colour / (ssaa * ssaa))
+        rgb = linear_to_srgb8(colour / np.maximum(coverage, 1e-12))
+        alpha = np.round(coverage / (ssaa * ssaa) * 255.0).astype(np.uint8)
+        return np.concatenate([rgb, alpha], axis=-1)
 
     def _depth_steps_side(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         data = self._pass(scene, camera, size, OUTPUT_DEPTH)

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..model.camera import Camera
 from ..model.color import srgb_to_linear
+from ..model.lighting import camera_light
 from ..model.scene import TEXTURE_KINDS, TEXTURE_MODES, Scene
 from ..model.tracing import TRACERS, Tracing
 from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
@@ -69,8 +70,9 @@ def scene_uniforms(scene: Scene) -> dict[str, Any]:
 
 
 def camera_uniforms(scene: Scene, camera: Camera, size: tuple[int, int]) -> dict[str, Any]:
+    """The camera's uniforms, and the key light: the scene's direction, or one tied to the camera."""
     forward, right, up = camera.basis()
-    light = -0.55 * forward + 0.45 * right + 0.70 * up
+    light = camera_light(camera) if scene.light is None else np.asarray(scene.light)
     eye, cells = shader_eye(scene, camera)
     return {
         "u_resolution": (float(size[0]), float(size[1])),

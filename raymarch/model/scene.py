@@ -56,6 +56,8 @@ class Scene:
     texture_kind: str = "tile"          # tile: Klein picture of one square; disk: Poincare disk
     texture_mode: str = "chiral"        # chiral keeps handedness; kaleidoscope mirrors
     colors: int = 0                     # colour classes for the squares (0: none)
+    light: tuple[float, float, float] | None = None  # towards the key light, world space; None: tied to the camera
+    transparent: bool = False           # no background: alpha 0 where nothing is hit
 
     def __post_init__(self) -> None:
         get_surface(self.surface)
@@ -74,6 +76,10 @@ class Scene:
             raise ParameterError("texture-mode", f"{self.texture_mode!r} is not one of {', '.join(TEXTURE_MODES)}")
         if isinstance(self.colors, bool) or not isinstance(self.colors, int) or not 0 <= self.colors <= 64:
             raise ParameterError("colors", f"{self.colors!r} is outside 0..64")
+        if self.light is not None:
+            object.__setattr__(self, "light", _check_light(self.light))
+        if not isinstance(self.shadows, bool) or not isinstance(self.transparent, bool):
+            raise ParameterError("shadows", f"shadows and transparent are true or false, not {self.shadows!r}, {self.transparent!r}")
         if self.texture is not None and self.surface not in TEXTURED_SURFACES:
             raise ParameterError("texture", f"patterns follow the {{4,6}} tiling of {', '.join(TEXTURED_SURFACES)}, not {self.surface}")
 
@@ -101,6 +107,8 @@ class Scene:
 
     def to_dict(self) -> dict[str, Any]:
         data = dataclasses.asdict(self)
+        if data["light"] is not None:
+            data["light"] = list(data["light"])
         if math.isinf(data["p"]):
             data["p"] = "inf"
         return data
@@ -112,6 +120,19 @@ class Scene:
         if unknown:
             raise ParameterError("scene", f"unknown field(s) {', '.join(unknown)}")
         return cls(**data)
+
+
+def _check_light(value: Any) -> tuple[float, float, float]:
+    try:
+        xyz = tuple(float(x) for x in value)
+    except (TypeError, ValueError):
+        raise ParameterError("light", f"{value!r} is not a direction X,Y,Z") from None
+    if len(xyz) != 3 or not all(math.isfinite(x) for x in xyz) or not any(xyz):
+        raise ParameterError("light", f"{value!r} must be three finite numbers, not all zero")
+    norm = math.sqrt(sum(x * x for x in xyz))
+    if not norm > 0.0 or not math.isfinite(norm):
+        raise ParameterError("light", f"{value!r} has no direction")
+    return (xyz[0] / norm, xyz[1] / norm, xyz[2] / norm)
 
 
 def _check_bounds(value: Bounds) -> Bounds:

@@ -19,14 +19,14 @@ const float SHADOW_SOFTNESS = 8.0;
 float occlusion(vec3 p, vec3 n, float scale) {
     float occluded = 0.0, weight = 1.0;
     for (int i = 1; i <= 5; ++i) {
-        float h = scale * 0.06 * float(i);
+        float h = scale * 0.16 * float(i);
         vec3 q = p + n * h;
         vec3 folded = fold(q);
         float d = drawn_distance(q, field(folded), gradient(folded));
         occluded += weight * max(h - d, 0.0);
         weight *= 0.6;
     }
-    return clamp(1.0 - 2.2 * occluded / scale, 0.0, 1.0);
+    return clamp(1.0 - 1.5 * occluded / scale, 0.0, 1.0);
 }
 
 // Visibility of the key light from p, in [0, 1]. The ray towards the light is traced with the
