@@ -143,7 +143,8 @@ def test_ambient_occlusion_is_a_visibility_of_drawn_geometry(renderer) -> None:
     # The same hit points in one cell and in the whole lattice: removing geometry only adds light.
     for surface in ("mucube", "schwarz"):
         cell, whole = Scene(surface=surface), Scene(surface=surface, bounds=None)
-        same = np.isclose(renderer.render(cell, inside, SIZE, "depth"), renderer.render(whole, inside, SIZE, "depth"), rtol=1e-5)
+        depth = renderer.render(cell, inside, SIZE, "depth")
+        same = np.isfinite(depth) & np.isclose(depth, renderer.render(whole, inside, SIZE, "depth"), rtol=1e-5)
         assert same.sum() > 100
         assert np.all(renderer.render(cell, inside, SIZE, "ao")[same] >= renderer.render(whole, inside, SIZE, "ao")[same] - 1e-3)
 
