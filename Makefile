@@ -8,14 +8,16 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
 DEMO_PACKAGES := libegl1 libgl1
-TEST_PACKAGES := $(DEMO_PACKAGES) libosmesa6 xvfb xauth
+TEST_PACKAGES := $(DEMO_PACKAGES) libosmesa6 xvfb xauth glslang-tools
 
-.PHONY: demo test system-demo system-test bench clean
+.PHONY: demo test lint system-demo system-test bench clean
 
 demo: system-demo $(STAMP)
 	$(BIN)/raymarch render -o raymarch.png --size 1200x900 --ssaa 2
 
 test: system-test $(STAMP)
+	$(BIN)/ruff check raymarch tests
+	$(BIN)/mypy
 	$(BIN)/python -m pytest
 
 bench: system-demo $(STAMP)

@@ -5,7 +5,7 @@ uses a different method from the shader. The shader evaluates a signed distance 
 sphere-traces it; this module walks each ray through the grid of cubes and reports where the
 cube's class changes.
 
-The structure (MATH.md section 3): space is tiled by cubes of side pi centred on the lattice
+The structure (docs/math.md §3): space is tiled by cubes of side pi centred on the lattice
 pi Z^3. The cube centred at pi (a, b, c) belongs to the positive side when at most one of the
 integers a, b, c is odd (there cos x + cos y + cos z is 3 or 1 at the centre, > 0), to the
 negative side otherwise (-1 or -3). The mucube is the set of square faces shared by a positive and

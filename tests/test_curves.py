@@ -231,7 +231,7 @@ def test_too_many_curves_in_one_panel(curves):
 
 # -- cross sections -----------------------------------------------------------------------------
 def paper_squircle(z0: float) -> tuple[float, float, float]:
-    """MATH.md section 1: the oblique squircle (s, r, h) of the section z = z0 of
+    """docs/math.md §1: the oblique squircle (s, r, h) of the section z = z0 of
     cos x + cos y + cos z = 0."""
     rhs = -math.cos(z0)
     if rhs >= 0.0:

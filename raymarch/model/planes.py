@@ -1,6 +1,6 @@
 """Cross sections of the 3D surfaces by a plane, and the plane curve of the paper that matches one.
 
-The paper's closing claim (MATH.md section 1): the plane z = z0 cuts the sham Schwarz surface in
+The paper's closing claim (docs/math.md §1): the plane z = z0 cuts the sham Schwarz surface in
 cos x + cos y = -cos z0, which is the oblique squircle with k = 1 (r = s pi):
 
 * for -cos z0 in [0, 1]: s = arccos(-cos z0 - 1) / pi, r = s pi, no overshoot;
@@ -230,7 +230,7 @@ def format_fraction(value: float) -> str:
     return f"{value:.4g}"
 
 
-#: The bound on the second derivative of each field along lines (MATH.md section 2); the plane
+#: The bound on the second derivative of each field along lines (docs/math.md §2); the plane
 #: view's distance estimate takes it into account only when asked (first order by default).
 CURVATURE = {"schwarz": 1.0, "triple-cos": 2.0, "lame": 0.0, "mucube": 0.0}
 

@@ -1,5 +1,5 @@
 // The {4,6} tiling of the sham Schwarz surface, read straight off a hit point through the
-// surface's symmetry (MATH.md section 3): no mesh, no tables. Works on the scaled coordinates
+// surface's symmetry (docs/math.md §3): no mesh, no tables. Works on the scaled coordinates
 // k x, so the whole triple cos family shares it.
 #include "surfaces.glsl"
 
