@@ -10,10 +10,10 @@ STAMP := $(VENV)/.installed
 DEMO_PACKAGES := libegl1 libgl1
 TEST_PACKAGES := $(DEMO_PACKAGES) libosmesa6 xvfb xauth glslang-tools
 
-.PHONY: demo test lint system-demo system-test bench clean
+.PHONY: demo test docs-images system-demo system-test bench clean
 
 demo: system-demo $(STAMP)
-	$(BIN)/raymarch render -o raymarch.png --size 1200x900 --ssaa 2
+	$(BIN)/raymarch render -o raymarch.png --size 1200x900
 
 test: system-test $(STAMP)
 	$(BIN)/ruff check raymarch tests
@@ -24,6 +24,9 @@ bench: system-demo $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[bench]'
 	$(BIN)/raymarch bench
 	$(BIN)/raymarch animate --bench
+
+docs-images: system-demo $(STAMP)
+	$(BIN)/python docs/make_images.py
 
 system-demo:
 	@$(MAKE) --no-print-directory _system PACKAGES="$(DEMO_PACKAGES)"

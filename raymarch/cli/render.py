@@ -9,8 +9,13 @@ from typing import Any
 
 from ..gl.renderer import AOVS, MAX_SSAA, Renderer, check_ssaa
 from ..io import textures
-from ..io.output import OutputError, check_writable, write_npy, write_picture
+from ..io.files import OutputError, check_writable
+from ..io.metadata import write_npy, write_picture
 from .options import add_scene_options, scene_and_camera, tracing_from
+
+
+#: Supersampling of stills: at 3 x 3 the clip box's rims show no staircase.
+DEFAULT_SSAA = 3
 
 
 def default_output(aov: str) -> Path:
@@ -51,6 +56,8 @@ def register_command(commands: Any) -> None:
     add_scene_options(render)
     render.add_argument("-o", "--output", metavar="OUT", help="output file: .png for color, .npy for the other AOVs")
     render.add_argument("--aov", choices=list(AOVS), default="color", help="what to write (default color)")
-    render.add_argument("--ssaa", type=int, default=1, metavar="N", help=f"N x N samples per pixel, 1..{MAX_SSAA}")
+    render.add_argument("--ssaa", type=int, default=DEFAULT_SSAA, metavar="N",
+                        help=f"N x N samples per pixel of the colour picture, 1..{MAX_SSAA} (default {DEFAULT_SSAA}: "
+                             "clean clip rims; AOVs take one sample at each pixel centre)")
     render.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     render.set_defaults(run=run)
