@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image
-
 from raymarch.cli.main import main as raymarch
 from raymarch.io.textures import builtin
 

@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-
 from raymarch.cli.main import main as raymarch
 from raymarch.io.textures import builtin
 

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image, ImageFilter, ImageSequence
-
 from raymarch.cli.main import main as raymarch
 
 

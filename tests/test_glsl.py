@@ -13,7 +13,6 @@ from pathlib import Path
 
 import moderngl
 import pytest
-
 from raymarch.gl.context import create_context
 from raymarch.gl.ids import glsl_ids
 from raymarch.gl.shaders import ENTRY_SHADERS, expand, explain_log, load_source, shader_dir, with_defines
@@ -97,7 +96,8 @@ def test_each_library_includes_what_it_uses(tmp_path: Path) -> None:
         names: list[str] = []
         body = expand(path, shader_dir(), names)
         ids = "\n".join(f"#define {k} {v}" for k, v in glsl_ids().items())
-        source = f"#version 300 es\nprecision highp float;\nprecision highp int;\n{ids}\n{body}\nout vec4 frag;\nvoid main() {{ frag = vec4(0.0); }}\n"
+        header = "#version 300 es\nprecision highp float;\nprecision highp int;"
+        source = f"{header}\n{ids}\n{body}\nout vec4 frag;\nvoid main() {{ frag = vec4(0.0); }}\n"
         result = validate(source, "frag", tmp_path)
         assert result.returncode == 0, f"{path.name}:\n{result.stdout}"
 
@@ -106,7 +106,8 @@ def test_a_compile_error_names_its_file_and_line(tmp_path: Path) -> None:
     root = tmp_path / "shaders"
     (root / "lib").mkdir(parents=True)
     (root / "lib" / "good.glsl").write_text("float one() {\n    return 1.0;\n}\n")
-    (root / "lib" / "broken.glsl").write_text('#include "good.glsl"\n// a comment\nfloat two() { return one() + undefined_name; }\n')
+    broken = '#include "good.glsl"\n// a comment\nfloat two() { return one() + undefined_name; }\n'
+    (root / "lib" / "broken.glsl").write_text(broken)
     (root / "main.frag").write_text('#include "lib/good.glsl"\n#include "lib/broken.glsl"\nout vec4 frag;\n'
                                     "void main() { frag = vec4(two()); }\n")
     names: list[str] = []

@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 import pytest
+from raymarch import Camera, Renderer, Scene
 
 import reference as ref
-from raymarch import Camera, Renderer, Scene
 
 SIZE = (48, 36)
 CLEAR_ANGLE = 0.25    # radians: the penumbra is 1/8 rad wide, so this is well clear of it
@@ -50,10 +50,10 @@ def reference_visibility(scene: Scene, camera: Camera, depth: np.ndarray, light:
     bounds = scene.clip_half_size()
 
     def meets(directions: np.ndarray) -> np.ndarray:
-        hits = np.ones(len(start), dtype=bool) if len(directions) else None
         found = np.zeros((len(directions), len(start)), dtype=bool)
         for k, direction in enumerate(directions):
-            d, _, _ = ref.trace_rays(scene.surface, params, bounds, start, np.broadcast_to(direction, start.shape), far=camera.far)
+            rays = np.broadcast_to(direction, start.shape)
+            d, _, _ = ref.trace_rays(scene.surface, params, bounds, start, rays, far=camera.far)
             found[k] = np.isfinite(d)
         return found
 
@@ -125,7 +125,9 @@ def test_geometry_outside_the_box_casts_no_shadow(renderer) -> None:
     hit, blocked, _ = reference_visibility(scene, camera, depth, np.asarray(scene.light))
     assert np.mean(shadow[hit] > 0.9) > 0.3
     assert unbounded_light.clip_half_size() is None  # the same light on the whole lattice shadows far more
-    assert np.mean(renderer.render(unbounded_light, camera, SIZE, "shadow")[np.isfinite(renderer.render(unbounded_light, camera, SIZE, "depth"))] < 0.1) > np.mean(shadow[hit] < 0.1)
+    whole_hit = np.isfinite(renderer.render(unbounded_light, camera, SIZE, "depth"))
+    whole_shadow = renderer.render(unbounded_light, camera, SIZE, "shadow")
+    assert np.mean(whole_shadow[whole_hit] < 0.1) > np.mean(shadow[hit] < 0.1)
 
 
 def test_ambient_occlusion_is_a_visibility_of_drawn_geometry(renderer) -> None:
