@@ -59,12 +59,14 @@ def test_a_rendered_picture_is_what_its_stored_command_draws(entry, tmp_path: Pa
     picture = Image.open(path).convert("RGB")
     width, height = picture.size
     words = stored_command(path)
+    # A pattern's texels need more pixels than shading does to be filtered alike.
+    shrink = 2 if "--texture" in words else SHRINK
     size = words.index("--size")
-    words[size + 1] = f"{width // SHRINK}x{height // SHRINK}"
+    words[size + 1] = f"{width // shrink}x{height // shrink}"
     out = tmp_path / "small.png"
     assert raymarch([*words, "-o", str(out), "--quiet"]) == 0
     fresh = np.asarray(Image.open(out).convert("RGB"), dtype=np.float64)
-    expected = np.asarray(picture.reduce(SHRINK), dtype=np.float64)[: fresh.shape[0], : fresh.shape[1]]
+    expected = np.asarray(picture.reduce(shrink), dtype=np.float64)[: fresh.shape[0], : fresh.shape[1]]
     difference = np.abs(fresh - expected).max(axis=-1)
     # Edges differ by the sampling; anything drawn differently differs over whole regions.
     assert difference.mean() < 4.0, f"{path.name}: mean difference {difference.mean():.2f}/255"
