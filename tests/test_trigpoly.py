@@ -6,7 +6,6 @@ surfaces by hand in numpy, random formulas as expression trees with their own ev
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import math
 import os
@@ -17,6 +16,7 @@ import subprocess
 import sys
 from fractions import Fraction
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -25,15 +25,13 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 
+from raymarch.gl import nodal as glsl_nodal  # noqa: E402
+from raymarch.model import formula, nodal, trigpoly  # noqa: E402
+
 import reference_nodal as ref  # noqa: E402
 
-try:
-    from raymarch.model import trigpoly as tp
-except ImportError:  # raymarch.model not importable (yet): load the file itself
-    _spec = importlib.util.spec_from_file_location("trigpoly", ROOT / "raymarch" / "model" / "trigpoly.py")
-    tp = importlib.util.module_from_spec(_spec)
-    sys.modules["trigpoly"] = tp
-    _spec.loader.exec_module(tp)
+#: The trigonometric-polynomial engine's public names, from its four modules.
+tp = SimpleNamespace(**{**vars(trigpoly), **vars(formula), **vars(nodal), **vars(glsl_nodal)})
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 RNG = np.random.default_rng(20240611)
@@ -587,10 +585,12 @@ def _gl_context():
         import moderngl
     except ImportError as error:  # pragma: no cover - moderngl is a dependency
         return None, None, f"moderngl is missing: {error}"
+    from raymarch.gl.context import ContextError, create_context
+
     try:
-        ctx = moderngl.create_standalone_context(backend="egl")
-    except Exception as error:  # noqa: BLE001 - any failure means no headless GL here
-        return None, None, f"no headless EGL context: {error}"
+        ctx = create_context()
+    except ContextError as error:
+        return None, None, f"no headless GL context: {error}"
     return moderngl, ctx, ""
 
 
@@ -602,6 +602,8 @@ def test_glsl_matches_numpy():
         if IN_CI:
             pytest.fail(why)
         pytest.skip(why)
+    # Current only inside this block: a context left current breaks a later GLFW window's.
+    ctx.__enter__()
     try:
         fbo = ctx.simple_framebuffer((1, 1))  # some drivers refuse to draw with no framebuffer
         fbo.use()
@@ -647,4 +649,5 @@ def test_glsl_matches_numpy():
                 resource.release()
         fbo.release()
     finally:
+        ctx.__exit__(None, None, None)
         ctx.release()

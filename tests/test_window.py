@@ -23,18 +23,22 @@ import numpy as np
 import pytest
 from PIL import Image
 from raymarch import SURFACES, Camera, Scene, cli
+from raymarch.gl.overlay import FontAtlas, layout
 from raymarch.gl.sections import SectionRenderer
 from raymarch.gl.uniforms import OUTPUT_COLOR, frame_uniforms
-from raymarch.io.output import OutputError, read_png_metadata
+from raymarch.io.files import OutputError
+from raymarch.io.metadata import read_png_metadata
+from raymarch.model import navigation as nav
 from raymarch.model.planes import Plane, matching_curve
 from raymarch.model.scene import CELL
+from raymarch.model.text import ascii_text, fit, wrap
+from raymarch.window import controller as controls
+from raymarch.window import scheduler
+from raymarch.window import settings as stepping
+from raymarch.window import viewer as window
+from raymarch.window.controller import Controller
 
 glfw = pytest.importorskip("glfw")
-
-from raymarch.gl.overlay import FontAtlas, ascii_text, fit, layout, wrap  # noqa: E402
-from raymarch.window import controller as controls  # noqa: E402  (controls imports glfw)
-from raymarch.window import viewer as window
-from raymarch.window.controller import Controller  # noqa: E402
 
 SIZE = (160, 120)
 ROOT = Path(__file__).resolve().parent.parent
@@ -244,7 +248,7 @@ def test_mouse_moves_camera_and_uniforms(open_viewer):
 
     drag(viewer, glfw.MOUSE_BUTTON_LEFT, (80, 60), (110, 60))  # orbit: 30 of 120 rows = pi/4
     assert np.allclose(c.camera.target, start.target) and math.isclose(c.camera.distance(), start.distance())
-    assert np.allclose(c.camera.eye, controls.orbit(start, -math.pi / 4, 0.0).eye)
+    assert np.allclose(c.camera.eye, nav.orbit(start, -math.pi / 4, 0.0).eye)
     turned = math.atan2(c.camera.eye[1], c.camera.eye[0]) - math.atan2(start.eye[1], start.eye[0])
     assert math.isclose(turned, -math.pi / 4, abs_tol=1e-9)  # dragging right turns the eye left
     viewer.step(full=True)
@@ -257,7 +261,7 @@ def test_mouse_moves_camera_and_uniforms(open_viewer):
     before = c.camera
     drag(viewer, glfw.MOUSE_BUTTON_RIGHT, (80, 60), (100, 50))  # pan: the target follows the cursor
     _, right, up = before.basis()
-    unit = controls.pixel_size(before, SIZE[1])
+    unit = nav.pixel_size(before, SIZE[1])
     shift = np.subtract(c.camera.target, before.target)
     assert np.allclose(shift, -20 * unit * right + -10 * unit * up)
     assert np.allclose(np.subtract(c.camera.eye, before.eye), shift)
@@ -373,22 +377,22 @@ def test_fly_mode_moves_with_wasd(open_viewer):
 # -- the pure camera math -------------------------------------------------------------------------
 def test_orbit_keeps_distance_and_stops_at_the_poles():
     camera = Camera()
-    assert np.allclose(controls.orbit(camera, 2 * math.pi, 0).eye, camera.eye)
-    high = controls.orbit(camera, 0.0, 10.0)  # far past the pole: stops just short of it
+    assert np.allclose(nav.orbit(camera, 2 * math.pi, 0).eye, camera.eye)
+    high = nav.orbit(camera, 0.0, 10.0)  # far past the pole: stops just short of it
     assert math.isclose(high.distance(), camera.distance())
     polar = math.degrees(math.acos(np.dot(np.subtract(high.eye, high.target) / high.distance(), (0, 0, 1))))
-    assert polar == pytest.approx(math.degrees(controls.POLE_MARGIN))
-    controls.orbit(high, 0.3, 0.5).basis()  # still a valid camera
+    assert polar == pytest.approx(math.degrees(nav.POLE_MARGIN))
+    nav.orbit(high, 0.3, 0.5).basis()  # still a valid camera
 
 
 def test_zoom_pan_and_fly_are_pure():
     camera = Camera()
-    assert controls.zoom(camera, 0.5).distance() == pytest.approx(camera.distance() / 2)
-    assert controls.zoom(camera, 1e-9).distance() == pytest.approx(controls.MIN_DISTANCE)
-    moved = controls.pan(camera, 1.0, 2.0)
+    assert nav.zoom(camera, 0.5).distance() == pytest.approx(camera.distance() / 2)
+    assert nav.zoom(camera, 1e-9).distance() == pytest.approx(nav.MIN_DISTANCE)
+    moved = nav.pan(camera, 1.0, 2.0)
     _, right, up = camera.basis()
     assert np.allclose(np.subtract(moved.target, camera.target), right + 2 * up)
-    flown = controls.fly(camera, 1.0, 0.0, 0.0)
+    flown = nav.fly(camera, 1.0, 0.0, 0.0)
     assert np.allclose(np.subtract(flown.eye, camera.eye), camera.basis()[0]) and flown.basis()[0] == pytest.approx(camera.basis()[0])
 
 
@@ -416,32 +420,32 @@ def test_motion_does_not_depend_on_the_frame_rate():
 
 
 def test_parameter_steps_stay_in_range():
-    assert controls.step_parameter("c", 2.95, +1) == 3.0 and controls.step_parameter("c", 3.0, +1) == 3.0
-    assert controls.step_parameter("c", 0.37, +1) == pytest.approx(0.4)  # back on the grid
-    assert controls.step_parameter("s", 0.0, -1) == 0.0
-    assert controls.step_parameter("h", 4.0, +1) == 4.0
-    assert controls.step_parameter("r", math.pi, +1) == pytest.approx(math.pi * controls.R_FACTOR)
+    assert stepping.step_parameter("c", 2.95, +1) == 3.0 and stepping.step_parameter("c", 3.0, +1) == 3.0
+    assert stepping.step_parameter("c", 0.37, +1) == pytest.approx(0.4)  # back on the grid
+    assert stepping.step_parameter("s", 0.0, -1) == 0.0
+    assert stepping.step_parameter("h", 4.0, +1) == 4.0
+    assert stepping.step_parameter("r", math.pi, +1) == pytest.approx(math.pi * stepping.R_FACTOR)
     ladder, p = [], 7.5
     for _ in range(7):
-        p = controls.step_parameter("p", p, +1)
+        p = stepping.step_parameter("p", p, +1)
         ladder.append(p)
     assert ladder == [7.75, 8.0, 16.0, 32.0, 64.0, math.inf, math.inf]
-    assert controls.step_parameter("p", math.inf, -1) == 64.0
-    assert controls.step_parameter("p", 1.0, -1) == 1.0
-    assert controls.next_bounds(Scene(surface="lame")) is None  # a surface that does not repeat
-    assert controls.next_bounds(Scene(bounds=2.2)) == CELL        # a box from the command line
+    assert stepping.step_parameter("p", math.inf, -1) == 64.0
+    assert stepping.step_parameter("p", 1.0, -1) == 1.0
+    assert stepping.next_bounds(Scene(surface="lame")) is None  # a surface that does not repeat
+    assert stepping.next_bounds(Scene(bounds=2.2)) == CELL        # a box from the command line
 
 
 # -- the frame loop -------------------------------------------------------------------------------
 def test_preview_while_moving_then_refine_to_full(open_viewer, renderer, tmp_path, monkeypatch):
-    monkeypatch.setattr(window, "REFINE_BUDGET_S", 0.0)  # one row per step: many strips
+    monkeypatch.setattr(scheduler, "REFINE_BUDGET_S", 0.0)  # one row per step: many strips
     viewer = open_viewer(Scene(c=0.3), preview_scale=0.5, overlay=False)
     c = viewer.controller
     assert viewer.step(dt=0.0) and viewer.stats.kind == "preview" and viewer.stats.size == (80, 60)
     press(viewer, glfw.KEY_UP)  # a change right away: the next frame is a preview again
     assert viewer.step(dt=0.0) and viewer.stats.kind == "preview"
     strips = 0
-    while viewer._full_key != viewer._key():
+    while viewer.scheduler.full_key != viewer._key():
         assert viewer.step(dt=1.0)  # input has stopped: refine
         strips += 1
         assert strips <= SIZE[1]
@@ -654,7 +658,7 @@ def test_x_events_drive_the_window_like_a_user(display, renderer, tmp_path):
     assert f"saved {shot.resolve()} (160x120)" in out
     scene, camera, _ = read_png_metadata(shot)
     assert scene.c == pytest.approx(0.4)
-    assert np.allclose(camera.eye, controls.orbit(Camera(), -math.pi / 4, 0.0).eye, atol=1e-6)
+    assert np.allclose(camera.eye, nav.orbit(Camera(), -math.pi / 4, 0.0).eye, atol=1e-6)
     assert_same_picture(np.asarray(Image.open(shot)), renderer.render(scene, camera, SIZE))
 
 
@@ -780,7 +784,7 @@ def test_section_key_cycles_and_move_keys_step_the_plane(open_viewer):
     program = viewer.sections.program.glo
     assert section_uniform(viewer, "u_plane_normal") == pytest.approx((0, 0, 1))
 
-    step = controls.section_step(c.scene)
+    step = stepping.section_step(c.scene)
     assert step == pytest.approx(math.pi / 12)  # a 24th of the period
     for _ in range(5):
         press(viewer, glfw.KEY_RIGHT_BRACKET)
@@ -835,7 +839,7 @@ def test_section_frames_equal_the_cut_view(open_viewer, sections, tmp_path, monk
     """Preview, strips, the refined frame, P and --screenshot with a section on: all are
     SectionRenderer.cut of the same scene, camera and plane."""
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(window, "REFINE_BUDGET_S", 0.002)  # several strips
+    monkeypatch.setattr(scheduler, "REFINE_BUDGET_S", 0.002)  # several strips
     scene, camera = Scene(surface="triple-cos", h=1.5), Camera(eye=(6.0, -5.0, 7.0))
     printed = []
     viewer = open_viewer(scene, camera, overlay=True, preview_scale=0.5, section=Plane.parse("z=pi/3"), printed=printed)
@@ -845,7 +849,7 @@ def test_section_frames_equal_the_cut_view(open_viewer, sections, tmp_path, monk
     assert c.section.offset == pytest.approx(5 * math.pi / 12)
     assert viewer.step(dt=0.0) and viewer.stats.kind == "preview" and viewer.stats.size == (80, 60)
     strips = 0
-    while viewer._full_key != viewer._key():
+    while viewer.scheduler.full_key != viewer._key():
         viewer.step(dt=1.0)
         strips += 1
     assert strips > 1 and viewer.stats.kind == "full"
@@ -861,7 +865,7 @@ def test_section_frames_equal_the_cut_view(open_viewer, sections, tmp_path, monk
 
     out = tmp_path / "cli.png"
     _, _, settings = read_png_metadata(shot)
-    assert settings["section"] == controls.plane_spec(c.section) and "squircle" in settings["section_curve"]
+    assert settings["section"] == stepping.plane_spec(c.section) and "squircle" in settings["section_curve"]
     command = Image.open(shot).text["raymarch:command"].split()  # draws it again
     assert command[:2] == ["raymarch", "view"] and f"--section={settings['section']}" in command
     assert cli.main([*command[1:command.index("--screenshot")], "-q", "--no-vsync", "--screenshot", str(out)]) == 0
@@ -903,5 +907,5 @@ def test_section_descriptions_fit_the_overlay_font():
     assert "no matching curve for mucube" in c.status_lines()
     c.on_key(None, glfw.KEY_R, 0, glfw.PRESS, glfw.MOD_SHIFT)  # reset all: the starting plane again
     assert c.section == Plane.parse("1,2,2@0.5") and c.section_choice == "start"
-    assert controls.plane_spec(Plane.parse("0,0,-1@0.5")) == "0.0,0.0,-1.0@0.5"
-    assert Plane.parse(controls.plane_spec(c.section)).normal == pytest.approx(c.section.normal)
+    assert stepping.plane_spec(Plane.parse("0,0,-1@0.5")) == "0.0,0.0,-1.0@0.5"
+    assert Plane.parse(stepping.plane_spec(c.section)).normal == pytest.approx(c.section.normal)

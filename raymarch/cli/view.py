@@ -1,5 +1,96 @@
-"""Temporary: delegates to the application module until it is split."""
+"""``raymarch view``: the scene in a window (:mod:`raymarch.window`), explored with the mouse and keys."""
 
-from ..window.viewer import register_command
+from __future__ import annotations
 
-__all__ = ["register_command"]
+import argparse
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+from ..io.files import OutputError, check_writable
+from ..model.errors import ParameterError, UsageError
+from ..model.planes import Plane
+from ..window.display import NoDisplayError
+from ..window.scheduler import MIN_PREVIEW_SCALE, PREVIEW_BUDGET_S
+from ..window.viewer import Viewer
+from .options import add_scene_options, scene_and_camera, tracing_from
+
+
+def _preview_scale(text: str) -> float | None:
+    """``--preview-scale``: a fraction in [MIN_PREVIEW_SCALE, 1], or None for 'auto'."""
+    if text.strip().lower() == "auto":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number or 'auto'") from None
+    if not (math.isfinite(value) and MIN_PREVIEW_SCALE <= value <= 1.0):
+        raise argparse.ArgumentTypeError(f"{text!r} is outside [{MIN_PREVIEW_SCALE:g}, 1] (or 'auto')")
+    return value
+
+
+def register_command(commands: Any) -> None:
+    """Add ``raymarch view`` to the subcommands ``commands`` (called by :func:`raymarch.cli.main.build_parser`)."""
+    parser = commands.add_parser(
+        "view", help="explore the scene in a window (mouse and keys; H shows them)",
+        description="Open a window on the scene. Left drag orbits, right drag (or shift+left) pans, the wheel "
+                    "zooms, F flies (WASD), Up/Down step the current parameter, N and B cycle surfaces and bounds, "
+                    "X shows a section plane ([ and ] move it), P saves a screenshot, H toggles the overlay with "
+                    "the full key list.",
+    )
+    add_scene_options(parser)
+    view = parser.add_argument_group("window")
+    view.add_argument("--frames", type=int, metavar="N", help="draw N full-resolution frames, then exit")
+    view.add_argument("--screenshot", type=Path, metavar="PNG",
+                      help="write the last frame here (full resolution, as `raymarch render` writes it) when the view ends")
+    view.add_argument("--vsync", action=argparse.BooleanOptionalAction, default=True,
+                      help="wait for the display's refresh on swap (default on; --no-vsync to measure)")
+    view.add_argument("--overlay", action=argparse.BooleanOptionalAction, default=True,
+                      help="start with the overlay shown (H toggles)")
+    view.add_argument("--preview-scale", type=_preview_scale, default=None, metavar="S|auto",
+                      help=f"resolution of frames while moving, as a fraction in [{MIN_PREVIEW_SCALE:g}, 1]; "
+                           f"auto (default) keeps them near {1e3 * PREVIEW_BUDGET_S:.0f} ms")
+    view.add_argument("--section", metavar="PLANE",
+                      help="start with the scene cut by this plane: AXIS=VALUE (z=pi/2) or NX,NY,NZ@D (1,1,1@0); "
+                           "X cycles planes, [ and ] move it")
+    view.add_argument("-q", "--quiet", action="store_true", help="print nothing but screenshot paths")
+    parser.set_defaults(run=cmd_view)
+
+
+def _section(text: str | None) -> Plane | None:
+    """``--section``'s plane (None without the option)."""
+    if text is None:
+        return None
+    try:
+        return Plane.parse(text)
+    except ParameterError as error:
+        raise ParameterError("section", error.detail) from None
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """Open the window the options describe and run it until it is closed (or for ``--frames``)."""
+    scene, camera = scene_and_camera(args)
+    tracing = tracing_from(args)
+    if args.frames is not None and args.frames < 1:
+        raise ParameterError("frames", f"{args.frames} is outside 1..inf")
+    section = _section(args.section)
+    if args.screenshot is not None:
+        if args.screenshot.suffix.lower() != ".png":
+            raise OutputError("--screenshot", f"{args.screenshot}: screenshots are written as .png files")
+        check_writable(args.screenshot, "--screenshot")
+    # --backend picks a headless context for `raymarch render`; the window draws with its own.
+    try:
+        viewer = Viewer(scene, camera, args.size, tracing, vsync=args.vsync, overlay=args.overlay,
+                        preview_scale=args.preview_scale, section=section)
+    except NoDisplayError as error:
+        raise UsageError(f"no display to open a window on ({error}); `raymarch render` draws pictures without one") from None
+    with viewer:
+        started = time.perf_counter()
+        shown = viewer.run(frames=args.frames, screenshot=args.screenshot)
+        elapsed = time.perf_counter() - started
+        if args.frames is not None and not args.quiet:
+            mean = 1e3 * elapsed / max(shown, 1)
+            name = viewer.renderer.renderer_name if viewer.renderer is not None else "?"
+            print(f"drew {shown} frames of {viewer.fb_size[0]}x{viewer.fb_size[1]} on {name}, {mean:.1f} ms per frame")
+    return 0

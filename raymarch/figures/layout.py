@@ -15,66 +15,51 @@ from typing import Sequence
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from ..io.fonts import SANS_BOLD_FONTS, SANS_FONTS, default_font, has_glyph, truetype
+from ..model.text import ascii_text
+
 Color = tuple[float, float, float]
 
-_FONT_FILES = ("DejaVuSans.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-               "/usr/share/fonts/dejavu/DejaVuSans.ttf", "/usr/local/share/fonts/DejaVuSans.ttf")
-_BOLD_FILES = ("DejaVuSans-Bold.ttf", "/usr/share/fonts/truetype/dejavu/DejaVuSans-Bold.ttf",
-               "/usr/share/fonts/dejavu/DejaVuSans-Bold.ttf")
-
-_ASCII = {"π": "pi", "∞": "inf", "−": "-", "⌊": "floor(", "⌋": ")", "²": "^2", "³": "^3", "·": "*",
-          "√": "sqrt", "≤": "<=", "≥": ">=", "∈": "in", "→": "->", "×": "x", "∇": "grad ", "₀": "0",
-          "≈": "~", "“": '"', "”": '"', "’": "'", "–": "-", "—": "-", "…": "...", "é": "e", "ℤ": "Z", "ᵢ": "_i", "±": "+-", "§": "section "}
+#: The fonts :func:`get_font` tries, in order (the bold ones first for bold text).
+_FONT_FILES = SANS_FONTS
+_BOLD_FILES = SANS_BOLD_FONTS
 
 
 @dataclass(frozen=True)
 class Font:
+    """A Pillow font at ``size`` pixels; ``unicode`` says whether it draws the mathematical signs
+    (otherwise :meth:`text` spells them in ASCII)."""
+
     font: ImageFont.ImageFont | ImageFont.FreeTypeFont
     unicode: bool
     size: int
 
     def text(self, text: str) -> str:
-        if self.unicode:
-            return text
-        return "".join(_ASCII.get(ch, ch) for ch in text)
+        """``text`` as this font can draw it."""
+        return text if self.unicode else ascii_text(text)
 
     def width(self, text: str) -> float:
+        """The width of ``text`` in pixels."""
         return float(self.font.getlength(self.text(text)))
 
     @property
     def line_height(self) -> int:
+        """Pixels from one line of text to the next."""
         return int(math.ceil(self.size * 1.25))
-
-
-def _has_glyph(font: ImageFont.FreeTypeFont, ch: str) -> bool:
-    """Whether ``font`` draws ``ch`` differently from a character no font has (its 'missing' box)."""
-    def drawn(text: str) -> bytes:
-        image = Image.new("L", (64, 64))
-        ImageDraw.Draw(image).text((4, 4), text, font=font, fill=255)
-        return image.tobytes()
-
-    try:
-        return drawn(ch) != drawn("\ue000")
-    except Exception:  # pragma: no cover - any failure means: do not trust the font
-        return False
 
 
 @lru_cache(maxsize=None)
 def get_font(size: int, bold: bool = False) -> Font:
     """DejaVu Sans at ``size`` pixels if it can be found, else Pillow's default font."""
     size = max(int(size), 6)
-    for name in (_BOLD_FILES if bold else ()) + _FONT_FILES:
-        try:
-            font = ImageFont.truetype(name, size)
-        except OSError:
-            continue
-        return Font(font, _has_glyph(font, "π"), size)
-    try:
-        font = ImageFont.load_default(size=size)  # Pillow >= 10.1 with FreeType
-    except TypeError:  # older Pillow: a fixed bitmap font
-        return Font(ImageFont.load_default(), False, 11)
-    unicode = isinstance(font, ImageFont.FreeTypeFont) and _has_glyph(font, "π")
-    return Font(font, unicode, size)
+    font = truetype((_BOLD_FILES if bold else ()) + _FONT_FILES, size)
+    if font is not None:
+        return Font(font, has_glyph(font, "π"), size)
+    fallback, scalable = default_font(size)
+    if not scalable:  # older Pillow: a fixed bitmap font
+        return Font(fallback, False, 11)
+    unicode = isinstance(fallback, ImageFont.FreeTypeFont) and has_glyph(fallback, "π")
+    return Font(fallback, unicode, size)
 
 
 def to_rgb8(color: Color) -> tuple[int, int, int]:

@@ -1,7 +1,9 @@
 """The window's text overlay: glyphs that Pillow rasterises into one texture, drawn as quads.
 
 :class:`FontAtlas` and :func:`layout` are plain numpy (testable without GL); :class:`Overlay`
-owns the GL objects of one context and releases them.
+owns the GL objects of one context and releases them. Text is spelled in ASCII first
+(:func:`raymarch.model.text.ascii_text`); the font is the first monospaced one
+:mod:`raymarch.io.fonts` finds.
 """
 
 from __future__ import annotations
@@ -10,68 +12,23 @@ import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
+import moderngl
 import numpy as np
-from PIL import Image, ImageDraw, ImageFont
+from PIL import Image, ImageDraw
 
-from ..gl.shaders import load_source
+from ..io.fonts import MONO_FONTS, find_font
+from ..model.text import ascii_text
+from .glpass import GLResource
+from .shaders import load_source
 
 #: Printable ASCII; everything the overlay writes.
 CHARACTERS = "".join(chr(c) for c in range(32, 127))
-FONT_FILES = (
-    "DejaVuSansMono.ttf",
-    "/usr/share/fonts/truetype/dejavu/DejaVuSansMono.ttf",
-    "/usr/share/fonts/TTF/DejaVuSansMono.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSansMono.ttf",
-    "/Library/Fonts/Menlo.ttc",
-    "/System/Library/Fonts/Menlo.ttc",
-    "C:/Windows/Fonts/consola.ttf",
-)
 #: Floats per vertex: x, y (pixels from the top left), u, v (atlas), r, g, b, a.
 VERTEX_FLOATS = 8
 TEXT_COLOR = (0.95, 0.95, 0.92, 1.0)
 DIM_COLOR = (0.70, 0.76, 0.84, 1.0)
 MESSAGE_COLOR = (1.0, 0.85, 0.40, 1.0)
 PANEL_COLOR = (0.0, 0.0, 0.0, 0.55)
-
-
-#: What the overlay writes for characters outside its font (the plane and curve descriptions of
-#: raymarch.sections use mathematical ones).
-ASCII = {"π": "pi", "−": "-", "·": ".", "é": "e", "∞": "inf", "×": "x", "≤": "<=", "≥": ">=", "ᵢ": "i", "₀": "0"}
-
-
-def ascii_text(text: str) -> str:
-    """``text`` with the characters of :data:`ASCII` spelled out (others become '?' when drawn)."""
-    return "".join(ASCII.get(ch, ch) for ch in text) if not text.isascii() else text
-
-
-def fit(text: str, columns: int) -> str:
-    """``text`` cut to ``columns`` characters, with an ellipsis where it was cut."""
-    return text if len(text) <= columns else text[: max(columns - 3, 1)] + "..."
-
-
-def wrap(items: Sequence[str], columns: int, separator: str = "   ") -> list[str]:
-    """``items`` joined by ``separator`` into lines of at most ``columns`` characters
-    (an item longer than a line gets a line of its own, cut to fit)."""
-    lines: list[str] = []
-    for item in items:
-        if lines and len(lines[-1]) + len(separator) + len(item) <= columns:
-            lines[-1] += separator + item
-        else:
-            lines.append(fit(item, columns))
-    return lines
-
-
-def load_font(pixels: int) -> Any:
-    """A monospaced TrueType font at ``pixels`` if one is installed, else Pillow's own font."""
-    for name in FONT_FILES:
-        try:
-            return ImageFont.truetype(name, pixels)
-        except OSError:
-            continue
-    try:
-        return ImageFont.load_default(pixels)  # Pillow >= 10.1 scales its built-in font
-    except TypeError:
-        return ImageFont.load_default()
 
 
 @dataclass(frozen=True)
@@ -87,7 +44,9 @@ class FontAtlas:
 
     @classmethod
     def build(cls, pixels: int = 13, font: Any = None) -> "FontAtlas":
-        font = font if font is not None else load_font(pixels)
+        """The atlas of every printable ASCII character in ``font`` (default: a monospaced font
+        at ``pixels``)."""
+        font = font if font is not None else find_font(MONO_FONTS, pixels)
         boxes = {ch: font.getbbox(ch) for ch in CHARACTERS}
         try:
             ascent, descent = font.getmetrics()
@@ -112,6 +71,7 @@ class FontAtlas:
         return cls(np.asarray(image, dtype=np.uint8).copy(), cells, advance, cell_h, (sx + 1.5, sy + 1.5))
 
     def width(self, text: str) -> float:
+        """The pen advance of ``text`` in pixels (unknown characters as '?')."""
         return sum(self.advance.get(ch, self.advance["?"]) for ch in text)
 
 
@@ -145,13 +105,13 @@ def layout(atlas: FontAtlas, lines: Sequence[tuple[str, Sequence[float]]], origi
     return np.asarray(vertices, dtype=np.float32).reshape(-1, VERTEX_FLOATS)
 
 
-class Overlay:
+class Overlay(GLResource):
     """Draws text panels into the current framebuffer of ``ctx`` (blended over the frame)."""
 
-    def __init__(self, ctx: Any, pixels: int = 13):
+    def __init__(self, ctx: moderngl.Context, pixels: int = 13):
         self.ctx = ctx
         self.program = ctx.program(vertex_shader=load_source("overlay.vert"), fragment_shader=load_source("overlay.frag"))
-        self.texture = None
+        self.texture: moderngl.Texture | None = None
         self.pixels = 0
         self.atlas: FontAtlas | None = None
         self.buffer = ctx.buffer(reserve=64 * 1024, dynamic=True)
@@ -159,6 +119,8 @@ class Overlay:
         self.set_font_size(pixels)
 
     def set_font_size(self, pixels: int) -> None:
+        """Rasterise the font at ``pixels`` (at least 6) into the atlas texture, unless it already is."""
+        self.check_alive()
         pixels = max(int(pixels), 6)
         if pixels == self.pixels:
             return
@@ -171,6 +133,8 @@ class Overlay:
         self.pixels = pixels
 
     def draw(self, lines: Sequence[tuple[str, Sequence[float]]], screen_size: tuple[int, int]) -> None:
+        """Draw a panel of ``lines`` (text, colour) at the top left of a framebuffer of ``screen_size``."""
+        self.check_alive()
         assert self.atlas is not None and self.texture is not None
         vertices = layout(self.atlas, lines, origin=(round(self.pixels * 0.8), round(self.pixels * 0.8)))
         data = vertices.tobytes()
@@ -178,9 +142,9 @@ class Overlay:
             self.buffer.orphan(2 * len(data))
         self.buffer.write(data)
         h, w = self.atlas.image.shape
-        self.program["u_screen"].value = (float(screen_size[0]), float(screen_size[1]))
-        self.program["u_atlas_size"].value = (float(w), float(h))
-        self.program["u_atlas"].value = 0
+        self.program["u_screen"].value = (float(screen_size[0]), float(screen_size[1]))  # type: ignore[union-attr]
+        self.program["u_atlas_size"].value = (float(w), float(h))  # type: ignore[union-attr]
+        self.program["u_atlas"].value = 0  # type: ignore[union-attr]
         self.texture.use(0)
         self.ctx.enable(self.ctx.BLEND)
         self.ctx.blend_func = self.ctx.SRC_ALPHA, self.ctx.ONE_MINUS_SRC_ALPHA
@@ -189,9 +153,9 @@ class Overlay:
         finally:
             self.ctx.disable(self.ctx.BLEND)
 
-    def release(self) -> None:
+    def _release(self) -> None:
+        """Free the vertex array, buffer, atlas texture and program (the context must be current)."""
         for thing in (self.vao, self.buffer, self.texture, self.program):
             if thing is not None:
                 thing.release()
-        self.vao = self.buffer = self.texture = self.program = None  # type: ignore[assignment]
-
+        self.texture = None

@@ -1,11 +1,12 @@
 """What the window's mouse and keys do, without a window.
 
-The camera math (orbit, pan, zoom, fly, look) is a set of pure functions from one
-:class:`~raymarch.camera.Camera` to the next. :class:`Controller` holds the explorer's state
-(scene, camera, mode, the current parameter, held keys) and takes input through methods with
-the same arguments GLFW passes to its callbacks, so the window installs them as they are and
-tests call them directly. Every change is a new frozen Scene or Camera: the renderer turns it
-into uniforms, nothing is recompiled.
+:class:`Controller` holds the explorer's state (scene, camera, mode, the current parameter, the
+section plane, held keys) and takes input through methods with the same arguments GLFW passes
+to its callbacks, so the window installs them as they are and tests call them directly; the
+codes it reads are those of :mod:`raymarch.window.keys`, so it needs no window library. The
+camera moves are :mod:`raymarch.model.navigation`'s and the scene's steps
+:mod:`raymarch.window.settings`'. Every change is a new frozen Scene or Camera: the renderer
+turns it into uniforms, nothing is recompiled.
 """
 
 from __future__ import annotations
@@ -14,260 +15,37 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import glfw
 import numpy as np
 
+from ..io.textures import BUILTIN
 from ..model.camera import Camera
-from ..model.planes import AXES, Plane, describe_curve, format_angle, matching_curve
-from ..model.scene import CELL, Scene
-from ..model.surfaces import PARAMETERS, SURFACES, ParameterError
-
-# -- camera math ---------------------------------------------------------------------------------
-#: Closest the view direction may come to the up axis when orbiting or looking (radians).
-POLE_MARGIN = math.radians(1.0)
-MIN_DISTANCE = 1e-3
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v)
-
-
-def rotate(vector: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
-    """Rodrigues' rotation of ``vector`` about the unit ``axis`` by ``angle`` radians."""
-    k = _unit(np.asarray(axis, dtype=np.float64))
-    v = np.asarray(vector, dtype=np.float64)
-    cos, sin = math.cos(angle), math.sin(angle)
-    return v * cos + np.cross(k, v) * sin + k * np.dot(k, v) * (1.0 - cos)
-
-
-def _tuple(v: np.ndarray) -> tuple[float, float, float]:
-    return (float(v[0]), float(v[1]), float(v[2]))
-
-
-def _turn(direction: np.ndarray, up: np.ndarray, yaw: float, pitch: float) -> np.ndarray:
-    """``direction`` turned by ``yaw`` about ``up`` and by ``pitch`` towards ``up``, never past
-    POLE_MARGIN from either pole."""
-    up = _unit(up)
-    d = rotate(direction, up, yaw)
-    polar = math.acos(float(np.clip(np.dot(_unit(d), up), -1.0, 1.0)))  # 0 looks straight up
-    wanted = float(np.clip(polar - pitch, POLE_MARGIN, math.pi - POLE_MARGIN))
-    side = np.cross(d, up)
-    if np.linalg.norm(side) < 1e-12:  # started on a pole: any side will do
-        side = np.cross(up, [1.0, 0.0, 0.0]) if abs(up[0]) < 0.9 else np.cross(up, [0.0, 1.0, 0.0])
-    return rotate(d, side, polar - wanted)
-
-
-def orbit(camera: Camera, yaw: float, pitch: float) -> Camera:
-    """Move the eye around the target: ``yaw`` radians about the up axis (positive turns the
-    eye to its right, so the picture turns left), ``pitch`` radians up over the target.
-    The distance to the target is kept; the eye never crosses the poles."""
-    target = np.asarray(camera.target, dtype=np.float64)
-    offset = np.asarray(camera.eye, dtype=np.float64) - target
-    # The eye going right around the target turns the view direction left, and up turns it down.
-    direction = _turn(-offset, np.asarray(camera.up), yaw, -pitch)
-    return camera.replace(eye=_tuple(target - direction))
-
-
-def look(camera: Camera, yaw: float, pitch: float) -> Camera:
-    """Turn the view about the eye (fly mode): ``yaw`` to the right, ``pitch`` up, radians.
-    The target stays at the same distance ahead."""
-    eye = np.asarray(camera.eye, dtype=np.float64)
-    forward = np.asarray(camera.target, dtype=np.float64) - eye
-    direction = _turn(forward, np.asarray(camera.up), -yaw, pitch)
-    return camera.replace(target=_tuple(eye + direction))
-
-
-def pan(camera: Camera, right: float, up: float) -> Camera:
-    """Move eye and target together by ``right`` and ``up`` world units in the picture plane."""
-    _, r, u = camera.basis()
-    shift = right * r + up * u
-    return camera.replace(eye=_tuple(np.add(camera.eye, shift)), target=_tuple(np.add(camera.target, shift)))
-
-
-def zoom(camera: Camera, factor: float) -> Camera:
-    """Scale the eye's distance to the target by ``factor`` (< 1 comes closer)."""
-    target = np.asarray(camera.target, dtype=np.float64)
-    offset = np.asarray(camera.eye, dtype=np.float64) - target
-    distance = float(np.linalg.norm(offset))
-    wanted = float(np.clip(distance * factor, MIN_DISTANCE, max(camera.far, distance)))
-    return camera.replace(eye=_tuple(target + offset * (wanted / distance)))
-
-
-def dolly_to(camera: Camera, distance: float) -> Camera:
-    """The camera at ``distance`` from its target, on the same line of sight."""
-    return zoom(camera, distance / camera.distance())
-
-
-def fly(camera: Camera, forward: float, right: float, up: float) -> Camera:
-    """Move eye and target together: ``forward`` along the line of sight, ``right`` across it,
-    ``up`` along the camera's up axis (world units)."""
-    f, r, _ = camera.basis()
-    u = _unit(np.asarray(camera.up, dtype=np.float64))
-    shift = forward * f + right * r + up * u
-    return camera.replace(eye=_tuple(np.add(camera.eye, shift)), target=_tuple(np.add(camera.target, shift)))
-
-
-def pixel_size(camera: Camera, height: float) -> float:
-    """World units per screen unit at the target's distance, for a view ``height`` units tall."""
-    return camera.distance() * camera.pixel_angle(height)
-
-
-def approach(current: np.ndarray | float, goal: np.ndarray | float, dt: float, tau: float) -> Any:
-    """Exponential approach of ``current`` to ``goal`` with time constant ``tau``: the same
-    result in one step of ``dt`` as in many smaller steps that add up to it."""
-    keep = math.exp(-dt / tau) if tau > 0 else 0.0
-    return goal + (current - goal) * keep
-
-
-def approach_distance(velocity: np.ndarray, goal: np.ndarray, dt: float, tau: float) -> np.ndarray:
-    """Distance covered in ``dt`` while the velocity approaches ``goal`` exponentially (the
-    exact integral of :func:`approach`, so motion does not depend on the frame rate)."""
-    if tau <= 0:
-        return goal * dt
-    return goal * dt + (velocity - goal) * tau * (1.0 - math.exp(-dt / tau))
-
-
-# -- parameters ----------------------------------------------------------------------------------
-#: Additive steps (coarse) for the bounded parameters; r is stepped by a factor.
-STEPS = {"c": 0.1, "s": 0.05, "h": 0.1, "p": 0.25}
-R_FACTOR = 1.1
-P_LADDER = (8.0, 16.0, 32.0, 64.0, math.inf)  # above 8 the Lame power doubles, then is the cube
-FINE = 0.1  # shift steps a tenth as far
-
-
-def _grid_step(value: float, step: float, direction: int) -> float:
-    k = math.floor(value / step + 1e-9) + 1 if direction > 0 else math.ceil(value / step - 1e-9) - 1
-    return round(k * step, 10)
-
-
-def step_parameter(name: str, value: float, direction: int, fine: bool = False) -> float:
-    """The next value of parameter ``name`` up (``direction`` > 0) or down from ``value``,
-    kept inside the parameter's range."""
-    parameter = PARAMETERS[name]
-    direction = 1 if direction > 0 else -1
-    if name == "r":
-        factor = R_FACTOR ** (FINE if fine else 1.0)
-        new = value * factor ** direction
-        return parameter.check(min(max(new, 1e-3), 1e6))
-    if name == "p":
-        low_end = P_LADDER[0]
-        if value > low_end or (value == low_end and direction > 0):
-            if direction > 0:
-                new = next((x for x in P_LADDER if x > value), math.inf)
-            else:
-                new = next((x for x in reversed(P_LADDER) if x < value), low_end)
-            return parameter.check(new)
-    step = STEPS[name] * (FINE if fine else 1.0)
-    new = _grid_step(value, step, direction)
-    high = parameter.high if math.isfinite(parameter.high) else P_LADDER[0]
-    return parameter.check(min(max(new, parameter.low), high))
-
-
-def bounds_options(scene: Scene) -> list[tuple[Any, str]]:
-    """The bounds that the bounds key cycles through, with their labels."""
-    period = scene.period()
-    if period is None:
-        return [(CELL, "whole surface"), (None, "unbounded")]
-    return [(CELL, "one cell"), (period, "2x2x2 cells"), (1.5 * period, "3x3x3 cells"), (None, "unbounded")]
-
-
-def describe_bounds(scene: Scene) -> str:
-    for value, label in bounds_options(scene):
-        if _same_bounds(value, scene.bounds):
-            return label
-    return f"box B = {scene.bounds:g}"
-
-
-def _same_bounds(a: Any, b: Any) -> bool:
-    if isinstance(a, float) and isinstance(b, float):
-        return math.isclose(a, b, rel_tol=1e-9)
-    return a == b
-
-
-def next_bounds(scene: Scene, direction: int = 1) -> Any:
-    options = [value for value, _ in bounds_options(scene)]
-    index = next((i for i, value in enumerate(options) if _same_bounds(value, scene.bounds)), None)
-    if index is None:  # a box from the command line: start the cycle again
-        return options[0]
-    return options[(index + (1 if direction > 0 else -1)) % len(options)]
-
-
-def next_surface(name: str, direction: int = 1) -> str:
-    names = list(SURFACES)
-    return names[(names.index(name) + (1 if direction > 0 else -1)) % len(names)]
-
-
-def feature_length(scene: Scene) -> float:
-    """A length that suits the scene: its period, or the surface's size."""
-    period = scene.period()
-    return period if period is not None else 2.0 * scene.r
-
-
-# -- the section plane ---------------------------------------------------------------------------
-#: The section key cycles off -> these orientations -> off (and the plane the window started with,
-#: if it is none of them). Each is (label, unit normal); "view" takes the normal from the camera
-#: when it is chosen (pointing at the eye, so the half between the eye and the plane is cut away).
-SECTION_ORIENTATIONS: tuple[tuple[str, tuple[float, float, float] | None], ...] = (
-    ("z", (0.0, 0.0, 1.0)),
-    ("x", (1.0, 0.0, 0.0)),
-    ("y", (0.0, 1.0, 0.0)),
-    ("(1,1,1)", (1.0 / math.sqrt(3.0),) * 3),
-    ("view", None),
+from ..model.curves import Curve
+from ..model.errors import ParameterError
+from ..model.navigation import MIN_DISTANCE, approach, approach_distance, dolly_to, fly, look, orbit, pan, pixel_size
+from ..model.planes import Plane, matching_curve
+from ..model.scene import TEXTURED_SURFACES, Scene
+from ..model.surfaces import PARAMETERS, SURFACES
+from . import keys
+from .hud import section_lines, status_lines
+from .settings import (
+    SECTION_ORIENTATIONS,
+    describe_bounds,
+    describe_plane,
+    feature_length,
+    first_parameter,
+    next_bounds,
+    next_surface,
+    orientation_of,
+    section_limit,
+    section_plane,
+    step_parameter,
+    step_section,
 )
-#: The move keys step the plane by this fraction of the scene's feature length (its period, or
-#: 2r for a surface that does not repeat): pi/12 in a sham Schwarz cell.
-SECTION_STEPS_PER_LENGTH = 24
-
-
-def section_step(scene: Scene, fine: bool = False) -> float:
-    """How far one press of a move key moves the section plane along its normal."""
-    return feature_length(scene) / SECTION_STEPS_PER_LENGTH * (FINE if fine else 1.0)
-
-
-def section_limit(scene: Scene, normal: Any) -> float:
-    """Largest |n . p| over the clip box [-B, B]^3 (B * |n|_1): past it the plane cuts nothing
-    or everything. Unbounded scenes have no limit."""
-    half = scene.clip_half_size()
-    return math.inf if half is None else half * float(np.sum(np.abs(np.asarray(normal, dtype=np.float64))))
-
-
-def step_section(scene: Scene, offset: float, normal: Any, direction: int, fine: bool = False) -> float:
-    """The next offset n . p of the section plane, on the grid of :func:`section_step`, kept
-    within :func:`section_limit`."""
-    step = section_step(scene, fine)
-    # Whole multiples of the step, not rounded to decimals: 6 steps of pi/12 are pi/2 to the last
-    # bit, and the matching squircle of z = pi/2 is the one of the paper.
-    k = math.floor(offset / step + 1e-9) + 1 if direction > 0 else math.ceil(offset / step - 1e-9) - 1
-    new = k * step
-    limit = section_limit(scene, normal)
-    return float(min(max(new, -limit), limit))
-
-
-def section_plane(normal: Any, offset: float) -> Plane:
-    """The plane n . p = ``offset`` with unit normal ``normal`` (axis-aligned where n is an axis)."""
-    n = _unit(np.asarray(normal, dtype=np.float64))
-    return Plane.through(n * offset, n)
-
-
-def plane_spec(plane: Plane) -> str:
-    """``plane`` written for ``--section`` (Plane.parse reads it back)."""
-    n = plane.normal
-    if plane.axis is not None and n[AXES[plane.axis]] > 0:
-        return f"{plane.axis}={float(plane.origin[AXES[plane.axis]])!r}"
-    return ",".join(repr(float(x)) for x in n) + f"@{plane.offset!r}"
-
-
-def describe_plane(plane: Plane) -> str:
-    """The plane for the overlay: 'z = pi/2', or its normal and offset."""
-    if plane.axis is not None and plane.normal[AXES[plane.axis]] > 0:
-        return plane.describe()
-    n = plane.normal
-    return f"n = ({n[0]:.3g}, {n[1]:.3g}, {n[2]:.3g}), n.p = {format_angle(plane.offset)}"
-
 
 # -- keys ----------------------------------------------------------------------------------------
 #: Number keys choose a parameter by its place in PARAMETERS: 1 c, 2 s, 3 r, 4 h, 5 p.
-NUMBER_KEYS = {glfw.KEY_1 + i: name for i, name in enumerate(list(PARAMETERS)[:9])}
+NUMBER_KEYS = dict(zip(keys.DIGIT_KEYS, PARAMETERS))
+
 
 @dataclass(frozen=True)
 class Binding:
@@ -283,32 +61,30 @@ class Binding:
 
 #: The key map. A new key is one more Binding and one more ``action_`` method.
 BINDINGS: tuple[Binding, ...] = (
-    Binding((glfw.KEY_UP, glfw.KEY_EQUAL, glfw.KEY_KP_ADD, glfw.KEY_PAGE_UP), "step_up", "Up/Down", "step (shift: fine)", True),
-    Binding((glfw.KEY_DOWN, glfw.KEY_MINUS, glfw.KEY_KP_SUBTRACT, glfw.KEY_PAGE_DOWN), "step_down", "", "", True),
-    Binding((glfw.KEY_RIGHT, glfw.KEY_TAB), "next_parameter", "Left/Right", "parameter"),
-    Binding((glfw.KEY_LEFT,), "previous_parameter", "", ""),
+    Binding((keys.KEY_UP, keys.KEY_EQUAL, keys.KEY_KP_ADD, keys.KEY_PAGE_UP), "step_up", "Up/Down", "step (shift: fine)", True),
+    Binding((keys.KEY_DOWN, keys.KEY_MINUS, keys.KEY_KP_SUBTRACT, keys.KEY_PAGE_DOWN), "step_down", "", "", True),
+    Binding((keys.KEY_RIGHT, keys.KEY_TAB), "next_parameter", "Left/Right", "parameter"),
+    Binding((keys.KEY_LEFT,), "previous_parameter", "", ""),
     Binding(tuple(NUMBER_KEYS), "select_parameter", f"1-{len(NUMBER_KEYS)}", " ".join(NUMBER_KEYS.values())),
-    Binding((glfw.KEY_N,), "cycle_surface", "N", "surface"),
-    Binding((glfw.KEY_B,), "cycle_bounds", "B", "bounds"),
-    Binding((glfw.KEY_T,), "cycle_texture", "T", "pattern (shift: mode)"),
-    Binding((glfw.KEY_X,), "cycle_section", "X", "section plane (shift: back)"),
-    Binding((glfw.KEY_RIGHT_BRACKET,), "section_forward", "[ ]", "move section (shift: fine)", True),
-    Binding((glfw.KEY_LEFT_BRACKET,), "section_back", "", "", True),
-    Binding((glfw.KEY_F,), "toggle_fly", "F", "fly (WASD, Q/E)"),
-    Binding((glfw.KEY_R,), "reset", "R", "reset (shift: all)"),
-    Binding((glfw.KEY_H,), "toggle_overlay", "H", "overlay"),
-    Binding((glfw.KEY_P,), "screenshot", "P", "screenshot"),
-    Binding((glfw.KEY_ESCAPE,), "quit", "Esc", "quit"),
+    Binding((keys.KEY_N,), "cycle_surface", "N", "surface"),
+    Binding((keys.KEY_B,), "cycle_bounds", "B", "bounds"),
+    Binding((keys.KEY_T,), "cycle_texture", "T", "pattern (shift: mode)"),
+    Binding((keys.KEY_X,), "cycle_section", "X", "section plane (shift: back)"),
+    Binding((keys.KEY_RIGHT_BRACKET,), "section_forward", "[ ]", "move section (shift: fine)", True),
+    Binding((keys.KEY_LEFT_BRACKET,), "section_back", "", "", True),
+    Binding((keys.KEY_F,), "toggle_fly", "F", "fly (WASD, Q/E)"),
+    Binding((keys.KEY_R,), "reset", "R", "reset (shift: all)"),
+    Binding((keys.KEY_H,), "toggle_overlay", "H", "overlay"),
+    Binding((keys.KEY_P,), "screenshot", "P", "screenshot"),
+    Binding((keys.KEY_ESCAPE,), "quit", "Esc", "quit"),
 )
-SHIFT_KEYS = frozenset((glfw.KEY_LEFT_SHIFT, glfw.KEY_RIGHT_SHIFT))
-#: The parameter that is current when a surface is chosen.
-FIRST_PARAMETER = {"schwarz": "c", "triple-cos": "h", "lame": "p"}
+SHIFT_KEYS = frozenset((keys.KEY_LEFT_SHIFT, keys.KEY_RIGHT_SHIFT))
 MOUSE_HELP = (("L drag", "orbit (fly: look)"), ("R drag", "pan"), ("wheel", "zoom"))
 
 #: Fly keys: (forward, right, up) unit directions while held.
 FLY_KEYS = {
-    glfw.KEY_W: (1, 0, 0), glfw.KEY_S: (-1, 0, 0), glfw.KEY_D: (0, 1, 0), glfw.KEY_A: (0, -1, 0),
-    glfw.KEY_E: (0, 0, 1), glfw.KEY_Q: (0, 0, -1),
+    keys.KEY_W: (1, 0, 0), keys.KEY_S: (-1, 0, 0), keys.KEY_D: (0, 1, 0), keys.KEY_A: (0, -1, 0),
+    keys.KEY_E: (0, 0, 1), keys.KEY_Q: (0, 0, -1),
 }
 
 ORBIT_RADIANS_PER_HEIGHT = math.pi  # dragging across the view's height turns half a circle
@@ -317,8 +93,7 @@ ZOOM_PER_NOTCH = 0.85
 ZOOM_TAU = 0.08      # seconds: the wheel's zoom glides to its goal
 FLY_TAU = 0.12       # seconds: fly speed follows the keys with this lag
 FLY_SPEED = 0.25     # feature lengths (periods) per second
-SETTLE_S = 0.15      # no change for this long: the picture is refined to full resolution
-MESSAGE_S = 3.0
+MESSAGE_S = 3.0      # seconds a message stays in the overlay
 
 
 class Controller:
@@ -352,11 +127,12 @@ class Controller:
         self._velocity = np.zeros(3)
         # The section plane: None (off) or a Plane; its place in the cycle of the section key.
         self.section: Plane | None = section
-        self.section_choice: str | None = None if section is None else (self._orientation_of(section) or "start")
+        self.section_choice: str | None = None if section is None else (orientation_of(section) or "start")
 
     # -- state ----------------------------------------------------------------------------------
     @property
     def idle_for(self) -> float:
+        """Seconds (of the controller's clock) since the scene or camera last changed."""
         return self.clock - self.changed_at
 
     @property
@@ -366,23 +142,28 @@ class Controller:
 
     @property
     def dragging(self) -> str | None:
+        """The drag going on: "orbit", "pan", "look", or None."""
         return self._drag
 
     def set_camera(self, camera: Camera) -> None:
+        """Show ``camera`` (a change only if it differs)."""
         if camera != self.camera:
             self.camera = camera
             self._touch()
 
     def set_scene(self, scene: Scene) -> None:
+        """Show ``scene`` (a change only if it differs)."""
         if scene != self.scene:
             self.scene = scene
             self._touch()
 
     def say(self, text: str) -> None:
+        """Show ``text`` in the overlay for MESSAGE_S seconds."""
         self.message, self.message_at = text, self.clock
 
     @property
     def current_message(self) -> str:
+        """The message said less than MESSAGE_S seconds ago, or ''."""
         return self.message if self.clock - self.message_at < MESSAGE_S else ""
 
     def _touch(self) -> None:
@@ -392,47 +173,25 @@ class Controller:
     # -- the section plane ------------------------------------------------------------------------
     def _section_cycle(self) -> list[str | None]:
         cycle: list[str | None] = [None, *(label for label, _ in SECTION_ORIENTATIONS)]
-        if self.initial_section is not None and self._orientation_of(self.initial_section) is None:
+        if self.initial_section is not None and orientation_of(self.initial_section) is None:
             cycle.append("start")
         return cycle
 
-    @staticmethod
-    def _orientation_of(plane: Plane) -> str | None:
-        n = np.asarray(plane.normal)
-        for label, normal in SECTION_ORIENTATIONS:
-            if normal is not None and np.allclose(n, normal, atol=1e-12):
-                return label
-        return None
-
     def _set_section_plane(self, plane: Plane | None) -> None:
         """Show ``plane`` (None: no section), placing it in the section key's cycle."""
-        choice = None if plane is None else (self._orientation_of(plane) or "start")
+        choice = None if plane is None else (orientation_of(plane) or "start")
         if plane != self.section or choice != self.section_choice:
             self.section, self.section_choice = plane, choice
             self._touch()
 
     @property
-    def section_match(self) -> Any:
-        """The paper's plane curve that the section is (raymarch.sections.matching_curve), or None."""
+    def section_match(self) -> Curve | None:
+        """The paper's plane curve that the section is (:func:`raymarch.model.planes.matching_curve`), or None."""
         return None if self.section is None else matching_curve(self.scene, self.section)
 
     def section_text(self) -> list[str]:
         """Overlay lines about the section plane (none while it is off)."""
-        plane = self.section
-        if plane is None:
-            return []
-        step = section_step(self.scene)
-        lines = [f"section: {describe_plane(plane)}   (step {format_angle(step)})"]
-        match = self.section_match
-        if match is not None:
-            lines.append(f"section curve (black) = {describe_curve(match)} (gold)")
-        elif plane.axis is None:
-            lines.append("no matching squircle: the plane is oblique")
-        elif self.scene.surface in ("schwarz", "triple-cos", "lame"):
-            lines.append("no matching curve: the section is empty or a point here")
-        else:
-            lines.append(f"no matching curve for {self.scene.surface}")
-        return lines
+        return section_lines(self.scene, self.section, self.section_match)
 
     # -- time -----------------------------------------------------------------------------------
     def update(self, dt: float) -> None:
@@ -463,33 +222,36 @@ class Controller:
 
     # -- GLFW callbacks -------------------------------------------------------------------------
     def on_key(self, window: Any, key: int, scancode: int, action: int, mods: int) -> None:
-        if action == glfw.RELEASE:
+        """GLFW's key callback: track held keys and shift, run the key's Binding."""
+        if action == keys.RELEASE:
             self._held.discard(key)
-        elif action == glfw.PRESS:
+        elif action == keys.PRESS:
             self._held.add(key)
         # Held shift keys, or the modifier reported with another key (shift may have been held
         # before the window had focus); the shift key's own release must turn it off.
-        self._shift = bool(self._held & SHIFT_KEYS) or (key not in SHIFT_KEYS and bool(mods & glfw.MOD_SHIFT))
-        if action == glfw.RELEASE:
+        self._shift = bool(self._held & SHIFT_KEYS) or (key not in SHIFT_KEYS and bool(mods & keys.MOD_SHIFT))
+        if action == keys.RELEASE:
             return
         for binding in BINDINGS:
-            if key in binding.keys and (action == glfw.PRESS or binding.repeat):
+            if key in binding.keys and (action == keys.PRESS or binding.repeat):
                 getattr(self, f"action_{binding.action}")(key, mods)
                 return
 
     def on_mouse_button(self, window: Any, button: int, action: int, mods: int) -> None:
-        if action == glfw.PRESS and self._drag is None:
-            if button == glfw.MOUSE_BUTTON_RIGHT or button == glfw.MOUSE_BUTTON_MIDDLE or (
-                button == glfw.MOUSE_BUTTON_LEFT and mods & glfw.MOD_SHIFT
+        """GLFW's mouse-button callback: start (orbit, look or pan) or end a drag."""
+        if action == keys.PRESS and self._drag is None:
+            if button == keys.MOUSE_BUTTON_RIGHT or button == keys.MOUSE_BUTTON_MIDDLE or (
+                button == keys.MOUSE_BUTTON_LEFT and mods & keys.MOD_SHIFT
             ):
                 self._drag = "pan"
-            elif button == glfw.MOUSE_BUTTON_LEFT:
+            elif button == keys.MOUSE_BUTTON_LEFT:
                 self._drag = "look" if self.fly_mode else "orbit"
             self._zoom_goal = None
-        elif action == glfw.RELEASE:
+        elif action == keys.RELEASE:
             self._drag = None
 
     def on_cursor_pos(self, window: Any, x: float, y: float) -> None:
+        """GLFW's cursor callback: move the camera by the drag since the last position."""
         previous, self._cursor = self._cursor, (float(x), float(y))
         if self._drag is None or previous is None:
             return
@@ -502,10 +264,11 @@ class Controller:
             turn = LOOK_RADIANS_PER_HEIGHT / height
             self.set_camera(look(self.camera, dx * turn, -dy * turn))
         elif self._drag == "pan":  # the point at the target's depth follows the cursor
-            unit = pixel_size(self.camera, height)
+            unit = pixel_size(self.camera, self.view_size[1])
             self.set_camera(pan(self.camera, -dx * unit, dy * unit))
 
     def on_scroll(self, window: Any, xoffset: float, yoffset: float) -> None:
+        """GLFW's scroll callback: set the zoom's goal (fly mode: the fly speed)."""
         if not yoffset:
             return
         if self.fly_mode:
@@ -516,12 +279,14 @@ class Controller:
         self._zoom_goal = float(np.clip(start * ZOOM_PER_NOTCH ** yoffset, MIN_DISTANCE, self.camera.far))
 
     def on_window_focus(self, window: Any, focused: int) -> None:
+        """GLFW's focus callback: losing focus lets go of every key and drag."""
         if not focused:  # releases that happen elsewhere never reach us
             self._held.clear()
             self._drag = None
             self._shift = False
 
     def on_window_size(self, window: Any, width: int, height: int) -> None:
+        """GLFW's window-size callback: the size drags are measured against."""
         if width > 0 and height > 0:
             self.view_size = (int(width), int(height))
 
@@ -537,10 +302,12 @@ class Controller:
         return self.scene.family.parameters
 
     def action_step_up(self, key: int, mods: int) -> None:
-        self._step(+1, bool(mods & glfw.MOD_SHIFT))
+        """Step the current parameter up (shift: a fine step)."""
+        self._step(+1, bool(mods & keys.MOD_SHIFT))
 
     def action_step_down(self, key: int, mods: int) -> None:
-        self._step(-1, bool(mods & glfw.MOD_SHIFT))
+        """Step the current parameter down (shift: a fine step)."""
+        self._step(-1, bool(mods & keys.MOD_SHIFT))
 
     def _step(self, direction: int, fine: bool) -> None:
         name = self.parameter
@@ -555,9 +322,11 @@ class Controller:
         self.set_scene(self.scene.replace(**{name: new}))
 
     def action_next_parameter(self, key: int, mods: int) -> None:
-        self._cycle_parameter(-1 if mods & glfw.MOD_SHIFT else 1)
+        """Make the surface's next parameter current (shift: the previous one)."""
+        self._cycle_parameter(-1 if mods & keys.MOD_SHIFT else 1)
 
     def action_previous_parameter(self, key: int, mods: int) -> None:
+        """Make the surface's previous parameter current."""
         self._cycle_parameter(-1)
 
     def _cycle_parameter(self, direction: int) -> None:
@@ -568,6 +337,7 @@ class Controller:
         self.parameter = names[(index + direction) % len(names)]
 
     def action_select_parameter(self, key: int, mods: int) -> None:
+        """Make the number key's parameter current, if the surface reads it."""
         name = NUMBER_KEYS[key]
         if name in self._parameters():
             self.parameter = name
@@ -576,7 +346,8 @@ class Controller:
             self.say(f"{self.scene.surface} does not read {name}; {reads}")
 
     def action_cycle_surface(self, key: int, mods: int) -> None:
-        direction = -1 if mods & glfw.MOD_SHIFT else 1
+        """Show the next surface (shift: the previous one), skipping those that refuse the scene."""
+        direction = -1 if mods & keys.MOD_SHIFT else 1
         surface = self.scene.surface
         for _ in range(len(SURFACES) - 1):
             surface = next_surface(surface, direction)
@@ -591,17 +362,16 @@ class Controller:
             self.parameter = first_parameter(self.scene)
 
     def action_cycle_bounds(self, key: int, mods: int) -> None:
-        self.set_scene(self.scene.replace(bounds=next_bounds(self.scene, -1 if mods & glfw.MOD_SHIFT else 1)))
+        """Show the next bounds of the cycle (shift: the previous one)."""
+        self.set_scene(self.scene.replace(bounds=next_bounds(self.scene, -1 if mods & keys.MOD_SHIFT else 1)))
         self.say(f"bounds: {describe_bounds(self.scene)}")
 
     def action_cycle_texture(self, key: int, mods: int) -> None:
-        from ..io.textures import BUILTIN
-        from ..model.scene import TEXTURED_SURFACES
-
+        """Show the next pattern, or none (shift: switch chiral and kaleidoscope mode)."""
         if self.scene.surface not in TEXTURED_SURFACES:
             self.say(f"{self.scene.surface} does not carry the {{4,6}} tiling; patterns need {', '.join(TEXTURED_SURFACES)}")
             return
-        if mods & glfw.MOD_SHIFT:
+        if mods & keys.MOD_SHIFT:
             mode = "kaleidoscope" if self.scene.texture_mode == "chiral" else "chiral"
             self.set_scene(self.scene.replace(texture_mode=mode))
             self.say(f"pattern mode: {mode}")
@@ -617,9 +387,10 @@ class Controller:
         self.say(f"pattern: {texture or 'off'}")
 
     def action_cycle_section(self, key: int, mods: int) -> None:
+        """Show the section plane's next orientation, or none (shift: the previous one)."""
         cycle = self._section_cycle()
         index = cycle.index(self.section_choice) if self.section_choice in cycle else 0
-        choice = cycle[(index + (-1 if mods & glfw.MOD_SHIFT else 1)) % len(cycle)]
+        choice = cycle[(index + (-1 if mods & keys.MOD_SHIFT else 1)) % len(cycle)]
         if choice is None:
             self._set_section_plane(None)
             self.say("section off")
@@ -639,10 +410,12 @@ class Controller:
         self.say(f"section: {describe_plane(plane)}")
 
     def action_section_forward(self, key: int, mods: int) -> None:
-        self._move_section(+1, bool(mods & glfw.MOD_SHIFT))
+        """Move the section plane one step along its normal (shift: a fine step)."""
+        self._move_section(+1, bool(mods & keys.MOD_SHIFT))
 
     def action_section_back(self, key: int, mods: int) -> None:
-        self._move_section(-1, bool(mods & glfw.MOD_SHIFT))
+        """Move the section plane one step back along its normal (shift: a fine step)."""
+        self._move_section(-1, bool(mods & keys.MOD_SHIFT))
 
     def _move_section(self, direction: int, fine: bool) -> None:
         plane = self.section
@@ -657,6 +430,7 @@ class Controller:
         self._touch()
 
     def action_toggle_fly(self, key: int, mods: int) -> None:
+        """Switch between orbit and fly mode."""
         self.fly_mode = not self.fly_mode
         self._velocity = np.zeros(3)
         if self._drag in ("orbit", "look"):
@@ -664,48 +438,32 @@ class Controller:
         self.say("fly mode: WASD to move, Q/E down/up, drag to look" if self.fly_mode else "orbit mode")
 
     def action_reset(self, key: int, mods: int) -> None:
+        """Back to the starting camera (shift: the starting scene and section too)."""
         self._zoom_goal, self._velocity, self.fly_mode = None, np.zeros(3), False
         self.set_camera(self.initial_camera)
-        if mods & glfw.MOD_SHIFT:
+        if mods & keys.MOD_SHIFT:
             self.set_scene(self.initial_scene)
             self._set_section_plane(self.initial_section)
             if self.parameter not in self._parameters():
                 self.parameter = first_parameter(self.scene)
-        self.say("reset camera and scene" if mods & glfw.MOD_SHIFT else "reset camera")
+        self.say("reset camera and scene" if mods & keys.MOD_SHIFT else "reset camera")
 
     def action_toggle_overlay(self, key: int, mods: int) -> None:
+        """Show or hide the overlay."""
         self.overlay_visible = not self.overlay_visible
 
     def action_screenshot(self, key: int, mods: int) -> None:
+        """Ask the window for a screenshot of the next frame."""
         self.screenshot_requests += 1
 
     def action_quit(self, key: int, mods: int) -> None:
+        """Ask the window to close."""
         self.quit_requested = True
 
     # -- text for the overlay -------------------------------------------------------------------
     def status_lines(self) -> list[str]:
-        scene, camera = self.scene, self.camera
-        lines = [f"{scene.surface}: {scene.family.title}"]
-        values = []
-        for name in self._parameters():
-            value = getattr(scene, name)
-            text = f"{name} = {value:.4g}" if math.isfinite(value) else f"{name} = inf"
-            values.append(f"[{text}]" if name == self.parameter else f" {text} ")
-        if self.parameter is None:
-            lines.append("no parameters")
-        else:
-            lines.append("  ".join(values) + f"   in {PARAMETERS[self.parameter].describe_range()}")
-        lines.append(f"bounds: {describe_bounds(scene)}   mode: {'fly' if self.fly_mode else 'orbit'}")
-        eye = ", ".join(f"{x:.2f}" for x in camera.eye)
-        lines.append(f"eye ({eye})  distance {camera.distance():.3g}  fov {camera.fov:g}")
-        return lines + self.section_text()
-
-
-def first_parameter(scene: Scene) -> str | None:
-    """The parameter that is current when ``scene``'s surface is chosen (None if it has none)."""
-    names = scene.family.parameters
-    name = FIRST_PARAMETER.get(scene.surface)
-    return name if name in names else (names[0] if names else None)
+        """Overlay lines about the scene, the camera and the section plane."""
+        return status_lines(self.scene, self.camera, self.parameter, self.fly_mode) + self.section_text()
 
 
 def key_help() -> list[tuple[str, str]]:
