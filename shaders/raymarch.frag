@@ -4,7 +4,7 @@
 
 // The OUTPUT_* ids are injected from raymarch/gl/ids.py: COLOR (sRGB), DEPTH writes (depth,
 // evaluations, side, hit), NORMAL (normal, hit), UV (u, v, square id, hit), LINEAR linear
-// colour for supersampling on the host, LIGHT (key light visibility, ambient occlusion, 0, hit).
+// colour for supersampling on the host, LIGHT (key light visibility, ambient occlusion, 0, hit), CURVATURE (mean, Gaussian, 0, hit).
 
 #include "lib/camera.glsl"
 #include "lib/trace.glsl"
@@ -12,6 +12,13 @@
 #include "lib/tiling.glsl"
 
 uniform vec2  u_pixel_offset;  // where this viewport sits in the full image (tiles)
+uniform bool  u_caps;          // solids and sheets: the clip box's faces close them
+uniform vec3  u_cap_color;     // linear RGB
+uniform int   u_color_by;      // COLOR_BY_*: colour hits by a scalar instead of their side
+uniform vec2  u_color_range;   // the scalar's value at the colormap's two ends
+
+// The side AOV's value for a cap (the sides of the surface are +1 and -1).
+const float CAP_SIDE = 2.0;
 #ifdef OUTPUT_FIXED
 const int u_output = OUTPUT_FIXED;
 #else
@@ -26,7 +33,28 @@ out vec4 frag;
 Hit cast_ray(vec3 rd) {
     vec2 span = clip_span(u_eye, rd, u_far);
     if (span.x >= span.y) return Hit(false, u_far, 0.0, 0);
+    // A ray that enters the box inside the solid meets the cap there.
+    if (u_caps && span.x > 0.0 && field_at(u_eye + span.x * rd) > 0.0) return Hit(true, span.x, CAP_SIDE, 1);
     return trace(u_eye, rd, span.x, span.y);
+}
+
+// The unit normal at a hit: the field's, or the box face's on a cap.
+vec3 hit_normal(vec3 p, Hit hit) {
+    return hit.side == CAP_SIDE ? box_normal(p) : normalize(gradient_at(p));
+}
+
+// Mean and Gaussian curvature of the drawn surface at p.
+vec2 curvatures_at(vec3 p) {
+    vec3 q = fold(p);
+    return curvatures(gradient(q), hessian(q));
+}
+
+// The scalar that --color-by names, at a surface point.
+float scalar_at(vec3 p) {
+    if (u_color_by == COLOR_BY_MEAN_CURVATURE) return curvatures_at(p).x;
+    if (u_color_by == COLOR_BY_GAUSSIAN_CURVATURE) return curvatures_at(p).y;
+    vec3 world = p + u_lattice_offset * u_period;
+    return u_color_by == COLOR_BY_X ? world.x : (u_color_by == COLOR_BY_Y ? world.y : world.z);
 }
 
 // Linear colour and coverage (0 where the ray meets nothing, for transparent backgrounds).
@@ -35,8 +63,10 @@ vec4 radiance(vec3 rd) {
     Hit hit = cast_ray(rd);
     if (!hit.found) return vec4(sky, 0.0);
     vec3 p = u_eye + hit.t * rd;
-    vec3 n = normalize(gradient_at(p));
-    vec3 base = hit.side > 0.0 ? u_color_positive : u_color_negative;
+    vec3 n = hit_normal(p, hit);
+    vec3 base = hit.side == CAP_SIDE ? u_cap_color : (hit.side > 0.0 ? u_color_positive : u_color_negative);
+    if (u_color_by != COLOR_BY_SIDE && hit.side != CAP_SIDE)
+        base = viridis((scalar_at(p) - u_color_range.x) / (u_color_range.y - u_color_range.x));
     if (u_texture_on) {
         float footprint = hit.t * u_pixel_angle / max(abs(dot(n, rd)), 0.2);
         vec4 tile = pattern(p, footprint);
@@ -63,13 +93,15 @@ void main() {
     } else if (u_output == OUTPUT_LIGHT) {
         if (!hit.found) { frag = vec4(0.0); return; }
         vec3 p = u_eye + hit.t * rd;
-        Light light = light_at(p, rd, normalize(gradient_at(p)), u_feature_scale, u_far);
+        Light light = light_at(p, rd, hit_normal(p, hit), u_feature_scale, u_far);
         frag = vec4(light.visibility, light.ambient, 0.0, 1.0);
+    } else if (u_output == OUTPUT_CURVATURE) {
+        frag = hit.found && hit.side != CAP_SIDE ? vec4(curvatures_at(u_eye + hit.t * rd), 0.0, 1.0) : vec4(0.0);
     } else if (u_output == OUTPUT_UV) {
         TilePoint tp = tile_point(u_eye + hit.t * rd);
         frag = hit.found ? vec4(tp.uv, tp.square, 1.0) : vec4(0.0);
     } else {
-        vec3 n = hit.found ? normalize(gradient_at(u_eye + hit.t * rd)) : vec3(0.0);
+        vec3 n = hit.found ? hit_normal(u_eye + hit.t * rd, hit) : vec3(0.0);
         frag = vec4(n, found);
     }
 }

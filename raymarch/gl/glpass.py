@@ -15,11 +15,14 @@ import moderngl
 import numpy as np
 
 from ..model.errors import ParameterError
+from ..model.values import is_integer, shown
 from .context import create_context, release_framebuffer
 from .shaders import explain_log, load_source, source_names, with_defines
 
 #: Framebuffers kept per pass: tile sizes vary at a picture's edges, so a few are reused.
 MAX_TARGETS = 4
+#: Programs kept per pass (each specialisation, and each generated surface, is one).
+MAX_PROGRAMS = 48
 
 
 class ReleasedError(RuntimeError):
@@ -65,9 +68,12 @@ class GLResource:
 def check_size(size: Any, limit: int) -> tuple[int, int]:
     """``size`` as (width, height) if both lie in 1..``limit``, else a ParameterError."""
     try:
-        width, height = (int(x) for x in size)
+        width, height = size
     except (TypeError, ValueError):
-        raise ParameterError("size", f"{size!r} is not WIDTHxHEIGHT") from None
+        raise ParameterError("size", f"{shown(size)} is not WIDTHxHEIGHT") from None
+    if not (is_integer(width) and is_integer(height)):  # 64.9 is refused, not truncated
+        raise ParameterError("size", f"{shown(size)} is not WIDTHxHEIGHT in whole numbers")
+    width, height = int(width), int(height)
     if not (1 <= width <= limit and 1 <= height <= limit):
         raise ParameterError("size", f"{width}x{height} is outside 1..{limit} pixels per side")
     return width, height
@@ -133,19 +139,24 @@ class GLPass(GLResource):
         self.check_alive()
         return check_size(size, self.max_size)
 
-    def program_for(self, defines: Mapping[str, Any] | None = None) -> tuple[moderngl.Program, moderngl.VertexArray]:
-        """The program specialised by ``defines``, compiled on first use and kept: switching back
-        and forth between specialisations never recompiles."""
-        key = tuple(sorted((defines or {}).items()))
+    def program_for(self, defines: Mapping[str, Any] | None = None,
+                    prelude: str = "") -> tuple[moderngl.Program, moderngl.VertexArray]:
+        """The program specialised by ``defines`` (and generated GLSL ``prelude``), compiled on
+        first use and kept: switching back and forth between specialisations never recompiles."""
+        key = (*sorted((defines or {}).items()), ("prelude", prelude))
         if key not in self._programs:
+            while len(self._programs) >= MAX_PROGRAMS:  # generated surfaces could pile up
+                program, vao = self._programs.pop(next(iter(self._programs)))
+                vao.release()
+                program.release()
             with self.current():
-                fragment = with_defines(load_source(self.fragment), dict(defines or {}))
+                fragment = with_defines(load_source(self.fragment), dict(defines or {}), prelude)
                 try:
                     program = self.ctx.program(vertex_shader=load_source(self.vertex), fragment_shader=fragment)
                 except moderngl.Error as error:
                     names = source_names(self.fragment) if "fragment" in str(error).lower() else source_names(self.vertex)
                     raise ShaderError(explain_log(str(error), names)) from None
-                self._programs[key] = (program, self.ctx.vertex_array(program, []))
+                self._programs[key] = (program, self.ctx.vertex_array(program, []))  # type: ignore[index]
         return self._programs[key]
 
     @property
@@ -164,10 +175,10 @@ class GLPass(GLResource):
         return self._targets[key]
 
     def draw_program(self, defines: Mapping[str, Any] | None, uniforms: Mapping[str, Any],
-                     framebuffer: moderngl.Framebuffer) -> None:
+                     framebuffer: moderngl.Framebuffer, prelude: str = "") -> None:
         """One fullscreen triangle of the program for ``defines`` into ``framebuffer``'s viewport."""
         with self.current():
-            program, vao = self.program_for(defines)
+            program, vao = self.program_for(defines, prelude)
             set_uniforms(program, uniforms)
             framebuffer.use()
             vao.render(moderngl.TRIANGLES, vertices=3)

@@ -8,12 +8,13 @@ every program, so no shader defines an id of its own.
 from __future__ import annotations
 
 from ..model.curves import KINDS, MAX_CURVES
+from ..model.nodal import COLOR_BY, NODAL_SHADER_ID
 from ..model.scene import TEXTURE_KINDS, TEXTURE_MODES
 from ..model.surfaces import SURFACES
 from ..model.tracing import FLOOR_TRACER, TRACERS
 
 #: What a pass of shaders/raymarch.frag writes.
-OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, OUTPUT_LINEAR, OUTPUT_LIGHT = 0, 1, 2, 3, 4, 5
+OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_NORMAL, OUTPUT_UV, OUTPUT_LINEAR, OUTPUT_LIGHT, OUTPUT_CURVATURE = 0, 1, 2, 3, 4, 5, 6
 #: What a pass of shaders/curves.frag writes.
 CURVES_OUTPUT_COLOR, CURVES_OUTPUT_DATA = 0, 1
 #: What a pass of shaders/section.frag draws.
@@ -35,7 +36,10 @@ def glsl_ids() -> dict[str, int]:
     ids.update({f"TEXTURE_{_name(name)}": index for index, name in enumerate(TEXTURE_MODES)})
     ids.update({f"TEXTURE_{_name(name)}": index for index, name in enumerate(TEXTURE_KINDS)})
     ids.update(OUTPUT_COLOR=OUTPUT_COLOR, OUTPUT_DEPTH=OUTPUT_DEPTH, OUTPUT_NORMAL=OUTPUT_NORMAL,
-               OUTPUT_UV=OUTPUT_UV, OUTPUT_LINEAR=OUTPUT_LINEAR, OUTPUT_LIGHT=OUTPUT_LIGHT)
+               OUTPUT_UV=OUTPUT_UV, OUTPUT_LINEAR=OUTPUT_LINEAR, OUTPUT_LIGHT=OUTPUT_LIGHT,
+               OUTPUT_CURVATURE=OUTPUT_CURVATURE)
+    ids["SURFACE_NODAL"] = NODAL_SHADER_ID
+    ids.update({f"COLOR_BY_{_name(name)}": index for index, name in enumerate(COLOR_BY)})
     ids.update(CURVES_OUTPUT_COLOR=CURVES_OUTPUT_COLOR, CURVES_OUTPUT_DATA=CURVES_OUTPUT_DATA)
     ids.update(MODE_PLANE=MODE_PLANE, MODE_CUT=MODE_CUT, MODE_DATA=MODE_DATA)
     return ids

@@ -104,3 +104,36 @@ def glsl_functions(poly: TrigPoly, prefix: str) -> str:
         f"        b += {P}_A[k] * vec4(s, s * s, s * s * s, s * s * s * s);\n    }}\n    return b;\n}}\n"
         f"float {P}_lipschitz() {{\n    return {lip};\n}}\n"
     )
+
+
+def glsl_sample(poly: TrigPoly, prefix: str) -> str:
+    """GLSL ``void {prefix}_sample(vec3 p, vec3 d, out float value, out vec3 grad, out vec2 along)``:
+    the field, its gradient and its second and third derivatives along the unit direction ``d``
+    (``along``), from one cosine and one sine per term: what each step of the tracer needs."""
+    if not isinstance(poly, TrigPoly):
+        raise TypeError(f"poly must be a TrigPoly, not {type(poly).__name__}")
+    if not isinstance(prefix, str) or not _IDENTIFIER.fullmatch(prefix):
+        raise ValueError(f"prefix must be a GLSL identifier, not {prefix!r}")
+    P = prefix
+    head = (f"void {P}_sample(vec3 p, vec3 d, out float value, out vec3 grad, out vec2 along) {{\n"
+            f"    value = {glsl_float(poly.constant)};\n    grad = vec3(0.0);\n    along = vec2(0.0);\n")
+    if len(poly.terms) <= STRAIGHT_LINE_TERMS:
+        lines = []
+        for k, t in enumerate(poly.terms):
+            a = glsl_float(t.amplitude)
+            lines.append(f"    {{\n        float arg = dot({P}_w{k}, p){_phase(t.phase)};\n"
+                         f"        float c = {a} * cos(arg), s = {a} * sin(arg), wd = dot({P}_w{k}, d);\n"
+                         f"        value += c;\n        grad -= s * {P}_w{k};\n"
+                         f"        along += vec2(-c, s * wd) * (wd * wd);\n    }}")
+        return head + "\n".join(lines) + ("\n" if lines else "") + "}\n"
+    return head + (f"    for (int k = 0; k < {P}_N; ++k) {{\n"
+                   f"        float arg = dot({P}_W[k], p) + {P}_PHI[k];\n"
+                   f"        float c = {P}_A[k] * cos(arg), s = {P}_A[k] * sin(arg), wd = dot({P}_W[k], d);\n"
+                   f"        value += c;\n        grad -= s * {P}_W[k];\n"
+                   f"        along += vec2(-c, s * wd) * (wd * wd);\n    }}\n}}\n")
+
+
+def nodal_prelude(poly: TrigPoly) -> str:
+    """The GLSL a program for a trigonometric-polynomial surface is compiled with: ``NODAL_SURFACE``
+    defined and the ``nodal_*`` functions that shaders/lib/surfaces.glsl calls."""
+    return "#define NODAL_SURFACE 1\n" + glsl_functions(poly, "nodal") + glsl_sample(poly, "nodal")

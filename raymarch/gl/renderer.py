@@ -12,17 +12,21 @@ import moderngl
 import numpy as np
 
 from ..io import textures
+from ..model.budget import check_budget
 from ..model.camera import Camera
 from ..model.color import linear_to_srgb8
 from ..model.errors import ParameterError
+from ..model.nodal import SOLID_SURFACES
 from ..model.scene import TEXTURED_SURFACES, Scene
 from ..model.tracing import Tracing
+from ..model.values import shown
 from .glpass import GLPass
-from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LIGHT, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
-from .uniforms import frame_uniforms
+from .ids import OUTPUT_COLOR, OUTPUT_CURVATURE, OUTPUT_DEPTH, OUTPUT_LIGHT, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
+from .nodal import nodal_prelude
+from .uniforms import frame_uniforms, shader_surface
 
 #: What ``render`` can return, and the array each gives.
-AOVS = ("color", "depth", "normal", "steps", "side", "uv", "shadow", "ao")
+AOVS = ("color", "depth", "normal", "steps", "side", "uv", "shadow", "ao", "curvature")
 
 #: Largest tile drawn at once; bigger pictures are assembled from tiles, which bounds GPU
 #: memory and the time of one draw call.
@@ -49,6 +53,7 @@ class Buffers:
 
     @property
     def hit(self) -> np.ndarray:
+        """Where a ray met the surface."""
         return np.isfinite(self.depth)
 
 
@@ -63,26 +68,35 @@ class Renderer(GLPass):
     fragment = "raymarch.frag"
 
     def __init__(self, ctx: moderngl.Context | None = None, backend: str = "auto", tracing: Tracing | None = None):
+        if tracing is not None and not isinstance(tracing, Tracing):
+            raise ParameterError("tracing", f"{shown(tracing)} is not a raymarch.Tracing")
         super().__init__(ctx, backend)
         self.tracing = tracing or Tracing()
         self._textures: dict[str, moderngl.Texture] = {}
         self._key = self._variant(Scene(), OUTPUT_COLOR)
+        self._key_prelude = ""
 
     # -- programs ---------------------------------------------------------------------------
     def _variant(self, scene: Scene, output: int) -> dict[str, int]:
         """What a program is specialised for: surface family, output, tracer, pattern on/off."""
-        return {"SURFACE_FIXED": scene.family.shader_id, "OUTPUT_FIXED": output,
+        return {"SURFACE_FIXED": shader_surface(scene), "OUTPUT_FIXED": output,
                 "TRACER_FIXED": self.tracing.shader_id, "TEXTURE_FIXED": int(scene.texture is not None)}
+
+    @staticmethod
+    def _prelude(scene: Scene) -> str:
+        """The generated GLSL of the scene's polynomial, for surfaces drawn by the nodal engine."""
+        poly = scene.poly()
+        return "" if poly is None else nodal_prelude(poly)
 
     @property
     def program(self) -> moderngl.Program:
         """The program drawn with last (before any frame, the default scene's colour program)."""
-        return self.program_for(self._key)[0]
+        return self.program_for(self._key, self._key_prelude)[0]
 
     @property
     def vao(self) -> moderngl.VertexArray:
         """The vertex array of :attr:`program`."""
-        return self.program_for(self._key)[1]
+        return self.program_for(self._key, self._key_prelude)[1]
 
     # -- patterns ---------------------------------------------------------------------------
     #: GL_SRGB8_ALPHA8: the GPU decodes sRGB texels to linear light before filtering.
@@ -125,11 +139,11 @@ class Renderer(GLPass):
         uniforms["u_pixel_offset"] = (float(offset[0]), float(offset[1]))
         uniforms["u_subpixel"] = (float(subpixel[0]), float(subpixel[1]))
         with self.current():
-            self._key = self._variant(scene, output)
+            self._key, self._key_prelude = self._variant(scene, output), self._prelude(scene)
             texture = self._texture_for(scene)
             texture.use(location=0)
             uniforms["u_texture_size"] = float(texture.width)
-            self.draw_program(self._key, uniforms, framebuffer)
+            self.draw_program(self._key, uniforms, framebuffer, self._key_prelude)
 
     def _pass(self, scene: Scene, camera: Camera, size: tuple[int, int], output: int,
               subpixel: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
@@ -189,6 +203,15 @@ class Renderer(GLPass):
         nan = np.float32(np.nan)
         return (np.where(hit, data[..., 0], nan).astype(np.float32), np.where(hit, data[..., 1], nan).astype(np.float32))
 
+    def curvature(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> np.ndarray:
+        """Mean and Gaussian curvature of the surface at each pixel's hit, exact from the field's
+        Hessian: (H, W, 2) float32, NaN on a miss and on caps. The mean curvature's sign follows
+        the field's gradient (the drawn field, positive inside solids and sheets)."""
+        if scene.surface not in SOLID_SURFACES:
+            raise ParameterError("aov", f"curvatures are exact for {', '.join(SOLID_SURFACES)}, not {scene.surface}")
+        data = self._pass(scene, camera, size, OUTPUT_CURVATURE)
+        return np.where(data[..., 3:4] > 0.5, data[..., :2], np.float32(np.nan)).astype(np.float32)
+
     def buffers(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> Buffers:
         """Depth, steps, side and normal of the ray through each pixel's centre."""
         depth, steps, side = self._depth_steps_side(scene, camera, size)
@@ -206,7 +229,16 @@ class Renderer(GLPass):
         return uv, np.where(hit[..., 0], data[..., 2], nan).astype(np.float32)
 
     def render(self, scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int = 1) -> np.ndarray:
-        """One picture or AOV as a numpy array (see :data:`AOVS`)."""
+        """One picture or AOV as a numpy array (see :data:`AOVS`); at most
+        :data:`~raymarch.model.budget.MAX_SAMPLES` samples that fit in the free memory."""
+        self.check_alive()
+        if not isinstance(scene, Scene):
+            raise ParameterError("scene", f"{shown(scene)} is not a raymarch.Scene")
+        if not isinstance(camera, Camera):
+            raise ParameterError("camera", f"{shown(camera)} is not a raymarch.Camera")
+        if not isinstance(aov, str) or aov not in AOVS:
+            raise ParameterError("aov", f"unknown AOV {shown(aov)}; choose one of {', '.join(AOVS)}")
+        check_budget(self.check_size(size), check_ssaa(ssaa) if aov == "color" else 1)
         if aov == "color":
             return self.color(scene, camera, size, ssaa)
         if aov not in AOVS:
@@ -215,6 +247,8 @@ class Renderer(GLPass):
             return self.tile_coordinates(scene, camera, size)[0]
         if aov == "normal":
             return self._normals(scene, camera, size)
+        if aov == "curvature":
+            return self.curvature(scene, camera, size)
         if aov in ("shadow", "ao"):
             return self.light(scene, camera, size)[aov == "ao"]
         depth, steps, side = self._depth_steps_side(scene, camera, size)
@@ -238,7 +272,23 @@ def render(
     ssaa: int = 1,
     backend: str = "auto",
     tracing: Tracing | None = None,
+    renderer: Renderer | None = None,
 ) -> np.ndarray:
-    """Render one picture (or AOV) with a fresh headless context, released afterwards."""
-    with Renderer(backend=backend, tracing=tracing) as renderer:
-        return renderer.render(scene or Scene(), camera or Camera(), size, aov, ssaa)
+    """Render one picture (or AOV).
+
+    Without ``renderer`` a fresh headless context is made and released afterwards: memory
+    stays flat over many calls, but each pays for a context and its programs' compilation.
+    Pass a :class:`Renderer` (and no ``backend`` or ``tracing``: it has its own) to draw with it
+    instead, reusing its context and compiled programs; one that has been released raises
+    :class:`~raymarch.gl.glpass.ReleasedError`."""
+    scene = Scene() if scene is None else scene
+    camera = Camera() if camera is None else camera
+    if renderer is not None:
+        if not isinstance(renderer, Renderer):
+            raise ParameterError("renderer", f"{shown(renderer)} is not a raymarch.Renderer")
+        if backend != "auto" or tracing is not None:
+            raise ParameterError("renderer", "give backend and tracing to the Renderer itself, not beside it")
+        renderer.check_alive()
+        return renderer.render(scene, camera, size, aov, ssaa)
+    with Renderer(backend=backend, tracing=tracing) as fresh:
+        return fresh.render(scene, camera, size, aov, ssaa)

@@ -87,13 +87,14 @@ def source_names(name: str, dialect: str = "core") -> tuple[str, ...]:
     return _program_text(name, dialect)[1]
 
 
-def with_defines(source: str, defines: Mapping[str, object]) -> str:
-    """``source`` with ``#define NAME VALUE`` lines placed after its header (version and precisions)."""
+def with_defines(source: str, defines: Mapping[str, object], prelude: str = "") -> str:
+    """``source`` with ``#define NAME VALUE`` lines placed after its header (version and
+    precisions), then ``prelude`` (generated GLSL, such as a surface's functions)."""
     lines = source.split("\n")
     index = next((i for i, line in enumerate(lines) if line.strip().startswith("#version")), -1)
     while index + 1 < len(lines) and lines[index + 1].startswith("precision "):
         index += 1
-    extra = [f"#define {key} {value}" for key, value in defines.items()]
+    extra = [f"#define {key} {value}" for key, value in defines.items()] + ([prelude] if prelude else [])
     return "\n".join(lines[: index + 1] + extra + lines[index + 1 :])
 
 

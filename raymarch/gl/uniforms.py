@@ -14,13 +14,19 @@ import numpy as np
 from ..model.camera import Camera
 from ..model.color import srgb_to_linear
 from ..model.lighting import camera_light
+from ..model.nodal import COLOR_BY, NODAL_SHADER_ID
 from ..model.scene import TEXTURE_KINDS, TEXTURE_MODES, Scene
 from ..model.tracing import TRACERS, Tracing
 from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
 
 __all__ = ["TRACERS", "Tracing", "OUTPUT_COLOR", "OUTPUT_DEPTH", "OUTPUT_NORMAL", "OUTPUT_UV", "OUTPUT_LINEAR",
-           "shader_eye", "feature_scale", "scene_uniforms", "camera_uniforms", "tracing_uniforms", "frame_uniforms"]
+           "shader_surface", "shader_eye", "feature_scale", "scene_uniforms", "camera_uniforms", "tracing_uniforms", "frame_uniforms"]
 
+
+
+def shader_surface(scene: Scene) -> int:
+    """The shader's surface id: a surface drawn through the nodal engine is SURFACE_NODAL."""
+    return NODAL_SHADER_ID if scene.poly() is not None else scene.family.shader_id
 
 
 def shader_eye(scene: Scene, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
@@ -45,7 +51,13 @@ def feature_scale(scene: Scene) -> float:
 def scene_uniforms(scene: Scene) -> dict[str, Any]:
     bounds = scene.clip_half_size()
     return {
-        "u_surface": scene.family.shader_id,
+        "u_surface": shader_surface(scene),
+        "u_thickness": float(scene.thickness),
+        "u_solid_sign": {None: 0.0, "positive": 1.0, "negative": -1.0}[scene.solid],
+        "u_caps": scene.thickness > 0.0 or scene.solid is not None,
+        "u_cap_color": srgb_to_linear(scene.cap_color),
+        "u_color_by": COLOR_BY.index(scene.color_by),
+        "u_color_range": scene.color_range or (0.0, 1.0),
         "u_level": scene.c,
         "u_squareness": scene.s,
         "u_radius": scene.r,

@@ -3,10 +3,21 @@ lidinoid and split P, each with its formula, levels and reference."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from fractions import Fraction
+from functools import lru_cache
+from typing import Any
 
+from .errors import ParameterError
 from .formula import parse
-from .trigpoly import TrigPoly
+from .trigpoly import FormulaError, TrigPoly
+from .values import is_real, shown, to_float
+
+#: The shader id of every trigonometric-polynomial surface (their functions are generated).
+NODAL_SHADER_ID = 4
+#: What ``--color-by`` can colour hits by; 'side' is the default two colours.
+COLOR_BY = ("side", "mean-curvature", "gaussian-curvature", "x", "y", "z")
 
 # ----------------------------------------------------------------------------------------------
 # The classical nodal surfaces
@@ -115,3 +126,81 @@ BUILTINS: dict[str, NodalSurface] = {
         ),
     )
 }
+
+
+@lru_cache(maxsize=64)
+def parsed(formula: str) -> TrigPoly:
+    """``formula`` parsed (cached: scenes are rebuilt often, formulas rarely change)."""
+    return parse(formula)
+
+
+def scene_poly(surface: str, formula: str | None, as_solid: bool) -> TrigPoly | None:
+    """The polynomial a scene with ``surface`` (and ``formula``) draws through the nodal engine;
+    the sham Schwarz surface only when it is drawn as a sheet or solid (``as_solid``)."""
+    if surface == "formula":
+        return parsed(formula) if formula is not None else None
+    if surface in BUILTINS and (surface != "schwarz" or as_solid):
+        return BUILTINS[surface].poly()
+    return None
+
+
+def common_period(poly: TrigPoly) -> float:
+    """One length that is a period along every axis: the least common multiple of the axes'
+    periods (each 2π/q for a rational q, so the multiple is 2π over the gcd of the q's)."""
+    periods = poly.period()
+    quotients = [Fraction(2.0 * math.pi / value).limit_denominator(10**6) for value in periods]
+    numerator = math.gcd(*(q.numerator for q in quotients))
+    denominator = math.lcm(*(q.denominator for q in quotients))
+    return 2.0 * math.pi * denominator / numerator
+
+
+#: Surfaces that may be drawn as sheets or solids: every trigonometric polynomial.
+SOLID_SURFACES = ("schwarz", *(name for name in BUILTINS if name != "schwarz"), "formula")
+#: --color-by values that need the field's Hessian (the cosine family and polynomials have it).
+CURVATURE_COLORS = ("mean-curvature", "gaussian-curvature")
+
+
+def check_nodal(scene: Any) -> None:
+    """Refuse, with one ParameterError, what a scene's sheet, solid, formula or colouring cannot be."""
+    if scene.surface == "formula":
+        if not isinstance(scene.formula, str):
+            raise ParameterError("formula", "the formula surface needs --formula EXPR (e.g. 'sin x cos y + cos z')")
+        try:
+            parsed(scene.formula).period()  # a formula must repeat along all three axes
+        except FormulaError as error:
+            raise ParameterError("formula", str(error)) from None
+    elif scene.formula is not None:
+        raise ParameterError("formula", f"a formula is drawn with --surface formula, not {scene.surface}")
+    if not is_real(scene.thickness) or not 0.0 <= to_float(scene.thickness) <= 1e6:
+        raise ParameterError("thickness", f"{shown(scene.thickness)} is outside [0, 1e6]")
+    object.__setattr__(scene, "thickness", to_float(scene.thickness))
+    if scene.solid not in (None, "positive", "negative"):
+        raise ParameterError("solid", f"{shown(scene.solid)} is not positive or negative")
+    if (scene.thickness > 0.0 or scene.solid is not None) and scene.surface not in SOLID_SURFACES:
+        raise ParameterError("thickness" if scene.thickness > 0.0 else "solid",
+                             f"sheets and solids are drawn for {', '.join(SOLID_SURFACES)}, not {scene.surface}")
+    if scene.thickness > 0.0 and scene.solid is not None:
+        raise ParameterError("solid", "a sheet (--thickness) is already a solid; give one of --thickness and --solid")
+    if scene.color_by not in COLOR_BY:
+        raise ParameterError("color-by", f"{shown(scene.color_by)} is not one of {', '.join(COLOR_BY)}")
+    if scene.color_by in CURVATURE_COLORS and scene.surface not in SOLID_SURFACES:
+        raise ParameterError("color-by", f"curvatures are exact for {', '.join(SOLID_SURFACES)}, not {scene.surface}")
+    if scene.color_range is not None:
+        low_high = scene.color_range
+        if (not isinstance(low_high, (tuple, list)) or len(low_high) != 2 or not all(is_real(v) for v in low_high)
+                or not all(math.isfinite(to_float(v)) for v in low_high) or not to_float(low_high[0]) < to_float(low_high[1])):
+            raise ParameterError("color-range", f"{shown(low_high)} is not LOW,HIGH with LOW < HIGH")
+        object.__setattr__(scene, "color_range", (to_float(low_high[0]), to_float(low_high[1])))
+
+
+def check_tiling(scene: Any) -> None:
+    """Refuse a pattern where the symmetry fold does not draw the {4,6} tiling: the triple cos
+    surface only at s = 1 with 0 < h < 2, the sham Schwarz surface only for |c| < 1."""
+    if scene.surface == "triple-cos" and not (scene.s == 1.0 and 0.0 < scene.h < 2.0):
+        raise ParameterError("texture", f"the triple cos surface carries the {{4,6}} tiling only at s = 1 with 0 < h < 2 "
+                                        f"(here s = {scene.s:g}, h = {scene.h:g})")
+    if scene.surface == "schwarz" and not abs(scene.c) < 1.0:
+        raise ParameterError("texture", f"the sham Schwarz surface carries the {{4,6}} tiling only for |c| < 1 "
+                                        f"(here c = {scene.c:g})")
+    if scene.thickness > 0.0 or scene.solid is not None:
+        raise ParameterError("texture", "patterns are drawn on bare surfaces, not on sheets or solids")

@@ -33,3 +33,11 @@ vec2 clip_span(vec3 ro, vec3 rd, float t_far) {
     vec2 box = box_interval(ro, rd, u_bounds);
     return vec2(max(box.x, 0.0), min(box.y, t_far));
 }
+
+// The outward normal of the clip box's face at a point p on it (the axis of the largest |p_i|).
+vec3 box_normal(vec3 p) {
+    vec3 a = abs(p);
+    if (a.x >= max(a.y, a.z)) return vec3(sign(p.x), 0.0, 0.0);
+    if (a.y >= a.z) return vec3(0.0, sign(p.y), 0.0);
+    return vec3(0.0, 0.0, sign(p.z));
+}

@@ -86,3 +86,33 @@ vec3 shade(vec3 rd, vec3 n, vec3 base, vec3 up, Light light) {
 vec3 apply_fog(vec3 color, vec3 sky, float t) {
     return mix(sky, color, exp(-u_fog * t));
 }
+
+// Mean and Gaussian curvature of the level set through a point, from the field's gradient and
+// Hessian there (docs/math.md §5); the mean curvature's sign follows the gradient.
+vec2 curvatures(vec3 g, mat3 h) {
+    float g2 = max(dot(g, g), 1e-30);
+    float gl = sqrt(g2);
+    float mean = (g2 * (h[0][0] + h[1][1] + h[2][2]) - dot(g, h * g)) / (2.0 * g2 * gl);
+    // adj(h) of a symmetric matrix: the cofactors.
+    mat3 adj = mat3(
+        h[1][1] * h[2][2] - h[1][2] * h[2][1], h[0][2] * h[2][1] - h[0][1] * h[2][2], h[0][1] * h[1][2] - h[0][2] * h[1][1],
+        h[1][2] * h[2][0] - h[1][0] * h[2][2], h[0][0] * h[2][2] - h[0][2] * h[2][0], h[0][2] * h[1][0] - h[0][0] * h[1][2],
+        h[1][0] * h[2][1] - h[1][1] * h[2][0], h[0][1] * h[2][0] - h[0][0] * h[2][1], h[0][0] * h[1][1] - h[0][1] * h[1][0]);
+    float gaussian = dot(g, adj * g) / (g2 * g2);
+    return vec2(mean, gaussian);
+}
+
+// Viridis (perceptually uniform), as a polynomial fit of the matplotlib table, linear light.
+vec3 viridis(float t) {
+    t = clamp(t, 0.0, 1.0);
+    const vec3 c0 = vec3(0.2777273272234177, 0.005407344544966578, 0.3340998053353061);
+    const vec3 c1 = vec3(0.1050930431085774, 1.404613529898575, 1.384590162594685);
+    const vec3 c2 = vec3(-0.3308618287255563, 0.214847559468213, 0.09509516302823659);
+    const vec3 c3 = vec3(-4.634230498983486, -5.799100973351585, -19.33244095627987);
+    const vec3 c4 = vec3(6.228269936347081, 14.17993336680509, 56.69055260068105);
+    const vec3 c5 = vec3(4.776384997670288, -13.74514537774601, -65.35303263337234);
+    const vec3 c6 = vec3(-5.435455855934631, 4.645852612178535, 26.3124352495832);
+    vec3 srgb = c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * c6)))));
+    srgb = clamp(srgb, 0.0, 1.0);
+    return mix(srgb / 12.92, pow((srgb + 0.055) / 1.055, vec3(2.4)), step(0.04045, srgb));
+}

@@ -133,24 +133,74 @@ float hart_step_mucube(vec3 p, float g) {
     return abs(g);
 }
 
+// ---- trigonometric polynomials (docs/math.md §5): the nodal surfaces and formulas. The host
+// compiles nodal_field, nodal_gradient, nodal_hessian, nodal_bounds and nodal_sample for the
+// scene's polynomial (raymarch.gl.nodal) and defines NODAL_SURFACE. Sheets and solids are drawn
+// through the same field, made positive inside: T - |f - c| for the sheet |f - c| < T, and
+// +-(f - c) for the solid f > c or f < c.
+uniform float u_thickness;     // sheet: T > 0; 0 for no sheet
+uniform float u_solid_sign;    // solid: +1 for f > c, -1 for f < c; 0 for none
+
+// The direction of the ray being traced, and its bounds sum a_k |w_k . d|^n (n = 1..4):
+// set once per ray by the tracer, read by every step.
+vec3 g_ray_dir = vec3(0.0, 0.0, 1.0);
+vec4 g_nodal_bounds = vec4(1.0);
+
+#ifdef NODAL_SURFACE
+// Sign that makes the drawn field positive inside, at a point where f - c = h.
+float nodal_orientation(float h) {
+    if (u_thickness > 0.0) return h >= 0.0 ? -1.0 : 1.0;
+    return u_solid_sign < 0.0 ? -1.0 : 1.0;
+}
+float field_nodal(vec3 p) {
+    float h = nodal_field(p) - u_level;
+    return u_thickness > 0.0 ? u_thickness - abs(h) : nodal_orientation(h) * h;
+}
+vec3 gradient_nodal(vec3 p) {
+    return nodal_orientation(nodal_field(p) - u_level) * nodal_gradient(p);
+}
+float hart_step_nodal(vec3 p, float g) {
+    return abs(g) / nodal_lipschitz();
+}
+#endif
+
 float field(vec3 p) {
     if (u_surface == SURFACE_SCHWARZ) return field_schwarz(p);
     if (u_surface == SURFACE_TRIPLE_COS) return field_triple_cos(p);
     if (u_surface == SURFACE_MUCUBE) return field_mucube(p);
+#ifdef NODAL_SURFACE
+    if (u_surface == SURFACE_NODAL) return field_nodal(p);
+#endif
     return field_lame(p);
 }
 vec3 gradient(vec3 p) {
     if (u_surface == SURFACE_SCHWARZ) return gradient_schwarz(p);
     if (u_surface == SURFACE_TRIPLE_COS) return gradient_triple_cos(p);
     if (u_surface == SURFACE_MUCUBE) return gradient_mucube(p);
+#ifdef NODAL_SURFACE
+    if (u_surface == SURFACE_NODAL) return gradient_nodal(p);
+#endif
     return gradient_lame(p);
+}
+// Hessian of the drawn field, for curvatures: exact for the sham Schwarz surface and for
+// polynomials (the other surfaces have none here).
+mat3 hessian(vec3 p) {
+    if (u_surface == SURFACE_SCHWARZ) {
+        vec3 c = -cos(p);
+        return mat3(c.x, 0.0, 0.0, 0.0, c.y, 0.0, 0.0, 0.0, c.z);
+    }
+#ifdef NODAL_SURFACE
+    if (u_surface == SURFACE_NODAL) return nodal_orientation(nodal_field(p) - u_level) * nodal_hessian(p);
+#endif
+    return mat3(0.0);
 }
 // The field, its gradient and, for the cosine family, cos(k x_i), from one set of sines and
 // cosines: the tracer's higher-order steps need all three at every step.
 struct Sample {
     float value;
     vec3  grad;
-    vec3  cosines;  // cos(k x_i), the factors of the second derivative along a ray
+    vec3  cosines;  // cos(k x_i), the factors of the second derivative along a ray; for a
+                    // polynomial (g'', g''', 0) along g_ray_dir
 };
 
 // The surfaces' own functions are composed here; once inlined, the compiler evaluates each
@@ -162,6 +212,18 @@ Sample sample_field(vec3 p) {
         vec3 half_sin = 0.5 * k * half_sines(p, k);  // sin(k x / 2); cos(k x) = 1 - 2 sin^2(k x / 2)
         return Sample(field_triple_cos(p), gradient_triple_cos(p), 1.0 - 2.0 * half_sin * half_sin);
     }
+#ifdef NODAL_SURFACE
+    if (u_surface == SURFACE_NODAL) {
+        float value;
+        vec3 grad;
+        vec2 along;
+        nodal_sample(p, g_ray_dir, value, grad, along);
+        float h = value - u_level;
+        float sign_in = nodal_orientation(h);
+        float drawn = u_thickness > 0.0 ? u_thickness - abs(h) : sign_in * h;
+        return Sample(drawn, sign_in * grad, vec3(sign_in * along, 0.0));
+    }
+#endif
     return Sample(field(p), gradient(p), vec3(1.0));
 }
 
@@ -170,5 +232,8 @@ float hart_step(vec3 p, float g) {
     if (u_surface == SURFACE_SCHWARZ) return hart_step_schwarz(p, g);
     if (u_surface == SURFACE_TRIPLE_COS) return hart_step_triple_cos(p, g);
     if (u_surface == SURFACE_MUCUBE) return hart_step_mucube(p, g);
+#ifdef NODAL_SURFACE
+    if (u_surface == SURFACE_NODAL) return hart_step_nodal(p, g);
+#endif
     return hart_step_lame(p, g);
 }

@@ -51,6 +51,32 @@ float lame_step(vec3 rd, Sample here) {
     return -g / norm_d;
 }
 
+// The step of the highest order the tracer allows, from g and its slope along the ray, a
+// first-order step, the exact second derivative and its bound, the exact third derivative and
+// its bound, and the bound on the fourth.
+float ordered_step(float g, float grad_along, float directional, float curvature, float curvature_bound,
+                   float jerk, float jerk_bound, float snap_bound) {
+    if (u_tracer == TRACER_DIRECTIONAL) return directional;
+    // Work with v = +-g > 0, and the derivatives with the same sign, so the bounds keep v > 0.
+    float side = g >= 0.0 ? 1.0 : -1.0;
+    float v = abs(g);
+    float slope = side * grad_along;
+    float taylor = first_root(v, slope, -0.5 * curvature_bound);
+    float step_size = max(directional, taylor);
+    if (u_tracer == TRACER_TAYLOR) return step_size;
+    // On [0, D] the higher terms are at least D x^2 times a constant, so the first root of that
+    // quadratic, capped at D, is a safe step. Try a few D.
+    float half_curvature = 0.5 * side * curvature;
+    float reach_d = taylor;
+    for (int i = 0; i < 5; ++i) {
+        float higher = u_tracer == TRACER_CUBIC ? -jerk_bound * reach_d / 6.0
+                                                : min(0.0, side * jerk / 6.0 - snap_bound * reach_d / 24.0) * reach_d;
+        step_size = max(step_size, min(first_root(v, slope, half_curvature + higher), reach_d));
+        reach_d *= 2.0;
+    }
+    return step_size;
+}
+
 // The cosine family, g = scale (sum cos(k x_i) - rhs). With a_n = sum |d_i|^n:
 //   |g'| <= scale k a_1,  g'' = -scale k^2 sum d_i^2 cos(k x_i),  g''' = scale k^3 sum d_i^3 sin(k x_i),
 //   |g'''| <= scale k^3 a_3,  |g''''| <= scale k^4 a_4.
@@ -81,26 +107,21 @@ float cosine_step(vec3 p, vec3 rd, Sample here) {
         jerk_bound = 2.0 * k * dot(d2, ad);
         snap_bound = 2.0 * k * k * dot(d2, d2);
     }
-    if (u_tracer == TRACER_DIRECTIONAL) return directional;
-    // Work with v = +-g > 0, and the derivatives with the same sign, so the bounds keep v > 0.
-    float side = g >= 0.0 ? 1.0 : -1.0;
-    float v = abs(g);
-    float slope = side * dot(grad, rd);
-    float taylor = first_root(v, slope, -0.5 * curvature_bound);
-    float step_size = max(directional, taylor);
-    if (u_tracer == TRACER_TAYLOR) return step_size;
-    // On [0, D] the higher terms are at least D x^2 times a constant, so the first root of that
-    // quadratic, capped at D, is a safe step. Try a few D.
-    float half_curvature = 0.5 * side * curvature;
-    float reach_d = taylor;
-    for (int i = 0; i < 5; ++i) {
-        float higher = u_tracer == TRACER_CUBIC ? -jerk_bound * reach_d / 6.0
-                                                : min(0.0, side * jerk / 6.0 - snap_bound * reach_d / 24.0) * reach_d;
-        step_size = max(step_size, min(first_root(v, slope, half_curvature + higher), reach_d));
-        reach_d *= 2.0;
-    }
-    return step_size;
+    return ordered_step(g, dot(grad, rd), directional, curvature, curvature_bound, jerk, jerk_bound, snap_bound);
 }
+
+#ifdef NODAL_SURFACE
+// A trigonometric polynomial (docs/math.md §5): g'' and g''' along the ray are exact (from the
+// sample), and |g^(n)| <= M_n = sum a_k |w_k . d|^n for every n. Inside a sheet the drawn field
+// T - |f - c| has a crease at f = c that no smooth bound sees, so there only the first-order
+// step is taken.
+float nodal_step(vec3 rd, Sample here) {
+    vec4 m = g_nodal_bounds;
+    float directional = abs(here.value) / max(m.x, 1e-30);
+    if (u_thickness > 0.0 && here.value > 0.0) return directional;
+    return ordered_step(here.value, dot(here.grad, rd), directional, here.cosines.x, m.y, here.cosines.y, m.z, m.w);
+}
+#endif
 
 // p is already folded into the period cell; here is the field there (with derivatives unless
 // the tracer is Hart's, which needs none).
@@ -109,6 +130,9 @@ float safe_step(vec3 p, vec3 rd, Sample here) {
     if (u_tracer == TRACER_HART) return global_step;
     if (u_surface == SURFACE_SCHWARZ || u_surface == SURFACE_TRIPLE_COS) return max(global_step, cosine_step(p, rd, here));
     if (u_surface == SURFACE_LAME) return max(global_step, lame_step(rd, here));
+#ifdef NODAL_SURFACE
+    if (u_surface == SURFACE_NODAL) return max(global_step, nodal_step(rd, here));
+#endif
     return global_step;
 }
 
@@ -204,6 +228,10 @@ float segment_clearance(vec3 ro, vec3 rd, float t0, Sample a, float t1, Sample b
 Hit trace_tracked(vec3 ro, vec3 rd, float t_start, float t_end, bool track, inout float clearance) {
     Hit hit = Hit(false, t_end, 0.0, 0);
     if (t_start >= t_end) return hit;
+    g_ray_dir = rd;
+#ifdef NODAL_SURFACE
+    g_nodal_bounds = nodal_bounds(rd);
+#endif
     float t = t_start;
     Sample here = sample_for_tracer(fold(ro + t * rd));
     hit.evals = 1;
