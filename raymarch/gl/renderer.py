@@ -16,7 +16,7 @@ from ..model.budget import check_budget
 from ..model.camera import Camera
 from ..model.color import linear_to_srgb8
 from ..model.errors import ParameterError
-from ..model.nodal import SOLID_SURFACES
+from ..model.nodal import SOLID_SURFACES, default_color_range
 from ..model.scene import TEXTURED_SURFACES, Scene
 from ..model.tracing import Tracing
 from ..model.values import shown
@@ -75,12 +75,22 @@ class Renderer(GLPass):
         self._textures: dict[str, moderngl.Texture] = {}
         self._key = self._variant(Scene(), OUTPUT_COLOR)
         self._key_prelude = ""
+        self._color_ranges: dict[str, tuple[float, float]] = {}
 
     # -- programs ---------------------------------------------------------------------------
     def _variant(self, scene: Scene, output: int) -> dict[str, int]:
         """What a program is specialised for: surface family, output, tracer, pattern on/off."""
         return {"SURFACE_FIXED": shader_surface(scene), "OUTPUT_FIXED": output,
                 "TRACER_FIXED": self.tracing.shader_id, "TEXTURE_FIXED": int(scene.texture is not None)}
+
+    def _color_range(self, scene: Scene) -> tuple[float, float]:
+        """The colormap's range for a scene coloured by a scalar, found once per scene."""
+        key = repr(scene.replace(color_range=None))
+        if key not in self._color_ranges:
+            if len(self._color_ranges) >= 16:
+                self._color_ranges.pop(next(iter(self._color_ranges)))
+            self._color_ranges[key] = default_color_range(scene)
+        return self._color_ranges[key]
 
     @staticmethod
     def _prelude(scene: Scene) -> str:
@@ -135,6 +145,8 @@ class Renderer(GLPass):
         """Draw the image of ``size`` (or the part of it at ``offset``, in GL pixel coordinates
         from the bottom left) into ``framebuffer``'s whole viewport, one sample per pixel at
         ``subpixel`` from each pixel's centre."""
+        if scene.color_by != "side" and scene.color_range is None:
+            scene = scene.replace(color_range=self._color_range(scene))
         uniforms = frame_uniforms(scene, camera, size, self.tracing, output)
         uniforms["u_pixel_offset"] = (float(offset[0]), float(offset[1]))
         uniforms["u_subpixel"] = (float(subpixel[0]), float(subpixel[1]))

@@ -9,6 +9,8 @@ from fractions import Fraction
 from functools import lru_cache
 from typing import Any
 
+import numpy as np
+
 from .errors import ParameterError
 from .formula import parse
 from .trigpoly import FormulaError, TrigPoly
@@ -204,3 +206,51 @@ def check_tiling(scene: Any) -> None:
                                         f"(here c = {scene.c:g})")
     if scene.thickness > 0.0 or scene.solid is not None:
         raise ParameterError("texture", "patterns are drawn on bare surfaces, not on sheets or solids")
+
+
+def surface_points(poly: TrigPoly, level: float, half_size: float, count: int = 4000, seed: int = 0) -> np.ndarray:
+    """Points of ``poly = level`` in the box [-half_size, half_size]^3: random points moved onto
+    the surface by Newton's method along the gradient (float64), those that converged."""
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(-half_size, half_size, (count, 3))
+    for _ in range(12):
+        g = poly.gradient(p)
+        p = p - ((poly.value(p) - level) / np.maximum(np.sum(g * g, axis=-1), 1e-12))[:, None] * g
+    keep = (np.abs(poly.value(p) - level) < 1e-9) & np.all(np.abs(p) <= half_size, axis=-1)
+    return p[keep]
+
+
+def curvatures(poly: TrigPoly, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and Gaussian curvature of the level sets of ``poly`` through ``points`` (docs/math.md §5)."""
+    g = poly.gradient(points)
+    h = poly.hessian(points)
+    g2 = np.sum(g * g, axis=-1)
+    mean = (g2 * np.trace(h, axis1=-2, axis2=-1) - np.einsum("ni,nij,nj->n", g, h, g)) / (2.0 * g2 ** 1.5)
+    cofactor = np.empty_like(h)
+    for i in range(3):
+        for j in range(3):
+            rows, cols = [r for r in range(3) if r != j], [c for c in range(3) if c != i]
+            cofactor[:, i, j] = (-1) ** (i + j) * np.linalg.det(h[:, rows][:, :, cols])
+    gaussian = np.einsum("ni,nij,nj->n", g, cofactor, g) / g2 ** 2
+    return mean, gaussian
+
+
+def default_color_range(scene: Any) -> tuple[float, float]:
+    """The range ``--color-by`` maps onto the colormap when none is given: for curvatures the
+    2nd to 98th percentile over points of the drawn surfaces (symmetric about 0 for the mean
+    curvature), found without drawing; for x, y, z the clip box (or the period cell)."""
+    half = scene.clip_half_size() or (scene.period() or 2.0 * math.pi) / 2.0
+    if scene.color_by not in CURVATURE_COLORS:
+        return (-half, half)
+    poly = scene_poly(scene.surface, scene.formula, True)
+    assert poly is not None
+    levels = (scene.c - scene.thickness, scene.c + scene.thickness) if scene.thickness > 0.0 else (scene.c,)
+    points = np.concatenate([surface_points(poly, level, half) for level in levels])
+    if len(points) < 10:
+        return (-1.0, 1.0)
+    mean, gaussian = curvatures(poly, points)
+    if scene.color_by == "mean-curvature":
+        reach = float(np.quantile(np.abs(mean), 0.98)) or 1.0
+        return (-reach, reach)
+    low, high = (float(v) for v in np.quantile(gaussian, [0.02, 0.98]))
+    return (low, high) if high > low else (low - 1.0, high + 1.0)
