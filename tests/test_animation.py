@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 from PIL import Image
 from raymarch import Camera, Renderer, Scene, cli
-from raymarch.animate import animation as anim
+from raymarch.cli.animate import build_animation
 from raymarch.io.encoders import frame_delay, frame_name, read_frame_text
-from raymarch.io.output import KEY_SCENE, read_png_metadata
+from raymarch.io.metadata import KEY_SCENE, read_png_metadata
+from raymarch.model.animation import DEFAULT_FPS, DEFAULT_FRAMES, Sweep
 
 W, H = 32, 24
 SMALL = ["--size", f"{W}x{H}"]
@@ -73,24 +74,24 @@ def test_frame_count_order_and_metadata(full_sweep: Path):
         assert scene.surface == "triple-cos" and scene.s == 1.0 and scene.r == math.pi and scene.bounds == "cell"
         assert scene.h == 4 * k / 4  # exactly h = 4k/(N-1)
         assert settings["frame"] == k and settings["frames"] == 5 and settings["size"] == [W, H]
-        assert settings["fps"] == anim.DEFAULT_FPS
+        assert settings["fps"] == DEFAULT_FPS
         assert camera == Camera()
 
 
 def test_frame_values_are_exact():
     args = parse("--param", "h", "--from", "0", "--to", "4", "--frames", "81")
-    animation, _ = anim.build_animation(args)
+    animation, _ = build_animation(args)
     assert [animation.frame(k).scene.h for k in range(81)] == [4 * k / 80 for k in range(81)]
     assert animation.frame(20).scene.h == 1.0
-    one, _ = anim.build_animation(parse("--param", "h", "--from", "0.5", "--to", "4", "--frames", "1"))
+    one, _ = build_animation(parse("--param", "h", "--from", "0.5", "--to", "4", "--frames", "1"))
     assert one.frame(0).scene.h == 0.5  # N = 1: the start value
 
 
 def test_defaults_are_figure_9():
-    animation, fps = anim.build_animation(parse())
-    assert animation.frames == anim.DEFAULT_FRAMES and fps == anim.DEFAULT_FPS
+    animation, fps = build_animation(parse())
+    assert animation.frames == DEFAULT_FRAMES and fps == DEFAULT_FPS
     assert animation.scene.surface == "triple-cos" and (animation.scene.s, animation.scene.r) == (1.0, math.pi)
-    assert animation.sweeps == (anim.Sweep("h", 0.0, 4.0),)
+    assert animation.sweeps == (Sweep("h", 0.0, 4.0),)
     assert animation.frame(0).scene.h == 0.0 and animation.frame(animation.frames - 1).scene.h == 4.0
     assert parse().size is None  # animate picks its own default size
 
@@ -109,19 +110,19 @@ def test_frames_equal_single_renders(full_sweep: Path, renderer: Renderer):
 
 
 def test_easing_pingpong_and_orbit():
-    smooth, _ = anim.build_animation(parse("--param", "c", "--from", "-1", "--to", "1", "--surface", "schwarz",
-                                           "--frames", "5", "--ease", "smooth"))
+    smooth, _ = build_animation(parse("--param", "c", "--from", "-1", "--to", "1", "--surface", "schwarz",
+                                      "--frames", "5", "--ease", "smooth"))
     assert [smooth.frame(k).scene.c for k in range(5)] == pytest.approx([-1, -0.6875, 0, 0.6875, 1])
-    loop, _ = anim.build_animation(parse("--param", "h", "--from", "0", "--to", "4", "--frames", "8", "--pingpong"))
+    loop, _ = build_animation(parse("--param", "h", "--from", "0", "--to", "4", "--frames", "8", "--pingpong"))
     assert [loop.frame(k).scene.h for k in range(8)] == [0, 1, 2, 3, 4, 3, 2, 1]
-    orbit, _ = anim.build_animation(parse("--orbit", "360", "--frames", "4", "--eye=4,0,1"))
+    orbit, _ = build_animation(parse("--orbit", "360", "--frames", "4", "--eye=4,0,1"))
     eyes = [orbit.frame(k).camera.eye for k in range(4)]
     assert eyes == [pytest.approx(e, abs=1e-12) for e in [(4, 0, 1), (0, 4, 1), (-4, 0, 1), (0, -4, 1)]]
     assert all(orbit.frame(k).scene.h == 1.0 for k in range(4))  # an orbit alone keeps h: the sham Schwarz surface
-    quarter, _ = anim.build_animation(parse("--orbit", "90", "--frames", "3", "--eye=4,0,1"))
+    quarter, _ = build_animation(parse("--orbit", "90", "--frames", "3", "--eye=4,0,1"))
     assert quarter.frame(2).camera.eye == pytest.approx((0, 4, 1), abs=1e-12)  # a partial orbit reaches its end
-    two, _ = anim.build_animation(parse("--param", "h", "--from", "0", "--to", "2", "--param", "r", "--from", "2",
-                                        "--to", "3", "--frames", "3"))
+    two, _ = build_animation(parse("--param", "h", "--from", "0", "--to", "2", "--param", "r", "--from", "2",
+                                   "--to", "3", "--frames", "3"))
     assert [(two.frame(k).scene.h, two.frame(k).scene.r) for k in range(3)] == [(0, 2), (1, 2.5), (2, 3)]
 
 
@@ -134,7 +135,7 @@ def test_keyframes(tmp_path: Path, full_sweep: Path):
         '[[keys]]\nframe = 6\nh = 2.0\nease = "smooth"\nbounds = 2.5\n'
         "[[keys]]\nframe = 8\nh = 0.0\n"
     )
-    animation, fps = anim.build_animation(parse("--keyframes", str(keys)))
+    animation, fps = build_animation(parse("--keyframes", str(keys)))
     assert animation.frames == 9 and fps == 20
     assert [animation.frame(k).scene.h for k in range(9)] == pytest.approx([0, 1, 2, 3, 4, 3, 2, 1, 0])
     assert animation.frame(7).scene.h == pytest.approx(1.0)  # smooth, symmetric at the middle of its segment
@@ -144,7 +145,7 @@ def test_keyframes(tmp_path: Path, full_sweep: Path):
     layered.write_text('[scene]\nfog = 0.1\nbounds = 3.0\ncolor_positive = [1, 0, 0]\n[[keys]]\nframe = 2\nh = 2\n')
     still = tmp_path / "still.png"
     assert cli.main(["render", "-q", *SMALL, "--surface", "triple-cos", "--fov", "30", "--fog", "0.3", "-o", str(still)]) == 0
-    scene = anim.build_animation(parse("--keyframes", str(layered), "--from-png", str(still), "--bounds", "2"))[0].frame(0)
+    scene = build_animation(parse("--keyframes", str(layered), "--from-png", str(still), "--bounds", "2"))[0].frame(0)
     assert (scene.scene.fog, scene.scene.bounds, scene.scene.color_positive) == (0.1, 2.0, (1.0, 0.0, 0.0))
     assert scene.camera.fov == 30 and scene.scene.surface == "triple-cos" and scene.scene.h == 2
     out = tmp_path / "keyed"

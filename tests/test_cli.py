@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from PIL import Image
 from raymarch import cli
-from raymarch.io.output import KEY_CAMERA, KEY_COMMAND, KEY_RENDER, KEY_SCENE, KEY_VERSION, read_png_metadata
+from raymarch.io.metadata import KEY_CAMERA, KEY_COMMAND, KEY_RENDER, KEY_SCENE, KEY_VERSION, read_png_metadata
 
 SMALL = ["--size", "40x30"]
 
@@ -154,18 +154,18 @@ def test_negative_vector_spelling(tmp_path: Path):
 
 
 def test_interrupted_write_leaves_nothing(tmp_path: Path, monkeypatch):
-    from raymarch.io import output
+    from raymarch.io import files
 
     def explode(*args, **kwargs):
         raise KeyboardInterrupt  # after the temporary file is written, before it is renamed
 
-    monkeypatch.setattr(output.os, "replace", explode)
+    monkeypatch.setattr(files.os, "replace", explode)
     assert cli.main(["render", "-o", str(tmp_path / "x.png"), *SMALL]) == 130
     assert list(tmp_path.iterdir()) == []
 
 
 def test_png_encoder_round_trips_pixels_and_text(tmp_path: Path):
-    from raymarch.io.output import write_png
+    from raymarch.io.png import write_png
 
     rng = np.random.default_rng(7)
     for shape in [(1, 1, 3), (3, 5, 3), (64, 37, 3)]:

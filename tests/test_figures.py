@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 from PIL import Image
 from raymarch import Camera, Scene, cli
-from raymarch.figures.paper import FIGURES, FigureContext, FigureOptions, build
+from raymarch.figures.base import FigureContext, FigureOptions
+from raymarch.figures.paper import FIGURES, build
 from raymarch.gl.context import ContextError
 from raymarch.model.curves import View2D
 from raymarch.model.planes import Plane

@@ -1,5 +1,253 @@
-"""Temporary: delegates to the application module until it is split."""
+"""``raymarch animate``: parameter sweeps, camera orbits and keyframes, as PNG frames or a video.
 
-from ..animate.animation import register_command
+This module reads the command line: it checks the options, builds the
+:class:`~raymarch.model.animation.Animation` they describe, and hands it to
+:mod:`raymarch.animate.runner` (or to :mod:`raymarch.animate.bench` for ``--bench``).
+"""
 
-__all__ = ["register_command"]
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any, Sequence
+
+from ..animate.bench import BENCH_FRAMES, BENCH_SIZE, run_bench
+from ..animate.runner import DEFAULT_COMPRESS_LEVEL, Encoding, render_animation, stitch
+from ..gl.renderer import MAX_SSAA, check_ssaa
+from ..io.encoders import DEFAULT_WEBP_QUALITY
+from ..io.pipeline import default_threads
+from ..io.video import DEFAULT_CRF
+from ..model.animation import (
+    DEFAULT_FPS,
+    DEFAULT_FRAMES,
+    DEFAULT_SIZE,
+    DEFAULT_SURFACE,
+    DEFAULT_SWEEP,
+    MAX_FPS,
+    SWEEPABLE,
+    Animation,
+    Sweep,
+    parse_range,
+)
+from ..model.camera import Camera
+from ..model.errors import ParameterError, UsageError
+from ..model.keyframes import EASINGS, ORBIT, Keyframes
+from ..model.keyframes import load as load_keyframes
+from ..model.scene import Scene
+from ..model.surfaces import PARAMETERS
+from .options import Parser, add_scene_options, join_negative_vectors, parse_real, scene_and_camera, tracing_from
+
+DEFAULT_OUTPUT = "raymarch.gif"
+
+
+def register_command(commands: Any) -> None:
+    """Add ``raymarch animate`` to the subcommands."""
+    parser = commands.add_parser(
+        "animate", help="render a parameter sweep, orbit or keyframes as PNG frames, GIF, WebP, APNG or MP4",
+        description="With no options: the overshoot sweep of the paper's Figure 9 (triple-cos, s = 1, r = pi, "
+                    f"h from 0 to 4, one cell), {DEFAULT_FRAMES} frames at {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}, "
+                    f"written to {DEFAULT_OUTPUT}.")
+    add_scene_options(parser)
+    parser.set_defaults(size=None)  # None: the animation's own default size
+    for action in parser._actions:  # say animate's own defaults
+        if action.dest == "size":
+            action.help = f"picture size (default {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]})"
+        elif action.dest == "surface":
+            action.help = f"surface family (default {DEFAULT_SURFACE})"
+    sweep = parser.add_argument_group("animation")
+    sweep.add_argument("--param", action="append", metavar="NAME",
+                       help=f"parameter to sweep, one of {', '.join(SWEEPABLE)}; "
+                            "repeat for several, each with its --from and --to")
+    sweep.add_argument("--from", dest="sweep_from", action="append", type=parse_real, metavar="A",
+                       help="value of the --param at the first frame")
+    sweep.add_argument("--to", dest="sweep_to", action="append", type=parse_real, metavar="B",
+                       help="value of the --param at the last frame")
+    sweep.add_argument("--ease", choices=list(EASINGS), help="easing of sweeps, orbits and keys (default linear)")
+    sweep.add_argument("--pingpong", action="store_true", help="go there and back, as a seamless loop")
+    sweep.add_argument("--orbit", type=parse_real, metavar="DEG",
+                       help="turn the camera by DEG degrees around the target over the animation")
+    sweep.add_argument("--keyframes", type=Path, metavar="FILE.toml", help="scene, camera and keys from a TOML file")
+    sweep.add_argument("--frames", type=int, metavar="N", help=f"number of frames N (default {DEFAULT_FRAMES})")
+    sweep.add_argument("--range", metavar="START:STOP", help="render only frames START..STOP-1 of the N")
+    sweep.add_argument("--fps", type=parse_real, help=f"frames per second (default {DEFAULT_FPS:g})")
+    sweep.add_argument("--ssaa", type=int, default=1, metavar="N", help=f"N x N samples per pixel, 1..{MAX_SSAA}")
+    out = parser.add_argument_group("output")
+    out.add_argument("-o", "--output", metavar="OUT",
+                     help=f"a folder of PNG frames, or FILE.gif, .webp, .png (APNG), .mp4 (default {DEFAULT_OUTPUT})")
+    out.add_argument("--overwrite", action="store_true", help="re-render frames already in the output folder")
+    out.add_argument("--stitch", type=Path, metavar="FOLDER", help="join the PNG frames in FOLDER into -o FILE; renders nothing")
+    out.add_argument("--compress-level", type=int, default=DEFAULT_COMPRESS_LEVEL, metavar="0-9",
+                     help=f"zlib level of PNG frames and APNG (default {DEFAULT_COMPRESS_LEVEL})")
+    out.add_argument("--quality", type=int, default=DEFAULT_WEBP_QUALITY, metavar="1-100",
+                     help=f"WebP quality (default {DEFAULT_WEBP_QUALITY})")
+    out.add_argument("--crf", type=int, default=DEFAULT_CRF, metavar="0-51",
+                     help=f"MP4 (libx264) constant rate factor, lower is better (default {DEFAULT_CRF})")
+    out.add_argument("--threads", type=int, metavar="N", help=f"encoder threads (default {default_threads()} here)")
+    out.add_argument("--queue", type=int, metavar="N", help="frames waiting to be written at most (default 2 x threads + 2)")
+    out.add_argument("--bench", action="store_true",
+                     help=f"time {BENCH_FRAMES} frames at {BENCH_SIZE[0]}x{BENCH_SIZE[1]}: "
+                          "render only, with PNG frames, with GIF")
+    out.add_argument("--repeat", type=int, default=2, metavar="N",
+                     help="--bench: rounds of each mode, the best reported (default 2)")
+    out.add_argument("-q", "--quiet", action="store_true", help="no progress bar, print nothing on success")
+    parser.set_defaults(run=run)
+
+
+def parse_args(argv: Sequence[str]) -> argparse.Namespace:
+    """``raymarch animate ARGV`` parsed on its own, as the ``raymarch`` parser would."""
+    commands = Parser(prog="raymarch").add_subparsers(dest="command", parser_class=Parser)
+    register_command(commands)
+    return commands.choices["animate"].parse_args(join_negative_vectors(argv))
+
+
+def run_default_sweep(output: str, *, backend: str = "auto", ssaa: int = 1, size: tuple[int, int] | None = None,
+                      quiet: bool = False) -> int:
+    """``raymarch animate -o OUTPUT``: the default sweep, which is the paper's Figure 9 (triple cos,
+    s = 1, r = pi, h from 0 to 4), at ``size`` (the animator's default size when None)."""
+    args = parse_args([])
+    args.output, args.backend, args.ssaa, args.size, args.quiet = output, backend, ssaa, size, quiet
+    return run(args)
+
+
+def check_settings(args: argparse.Namespace) -> None:
+    """Refuse out-of-range output, thread and timing options before any work."""
+    check_ssaa(args.ssaa)
+    if not 0 <= args.compress_level <= 9:
+        raise ParameterError("compress-level", f"{args.compress_level} is outside 0..9")
+    if not 1 <= args.quality <= 100:
+        raise ParameterError("quality", f"{args.quality} is outside 1..100")
+    if not 0 <= args.crf <= 51:
+        raise ParameterError("crf", f"{args.crf} is outside 0..51")
+    if args.threads is not None and not 1 <= args.threads <= 64:
+        raise ParameterError("threads", f"{args.threads} is outside 1..64")
+    if args.queue is not None and not 1 <= args.queue <= 1024:
+        raise ParameterError("queue", f"{args.queue} is outside 1..1024")
+    if not 1 <= args.repeat <= 100:
+        raise ParameterError("repeat", f"{args.repeat} is outside 1..100")
+    if args.frames is not None and args.frames < 1:
+        raise ParameterError("frames", f"{args.frames} is not at least 1")
+    if args.fps is not None and not (math.isfinite(args.fps) and 0 < args.fps <= MAX_FPS):
+        raise ParameterError("fps", f"{args.fps:g} is outside (0, {MAX_FPS:g}]")
+
+
+def encoding_from(args: argparse.Namespace) -> Encoding:
+    """The encoder settings the options give."""
+    return Encoding(compress_level=args.compress_level, quality=args.quality, crf=args.crf,
+                    threads=args.threads, queue=args.queue)
+
+
+def _sweeps(args: argparse.Namespace) -> tuple[Sweep, ...]:
+    names = args.param or []
+    starts, stops = args.sweep_from or [], args.sweep_to or []
+    if not names and (starts or stops):
+        raise UsageError("--from/--to: give the parameter to sweep with --param NAME")
+    if not (len(names) == len(starts) == len(stops)):
+        raise UsageError(f"--param: {len(names)} parameter(s) but {len(starts)} --from and {len(stops)} --to; "
+                         "give each --param its own --from and --to")
+    sweeps: list[Sweep] = []
+    for name, start, stop in zip(names, starts, stops):
+        if name not in SWEEPABLE:
+            raise UsageError(f"--param: unknown parameter {name!r}; choose one of {', '.join(SWEEPABLE)}")
+        if any(s.name == name for s in sweeps):
+            raise UsageError(f"--param: {name} is given twice")
+        for option, value in (("from", start), ("to", stop)):
+            if not math.isfinite(value):
+                raise ParameterError(option, f"{name} = {value} cannot be swept; give a finite value")
+            if name in PARAMETERS:
+                try:
+                    PARAMETERS[name].check(value)
+                except ParameterError as error:
+                    raise ParameterError(option, error.detail) from None
+        sweeps.append(Sweep(name, start, stop))
+    return tuple(sweeps)
+
+
+def _base(args: argparse.Namespace, keyframes: Keyframes | None) -> tuple[Scene, Camera]:
+    """Scene and camera before animation: --from-png, under the keyframe file's [scene] and
+    [camera], under the options given; the triple cos surface when nothing names one."""
+    options = argparse.Namespace(**vars(args))
+    rest_scene: dict[str, Any] = {}
+    rest_camera: dict[str, Any] = {}
+    if keyframes is not None:
+        for table, rest in ((keyframes.scene, rest_scene), (keyframes.camera, rest_camera)):
+            for name, value in table.items():
+                if not hasattr(options, name):  # no option of that name (the colours): set afterwards
+                    rest[name] = value
+                elif getattr(options, name) is None:  # an option not given: the file's value
+                    setattr(options, name, value)
+    if options.surface is None and options.from_png is None:
+        options.surface = DEFAULT_SURFACE
+    scene, camera = scene_and_camera(options)
+    return scene.replace(**rest_scene), camera.replace(**rest_camera)
+
+
+def build_animation(args: argparse.Namespace, default_frames: int = DEFAULT_FRAMES) -> tuple[Animation, float]:
+    """The animation and its frame rate from the command line; raises on any bad input."""
+    keyframes = load_keyframes(args.keyframes) if args.keyframes is not None else None
+    scene, camera = _base(args, keyframes)
+    sweeps = _sweeps(args)
+    orbit = 0.0 if args.orbit is None else float(args.orbit)
+    if not math.isfinite(orbit):
+        raise ParameterError("orbit", f"{args.orbit} is not a finite number of degrees")
+    tracks = keyframes.tracks if keyframes is not None else ()
+    keyed = {track.name for track in tracks}
+    for sweep in sweeps:
+        if sweep.name in keyed:
+            raise UsageError(f"--param: {sweep.name} is animated both by --param and by the keys of {args.keyframes}")
+    if orbit and ORBIT in keyed:
+        raise UsageError(f"--orbit: the keys of {args.keyframes} already set orbit")
+    if "surface" not in keyed:
+        for sweep in sweeps:
+            if sweep.name in PARAMETERS and sweep.name not in scene.family.parameters:
+                raise UsageError(f"--param: the {scene.surface} surface does not read {sweep.name}; "
+                                 f"it reads {', '.join(scene.family.parameters)}")
+    if not sweeps and not orbit and not tracks:
+        name, start, stop = DEFAULT_SWEEP
+        if scene.surface != DEFAULT_SURFACE:
+            raise UsageError(f"nothing to animate on the {scene.surface} surface: give --param NAME --from A --to B, "
+                             "--orbit DEGREES or --keyframes FILE (the default sweep is the overshoot h of triple-cos)")
+        if args.h is not None:
+            raise UsageError(f"--h: the default sweep moves h from {start:g} to {stop:g}; "
+                             "to choose, give --param h --from A --to B")
+        sweeps = (Sweep(name, start, stop),)
+    frames = args.frames or (keyframes.frames if keyframes else None)
+    if frames is None:
+        frames = keyframes.last_frame + 1 if keyframes is not None and tracks else default_frames
+    fps = args.fps or (keyframes.fps if keyframes else None) or DEFAULT_FPS
+    if not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
+        raise ParameterError("fps", f"{fps:g} is outside (0, {MAX_FPS:g}]")
+    easing = args.ease or (keyframes.ease if keyframes else None) or "linear"
+    animation = Animation(scene, camera, frames, sweeps, orbit, tracks, easing, args.pingpong)
+    for index in range(frames):  # every frame must be drawable before anything is drawn
+        animation.frame(index)
+    return animation, fps
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``raymarch animate`` with parsed options."""
+    if args.stitch is not None:
+        return run_stitch(args)
+    check_settings(args)
+    if args.bench:
+        animation, fps = build_animation(args, default_frames=BENCH_FRAMES)
+        return run_bench(animation, fps, args.size, tracing=tracing_from(args), backend=args.backend, ssaa=args.ssaa,
+                         encoding=encoding_from(args), repeat=args.repeat)
+    animation, fps = build_animation(args)
+    tracing = tracing_from(args)
+    span = parse_range(args.range, animation.frames)
+    return render_animation(animation, fps, args.output or DEFAULT_OUTPUT, tuple(args.size or DEFAULT_SIZE),
+                            tracing=tracing, backend=args.backend, ssaa=args.ssaa, span=span,
+                            overwrite=args.overwrite, encoding=encoding_from(args), quiet=args.quiet)
+
+
+def run_stitch(args: argparse.Namespace) -> int:
+    """``--stitch FOLDER -o FILE``: join complete PNG frames into one GIF, WebP, APNG or MP4."""
+    given = [option for option, value in (("--param", args.param), ("--orbit", args.orbit), ("--keyframes", args.keyframes),
+                                          ("--frames", args.frames), ("--pingpong", args.pingpong), ("--ease", args.ease),
+                                          ("--bench", args.bench), ("--overwrite", args.overwrite)) if value]
+    if given:
+        raise UsageError(f"--stitch joins frames already drawn; {given[0]} does not apply to it")
+    check_settings(args)
+    return stitch(args.stitch, args.output, fps=args.fps, frame_range=args.range, encoding=encoding_from(args),
+                  quiet=args.quiet)

@@ -1,5 +1,46 @@
-"""Temporary: delegates to the application module until it is split."""
+"""``raymarch bench``: steps and frame times of each tracer, and raymarching against meshing."""
 
-from ..bench.tracers import register_command
+from __future__ import annotations
 
-__all__ = ["register_command"]
+import argparse
+import json
+from dataclasses import asdict
+from typing import Any
+
+from ..bench.mesh import bench_sweep, check_mesh_support
+from ..bench.tracers import bench_tracers, report
+from ..gl.context import BACKENDS
+from ..model.errors import UsageError
+from .options import parse_size
+
+
+def run_bench(args: argparse.Namespace) -> int:
+    """Run the benchmarks the options ask for and print a table (or JSON)."""
+    if args.repeats < 1:
+        raise UsageError(f"--repeats: {args.repeats} is outside 1..1000")
+    if args.sweep_frames < 2:
+        raise UsageError(f"--sweep-frames: {args.sweep_frames} must be at least 2")
+    results, info = bench_tracers(args.size, args.repeats, args.backend)
+    sweep = None
+    if not args.no_mesh:
+        check_mesh_support()
+        sweep = bench_sweep(args.size, args.sweep_frames, args.grid, args.backend)
+    if args.json:
+        print(json.dumps({"size": list(args.size), "machine": info, "tracers": [asdict(r) for r in results],
+                          "sweep": sweep}, indent=2))
+    else:
+        print(report(results, sweep, info, args.size))
+    return 0
+
+
+def register_command(commands: Any) -> None:
+    """Add ``raymarch bench`` to the subcommands."""
+    parser = commands.add_parser("bench", help="steps and frame times of each tracer; raymarching against meshing")
+    parser.add_argument("--size", type=parse_size, default=(512, 512), metavar="WxH", help="frame size (default 512x512)")
+    parser.add_argument("--repeats", type=int, default=5, help="timed frames per measurement, after one warm-up (median)")
+    parser.add_argument("--sweep-frames", type=int, default=12, help="frames of the overshoot sweep for the meshing comparison")
+    parser.add_argument("--grid", type=int, default=96, help="marching-cubes grid (96^3 gives about 70,000 triangles)")
+    parser.add_argument("--no-mesh", action="store_true", help="skip the meshing comparison (needs scikit-image)")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument("--backend", choices=list(BACKENDS), default="auto")
+    parser.set_defaults(run=run_bench)

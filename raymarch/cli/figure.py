@@ -1,5 +1,114 @@
-"""Temporary: delegates to the application module until it is split."""
+"""``raymarch figure N`` and ``raymarch gallery FOLDER``: the paper's figures from the command line."""
 
-from ..figures.paper import register_command
+from __future__ import annotations
 
-__all__ = ["register_command"]
+import argparse
+from pathlib import Path
+from typing import Any, Callable
+
+from ..figures.base import FigureOptions, format_number
+from ..figures.gallery import write_figure, write_gallery
+from ..figures.paper import FIGURES, get_figure
+from ..gl.context import BACKENDS
+from ..gl.renderer import MAX_SSAA
+from ..model.errors import ParameterError, UsageError
+from ..model.planes import Plane, parse_angle
+from . import animate
+
+
+def _list(kind: str) -> Callable[[str], tuple[float, ...]]:
+    def parse(text: str) -> tuple[float, ...]:
+        parts = [t for t in text.split(",") if t.strip()]
+        if not parts:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers")
+        try:
+            if kind == "angle":
+                return tuple(parse_angle(t, "z") for t in parts)
+            return tuple(float(t) for t in parts)
+        except (ValueError, ParameterError):
+            raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
+    return parse
+
+
+def _plane(text: str) -> Plane:
+    try:
+        return Plane.parse(text)
+    except ParameterError as error:
+        raise argparse.ArgumentTypeError(error.detail) from None
+
+
+def _common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--panel-size", type=int, metavar="PX", help="pixels per panel side (default: the figure's own)")
+    parser.add_argument("--ssaa", type=int, default=2, metavar="N", help=f"N x N samples per pixel, 1..{MAX_SSAA} (default 2)")
+    parser.add_argument("--backend", choices=list(BACKENDS), default="auto", help="headless GL: egl, osmesa, or auto")
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+
+
+def register_command(commands: Any) -> None:
+    """Add ``raymarch figure`` and ``raymarch gallery`` to the subcommands."""
+    numbers = FIGURES.known()
+    parser = commands.add_parser("figure", help="make one of the paper's figures",
+                                   description=f"Make figure N of the paper ({numbers}) as a PNG laid out like it.")
+    parser.add_argument("number", metavar="N", help=f"figure number: {numbers}")
+    parser.add_argument("-o", "--output", metavar="PNG", help="output file (default figure_N.png)")
+    group = parser.add_argument_group("figure options (each figure takes some)")
+    group.add_argument("--p", type=_list("number"), metavar="LIST", help="Lamé powers, e.g. 1,1.5,2,inf (figures 5, 8)")
+    group.add_argument("--s", type=_list("number"), metavar="LIST", help="squarenesses in [0, 1] (figures 6, 8)")
+    group.add_argument("--h", type=_list("number"), metavar="LIST", help="overshoots: [0, 2] in figure 7, [0, 4] in figure 9")
+    group.add_argument("--r", type=float, metavar="R", help="size r > 0 (figures 5 to 8, default 1)")
+    group.add_argument("--z", type=_list("angle"), metavar="LIST", help="section heights z0, pi allowed: pi,2pi/3,0 (figure 10)")
+    group.add_argument("--plane", type=_plane, action="append", default=[], metavar="SPEC",
+                       help="extra section plane, AXIS=VALUE or NX,NY,NZ@D; repeatable (figure 10)")
+    group.add_argument("--extent", type=float, metavar="E",
+                       help="half-width of the 2D panels: E r in figures 5 to 7, E pi in figure 10")
+    group.add_argument("--no-squircle", dest="squircle", action="store_false",
+                       help="figure 10: do not draw the matching oblique squircle")
+    parser.add_argument("--animate", action="store_true",
+                        help="figure 9 only: its animated form, the overshoot sweep h = 0..4 through the animator "
+                             "(-o takes .gif, .webp, .png, .mp4 or a folder; default figure_9.gif)")
+    group.add_argument("--texture", metavar="NAME|PATH",
+                       help="figures 1, 4: a built-in pattern (tiling46, triangles246, pinwheel), an image, or 'none'")
+    group.add_argument("--texture-kind", choices=["tile", "disk"], help="figures 1, 4: how the image is read")
+    group.add_argument("--texture-mode", choices=["kaleidoscope", "chiral"], help="figures 1, 4: mirrored or chiral")
+    _common(parser)
+    parser.set_defaults(run=cmd_figure)
+
+    gallery = commands.add_parser("gallery", help="write every figure and an index.html",
+                                    description="Write figure_N.png for every figure and an index.html that shows "
+                                                "them with their captions and the commands that make them.")
+    gallery.add_argument("folder", metavar="FOLDER", help="where to write (made if missing)")
+    gallery.add_argument("--figures", type=_list("number"), metavar="LIST", help=f"only these figures (default all: {numbers})")
+    _common(gallery)
+    gallery.set_defaults(run=cmd_gallery)
+
+
+def options_from(args: argparse.Namespace) -> FigureOptions:
+    """The figure options the command line gives (``gallery`` has only the common ones)."""
+    return FigureOptions(panel_size=getattr(args, "panel_size", None), ssaa=args.ssaa,
+                         extent=getattr(args, "extent", None), p=getattr(args, "p", None), s=getattr(args, "s", None),
+                         h=getattr(args, "h", None), r=getattr(args, "r", None), z=getattr(args, "z", None),
+                         planes=tuple(getattr(args, "plane", []) or ()), squircle=getattr(args, "squircle", True),
+                         texture=getattr(args, "texture", None), texture_kind=getattr(args, "texture_kind", None),
+                         texture_mode=getattr(args, "texture_mode", None))
+
+
+def cmd_figure(args: argparse.Namespace) -> int:
+    """Run ``raymarch figure N``: write the figure, or with ``--animate`` figure 9's sweep."""
+    spec = get_figure(args.number)
+    if args.animate:
+        if spec.number != 9:
+            raise UsageError(f"--animate: only figure 9 has an animated form (figure {spec.number} has none)")
+        # The animator's default is exactly Figure 9's sweep: triple cos, s = 1, r = pi, h from 0 to 4.
+        size = (args.panel_size, args.panel_size) if args.panel_size else None
+        return animate.run_default_sweep(args.output or "figure_9.gif", backend=args.backend, ssaa=args.ssaa,
+                                         size=size, quiet=args.quiet)
+    out = Path(args.output) if args.output else Path(f"figure_{spec.number}.png")
+    write_figure(spec.number, out, options_from(args), args.backend, args.quiet)
+    return 0
+
+
+def cmd_gallery(args: argparse.Namespace) -> int:
+    """Run ``raymarch gallery FOLDER``: every figure (or those of ``--figures``) and an index.html."""
+    numbers = [get_figure(format_number(n)).number for n in args.figures] if args.figures else None
+    write_gallery(Path(args.folder), numbers, options_from(args), args.backend, args.quiet)
+    return 0

@@ -3,18 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import errno
+import io
+import os
 import sys
-from typing import Sequence
+from typing import Any, Sequence
 
 from ..gl.context import ContextError
-from ..io.output import OutputError
+from ..io.files import OutputError
 from ..model.errors import ParameterError, UsageError
 from ..version import __version__
-from . import animate, bench, figure, info, render, view
+from . import animate, bench, figure, formula, info, render, view
 from .options import EXIT_ENVIRONMENT, EXIT_USAGE, Parser, join_negative_vectors
 
 #: The subcommand modules, in the order ``--help`` lists them; each has ``register_command``.
-COMMANDS = (render, info, view, animate, bench, figure)
+COMMANDS = (render, info, view, animate, bench, figure, formula)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -28,7 +31,59 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``raymarch ARGV``; bad input is one line on stderr and exit status 2."""
+    """Run ``raymarch ARGV``; bad input is one line on stderr and exit status 2.
+
+    A standard output that cannot be written (a closed pipe, ``> /dev/full``) ends the command
+    quietly: no traceback, one line for anything but a closed pipe, exit status 1."""
+    stream = sys.stdout
+    watched = _WatchedStream(stream) if stream is not None else None
+    if watched is not None:
+        sys.stdout = watched  # type: ignore[assignment]
+    try:
+        try:
+            return _main(argv)
+        finally:
+            sys.stdout.flush()  # here, where a failure can be caught, not at interpreter exit
+    except OSError as error:
+        if watched is None or watched.failed is None:
+            raise
+        _silence_stdout(stream)
+        if error.errno != errno.EPIPE:
+            _say(f"raymarch: error: cannot write to standard output ({error.strerror or error})")
+        return EXIT_ENVIRONMENT
+    finally:
+        if sys.stdout is watched:
+            sys.stdout = stream
+
+
+class _WatchedStream:
+    """Standard output as the command writes it, remembering whether a write or flush failed."""
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+        self.failed: OSError | None = None
+
+    def write(self, text: str) -> int:
+        """Write through, noting a failure."""
+        try:
+            return int(self._stream.write(text))
+        except OSError as error:
+            self.failed = error
+            raise
+
+    def flush(self) -> None:
+        """Flush through, noting a failure."""
+        try:
+            self._stream.flush()
+        except OSError as error:
+            self.failed = error
+            raise
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._stream, name)
+
+
+def _main(argv: Sequence[str] | None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
     command = next((a for a in argv if not a.startswith("-")), "")
@@ -41,14 +96,39 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_USAGE
         return int(args.run(args))
     except ParameterError as error:
-        print(f"{prefix}: error: --{error.option}: {error.detail}", file=sys.stderr)
+        _say(f"{prefix}: error: --{error.option}: {error.detail}")
         return EXIT_USAGE
     except (UsageError, OutputError) as error:
-        print(f"{prefix}: error: {error}", file=sys.stderr)
+        _say(f"{prefix}: error: {error}")
         return EXIT_USAGE
     except ContextError as error:
-        print(f"{prefix}: error: {error}", file=sys.stderr)
+        _say(f"{prefix}: error: {error}")
+        return EXIT_ENVIRONMENT
+    except MemoryError:
+        _say(f"{prefix}: error: out of memory; lower --size or --ssaa")
         return EXIT_ENVIRONMENT
     except KeyboardInterrupt:
-        print(f"{prefix}: interrupted", file=sys.stderr)
+        _say(f"{prefix}: interrupted")
         return 130
+
+
+def _say(line: str) -> None:
+    """One line on stderr, flattened; a stderr that cannot be written is not an error more."""
+    try:
+        print(" ".join(line.split()), file=sys.stderr)
+    except (OSError, ValueError):
+        pass
+
+
+def _silence_stdout(stream: Any) -> None:
+    """Point standard output at /dev/null, so that the interpreter's last flush does not fail."""
+    try:
+        descriptor = stream.fileno()
+    except (OSError, ValueError, AttributeError, io.UnsupportedOperation):
+        return
+    try:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, descriptor)
+        os.close(null)
+    except OSError:
+        pass

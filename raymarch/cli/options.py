@@ -10,15 +10,19 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import shlex
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, NoReturn, Sequence
 
 from ..gl.context import BACKENDS
 from ..io.metadata import read_png_metadata
+from ..io.textures import BUILTIN, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from ..model.camera import Camera
 from ..model.errors import UsageError
 from ..model.scene import Scene
+from ..model.nodal import COLOR_BY
 from ..model.surfaces import PARAMETERS, SURFACES
+from ..model.trigpoly import MAX_TERMS
 from ..model.tracing import TRACERS, Tracing
 
 __all__ = ["UsageError", "Parser", "EXIT_USAGE", "EXIT_ENVIRONMENT", "parse_vector", "parse_size", "parse_real",
@@ -34,12 +38,14 @@ _NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|pi\b|inf\b)")
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are one line (raised as UsageError), not a usage dump."""
 
-    def error(self, message: str) -> None:  # one line, no usage dump
-        raise UsageError(message)
+    def error(self, message: str) -> NoReturn:
+        """Raise the message as one line (a UsageError), with no usage dump."""
+        raise UsageError(" ".join(message.split())[:2000])
 
 
 # -- value parsers ------------------------------------------------------------------------------
 def parse_vector(text: str) -> tuple[float, float, float]:
+    """``X,Y,Z`` as three finite floats."""
     parts = text.split(",")
     try:
         values = tuple(float(p) for p in parts)
@@ -53,7 +59,8 @@ def parse_vector(text: str) -> tuple[float, float, float]:
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    match = re.fullmatch(r"\s*(\d+)\s*(?:[xX]\s*(\d+))?\s*", text)
+    """``WIDTHxHEIGHT`` (or one number for a square) as two whole numbers at least 1."""
+    match = re.fullmatch(r"\s*(\d{1,9})\s*(?:[xX]\s*(\d{1,9}))?\s*", text)
     if not match:
         raise argparse.ArgumentTypeError(f"{text!r} is not WIDTHxHEIGHT (e.g. 800x600)")
     width = int(match.group(1))
@@ -83,7 +90,20 @@ def parse_background(text: str) -> tuple[float, float, float] | str:
     return "transparent" if text.strip().lower() == "transparent" else parse_color(text)
 
 
+def parse_range_pair(text: str) -> tuple[float, float]:
+    """``LOW,HIGH`` with LOW < HIGH, both finite."""
+    parts = text.split(",")
+    try:
+        low, high = (float(x) for x in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not LOW,HIGH") from None
+    if not (math.isfinite(low) and math.isfinite(high) and low < high):
+        raise argparse.ArgumentTypeError(f"{text!r}: LOW and HIGH must be finite with LOW < HIGH")
+    return low, high
+
+
 def parse_real(text: str) -> float:
+    """A number (``inf`` and ``nan`` are read, and refused by the checks that need finite ones)."""
     try:
         return float(text)
     except ValueError:
@@ -112,7 +132,19 @@ def join_negative_vectors(argv: Sequence[str]) -> list[str]:
 def add_scene_options(parser: argparse.ArgumentParser) -> None:
     """Options that describe the picture; every subcommand that draws takes them."""
     scene = parser.add_argument_group("scene")
-    scene.add_argument("--surface", choices=list(SURFACES), help="surface family (default schwarz)")
+    scene.add_argument("--surface", choices=list(SURFACES), help="surface family (default schwarz; formula with --formula)")
+    scene.add_argument("--formula", metavar="EXPR",
+                       help="draw f(x, y, z) = c for a formula of your own: numbers, pi, x, y, z, + - *, / by a "
+                            f"constant, ^ a whole power, sin, cos, parentheses (at most {MAX_TERMS} terms once expanded); "
+                            "implies --surface formula")
+    scene.add_argument("--thickness", type=parse_real, metavar="T",
+                       help="a sheet: the solid between f = c - T and f = c + T, capped on the clip box")
+    scene.add_argument("--solid", choices=["positive", "negative"],
+                       help="the solid f > c (positive) or f < c (negative), capped on the clip box")
+    scene.add_argument("--color-by", choices=list(COLOR_BY),
+                       help="colour hits by a scalar through the viridis colormap instead of by their side")
+    scene.add_argument("--color-range", type=parse_range_pair, metavar="LOW,HIGH",
+                       help="the scalar's values at the colormap's ends (default: found from the picture)")
     for name, parameter in PARAMETERS.items():
         scene.add_argument(f"--{name}", type=parse_real, metavar=name.upper(),
                            help=f"{parameter.meaning}, in {parameter.describe_range()}")
@@ -132,7 +164,9 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
                        help="a flat background colour, or 'transparent' (a PNG with alpha where nothing is hit)")
     pattern = parser.add_argument_group("pattern (the {4,6} tiling of schwarz, triple-cos, mucube)")
     pattern.add_argument("--texture", metavar="NAME|PATH",
-                         help="a built-in pattern (tiling46, triangles246, pinwheel) or an image; 'none' for plain sides")
+                         help="a built-in pattern (tiling46, triangles246, pinwheel) or an image file (PNG, JPEG, ...; "
+                              f"at most {MAX_IMAGE_SIDE} px per side and {MAX_IMAGE_PIXELS // 2**20} megapixels); "
+                              "'none' for plain sides")
     pattern.add_argument("--texture-kind", choices=["tile", "disk"],
                          help="tile: the Klein picture of one square (default); disk: a Poincare-disk picture")
     pattern.add_argument("--texture-mode", choices=["kaleidoscope", "chiral"],
@@ -146,25 +180,54 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     camera.add_argument("--fov", type=parse_real, metavar="DEG", help="vertical field of view (default 45)")
     camera.add_argument("--far", type=parse_real, help="distance where rays end (default 100)")
     parser.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH", help="picture size (default 800x600)")
-    parser.add_argument("--from-png", type=Path, metavar="PNG", help="start from the scene and camera stored in a raymarch PNG")
+    parser.add_argument("--from-png", type=Path, metavar="PNG",
+                        help="start from the scene and camera stored in a raymarch PNG (its texture is used only if "
+                             "--texture names it, or it lies beside the PNG under the stored relative name)")
     tracing = parser.add_argument_group("tracing")
     tracing.add_argument("--tracer", choices=list(TRACERS), default=Tracing.tracer, help=f"step rule (default {Tracing.tracer})")
     tracing.add_argument("--max-steps", type=int, default=Tracing.max_steps, help="cap on field evaluations per ray")
     tracing.add_argument("--tolerance", type=parse_real, default=None,
                          help="hit tolerance relative to distance (default: a quarter of a pixel's footprint)")
-    parser.add_argument("--backend", choices=list(BACKENDS), default="auto", help="headless GL: egl, osmesa, or auto (EGL, then OSMesa)")
+    parser.add_argument("--backend", choices=list(BACKENDS), default="auto",
+                        help="headless GL: egl, osmesa, or auto (EGL, then OSMesa)")
+
+
+def stored_texture(png: Path, texture: str) -> str:
+    """The texture a ``--from-png`` picture names, if it may be used without ``--texture``: a
+    built-in pattern, or a relative path (no ``..``) to a file beside the picture. Metadata never
+    opens any other file on its own: a UsageError says how to pass it."""
+    if texture in BUILTIN:
+        return texture
+    stored = Path(texture)
+    if not stored.is_absolute() and ".." not in stored.parts:
+        beside = png.parent / stored
+        try:
+            if beside.is_file():
+                return str(beside)
+        except (OSError, ValueError):
+            pass
+    quoted = shlex.quote(texture) if len(texture) <= 200 else shlex.quote(texture[:197] + "...")
+    raise UsageError(f"--from-png: {png} was drawn with the texture {quoted}, which raymarch does not open on a "
+                     f"picture's word; pass --texture {quoted} to use it, or --texture none")
 
 
 def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
+    """The scene and camera the options describe, on top of ``--from-png``'s when given."""
     scene, camera = Scene(), Camera()
     if args.from_png is not None:
         try:
             scene, camera, _ = read_png_metadata(args.from_png)
         except (OSError, ValueError) as error:
             raise UsageError(f"--from-png: {error}") from None
+        if scene.texture is not None and args.texture is None:
+            scene = scene.replace(texture=stored_texture(args.from_png, scene.texture))
     names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "texture_kind", "texture_mode", "colors", "light",
-             "color_positive", "color_negative")
+             "color_positive", "color_negative", "formula", "thickness", "solid", "color_by", "color_range")
     scene_changes: dict[str, Any] = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
+    if "formula" in scene_changes:
+        scene_changes.setdefault("surface", "formula")
+    elif scene_changes.get("surface", "formula") != "formula":
+        scene_changes["formula"] = None  # a picture's formula does not follow it to another surface
     background = getattr(args, "background", None)
     if background == "transparent":
         scene_changes["transparent"] = True
@@ -179,6 +242,7 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
 
 
 def tracing_from(args: argparse.Namespace) -> Tracing:
+    """The tracing settings the options describe."""
     return Tracing(tracer=args.tracer, max_steps=args.max_steps, tolerance=args.tolerance)
 
 

@@ -1,4 +1,4 @@
-"""Where animation frames go: a folder of PNGs, or one GIF, WebP, APNG or MP4 file.
+"""Where animation frames go: a folder of PNGs, or one GIF, WebP or APNG file (MP4: :mod:`.video`).
 
 A sink takes each frame in two steps. :meth:`Sink.prepare` does the costly part (PNG
 compression, GIF quantisation) and may run in any worker thread, several frames at once;
@@ -13,23 +13,21 @@ from __future__ import annotations
 
 import dataclasses
 import io
-import json
 import os
 import queue
 import re
 import struct
-import subprocess
-import tempfile
 import threading
-import zlib
 from fractions import Fraction
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Sequence, cast
 
 import numpy as np
 from PIL import Image
 
-from ..io.output import OutputError, atomic_path, write_picture
+from .files import OutputError, atomic_path
+from .metadata import write_picture
+from .png import SIGNATURE, png_chunk
 
 FOLDER, GIF, WEBP, APNG, MP4 = "folder", "gif", "webp", "apng", "mp4"
 
@@ -39,11 +37,8 @@ SUFFIXES = {".gif": GIF, ".webp": WEBP, ".png": APNG, ".apng": APNG, ".mp4": MP4
 #: How many ticks one second has in each format's frame delays.
 TICKS = {GIF: 100, WEBP: 1000}
 
-VIDEO_EXTRA = "pip install 'raymarch[video]'"
-
 FRAME_PATTERN = re.compile(r"^frame_(\d{5,})\.png$")
 DEFAULT_WEBP_QUALITY = 80
-DEFAULT_CRF = 18
 
 
 def output_kind(target: str | os.PathLike[str]) -> str:
@@ -81,18 +76,6 @@ def apng_delay(fps: float) -> tuple[int, int]:
     return delay.numerator, max(delay.denominator, 1)
 
 
-def check_video_support() -> str:
-    """The ffmpeg executable imageio-ffmpeg brings, or an OutputError saying how to get it."""
-    try:
-        import imageio_ffmpeg
-    except ImportError:
-        raise OutputError("-o", f"writing MP4 needs the optional imageio-ffmpeg package: {VIDEO_EXTRA}") from None
-    try:
-        return imageio_ffmpeg.get_ffmpeg_exe()
-    except Exception as error:  # RuntimeError when no binary is found
-        raise OutputError("-o", f"imageio-ffmpeg found no ffmpeg to run ({error}); {VIDEO_EXTRA}") from None
-
-
 def frame_record(index: int, total: int, size: tuple[int, int], ssaa: int, tracing: Any) -> dict[str, Any]:
     """What a PNG frame keeps under ``animation`` in its ``raymarch:render`` chunk, beside its
     scene and camera: enough to tell whether it is the frame a run would draw (resume)."""
@@ -113,19 +96,24 @@ class Sink:
         self.size = (0, 0)
 
     def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
+        """Start a run of frames of ``size``; ``indices`` are the frames it will get, in order."""
         self.size = (int(size[0]), int(size[1]))
         self.indices = list(indices)
 
     def prepare(self, frame: Any, rgb: np.ndarray) -> Any:
+        """Do the costly part of writing one frame (any worker thread); returns what ``write`` takes."""
         return rgb
 
     def write(self, index: int, payload: Any) -> None:
+        """Write what ``prepare`` returned for frame ``index`` (the writer thread, in frame order)."""
         pass
 
     def finish(self) -> Path:
+        """Complete the output after the last frame; returns its path."""
         return self.path
 
     def abort(self) -> None:
+        """Stop after a failure or interruption, leaving no partial file."""
         pass
 
 
@@ -144,9 +132,11 @@ class FolderSink(Sink):
         self.compress_level = compress_level
 
     def frame_path(self, index: int) -> Path:
+        """Where frame ``index`` is written."""
         return self.path / frame_name(index, self.total)
 
     def prepare(self, frame: Any, rgb: np.ndarray) -> Path:
+        """Write the frame's PNG (atomically, with its scene); returns its path."""
         size = (int(rgb.shape[1]), int(rgb.shape[0]))
         extra = {"frame": frame.index, "frames": self.total, "fps": self.fps,
                  "animation": frame_record(frame.index, self.total, size, self.ssaa, self.tracing)}
@@ -165,17 +155,20 @@ class FileSink(Sink):
         self.handle: Any = None
 
     def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
+        """Open the temporary file beside the target."""
         super().open(size, indices)
         self._atomic = atomic_path(self.path)
         self.temporary = self._atomic.__enter__()
         self.handle = open(self.temporary, "wb")
 
     def close_file(self) -> None:
+        """Close the temporary file, if open."""
         if self.handle is not None:
             self.handle.close()
             self.handle = None
 
     def finish(self) -> Path:
+        """Close the file and rename it onto its target."""
         self.close_file()
         atomic, self._atomic = self._atomic, None
         if atomic is not None:
@@ -183,6 +176,7 @@ class FileSink(Sink):
         return self.path
 
     def abort(self) -> None:
+        """Close and remove the temporary file."""
         try:
             self.close_file()
         except OSError:
@@ -248,39 +242,44 @@ def gif_frame_block(one_frame_gif: bytes, delay_cs: int) -> bytes:
 
 
 class GifSink(FileSink):
-    """Animated GIF: each frame quantised on its own (fast octree, 256 colours, local palette),
-    looping forever. Delays are in 1/100 s."""
+    """Animated GIF, looping forever; delays are in 1/100 s. Each frame gets its own 256-colour
+    palette (a fast octree of that frame, so the palette follows the sweep) and is dithered onto
+    it by error diffusion: smooth skies and shading keep their gradients instead of breaking
+    into bands, at about 7 ms for a 512x512 frame (the renderer takes far longer)."""
 
     kind = GIF
 
     def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
+        """Write the GIF header and the loop-forever extension."""
         super().open(size, indices)
         width, height = self.size
         self.handle.write(b"GIF89a" + struct.pack("<HHBBB", width, height, 0x70, 0, 0))
         self.handle.write(b"\x21\xff\x0bNETSCAPE2.0\x03\x01" + struct.pack("<H", 0) + b"\x00")  # loop forever
 
     def prepare(self, frame: Any, rgb: np.ndarray) -> bytes:
-        image = Image.fromarray(rgb).quantize(256, method=Image.Quantize.FASTOCTREE)
+        """The frame quantised to 256 colours, as one frame block of the animation."""
+        frame_image = Image.fromarray(rgb)
+        palette = frame_image.quantize(256, method=Image.Quantize.FASTOCTREE)
+        image = frame_image.quantize(palette=palette, dither=Image.Dither.FLOYDSTEINBERG)
         buffer = io.BytesIO()
         image.save(buffer, format="GIF")
         return gif_frame_block(buffer.getvalue(), frame_delay(frame.index, self.fps, TICKS[GIF]))
 
     def write(self, index: int, payload: bytes) -> None:
+        """Append the frame block."""
         self.handle.write(payload)
 
     def finish(self) -> Path:
+        """Write the trailer, then rename the file onto its target."""
         if self.handle is not None:
             self.handle.write(b";")
         return super().finish()
 
 
 # -- APNG ---------------------------------------------------------------------------------------
-def _png_chunk(kind: bytes, data: bytes) -> bytes:
-    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF)
-
-
 def png_chunks(data: bytes) -> list[tuple[bytes, bytes]]:
-    if data[:8] != b"\x89PNG\r\n\x1a\n":
+    """The (type, data) chunks of a PNG file."""
+    if data[:8] != SIGNATURE:
         raise ValueError("not a PNG")
     chunks, position = [], 8
     while position < len(data):
@@ -305,6 +304,7 @@ class ApngSink(FileSink):
         self._first = True
 
     def prepare(self, frame: Any, rgb: np.ndarray) -> tuple[bytes, bytes]:
+        """The frame compressed as a PNG: its IHDR data and its image data."""
         buffer = io.BytesIO()
         Image.fromarray(rgb).save(buffer, format="PNG", compress_level=self.compress_level)
         chunks = png_chunks(buffer.getvalue())
@@ -312,28 +312,30 @@ class ApngSink(FileSink):
         return header, b"".join(data for kind, data in chunks if kind == b"IDAT")
 
     def write(self, index: int, payload: tuple[bytes, bytes]) -> None:
+        """Append the frame as fcTL and IDAT (the first frame) or fdAT chunks."""
         header, image = payload
         out = self.handle
         if self._first:
-            out.write(b"\x89PNG\r\n\x1a\n" + _png_chunk(b"IHDR", header))
-            out.write(_png_chunk(b"acTL", struct.pack(">II", len(self.indices), 0)))  # 0: loop forever
+            out.write(SIGNATURE + png_chunk(b"IHDR", header))
+            out.write(png_chunk(b"acTL", struct.pack(">II", len(self.indices), 0)))  # 0: loop forever
             for key, value in self.text.items():
-                out.write(_png_chunk(b"tEXt", key.encode("latin-1") + b"\0" + value.encode("latin-1", "replace")))
+                out.write(png_chunk(b"tEXt", key.encode("latin-1") + b"\0" + value.encode("latin-1", "replace")))
         numerator, denominator = apng_delay(self.fps)
         width, height = self.size
-        out.write(_png_chunk(b"fcTL", struct.pack(">IIIIIHHBB", self._sequence, width, height, 0, 0,
+        out.write(png_chunk(b"fcTL", struct.pack(">IIIIIHHBB", self._sequence, width, height, 0, 0,
                                                   numerator, denominator, 0, 0)))
         self._sequence += 1
         if self._first:  # the first frame is also the still picture
-            out.write(_png_chunk(b"IDAT", image))
+            out.write(png_chunk(b"IDAT", image))
             self._first = False
         else:
-            out.write(_png_chunk(b"fdAT", struct.pack(">I", self._sequence) + image))
+            out.write(png_chunk(b"fdAT", struct.pack(">I", self._sequence) + image))
             self._sequence += 1
 
     def finish(self) -> Path:
+        """Write IEND, then rename the file onto its target."""
         if self.handle is not None:
-            self.handle.write(_png_chunk(b"IEND", b""))
+            self.handle.write(png_chunk(b"IEND", b""))
         return super().finish()
 
 
@@ -344,10 +346,12 @@ class _FrameFeed(Image.Image):
 
     n_frames = 1
     _take: Callable[[], Image.Image]
+    _position: int
 
     @classmethod
     def make(cls, size: tuple[int, int], count: int, take: Callable[[], Image.Image]) -> "_FrameFeed":
-        feed = Image.new("RGB", size)
+        """An image of ``size`` whose ``count`` frames are taken from ``take``, one per seek."""
+        feed = cast(_FrameFeed, Image.new("RGB", size))
         feed.__class__ = cls
         feed.n_frames = count
         feed._take = take
@@ -355,11 +359,13 @@ class _FrameFeed(Image.Image):
         return feed
 
     def seek(self, frame: int) -> None:
+        """Move to ``frame``: the next frame of the run is taken when it changes."""
         if frame != self._position:
             self.im = self._take().im
             self._position = frame
 
     def tell(self) -> int:
+        """The frame last moved to."""
         return max(self._position, 0)
 
 
@@ -378,6 +384,7 @@ class WebpSink(FileSink):
         self._stop = threading.Event()
 
     def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
+        """Start Pillow's encoder thread on the temporary file."""
         super().open(size, indices)
         self._thread = threading.Thread(target=self._encode, name="raymarch-webp", daemon=True)
         self._thread.start()
@@ -400,9 +407,11 @@ class WebpSink(FileSink):
             self._error = error
 
     def prepare(self, frame: Any, rgb: np.ndarray) -> Image.Image:
+        """The frame as a Pillow image."""
         return Image.fromarray(rgb)
 
     def write(self, index: int, payload: Image.Image) -> None:
+        """Hand the frame to the encoder thread (blocks while it is busy)."""
         while True:
             self._raise_error()
             try:
@@ -418,12 +427,14 @@ class WebpSink(FileSink):
             raise OutputError("-o", f"cannot write {self.path} (the WebP encoder stopped)")
 
     def finish(self) -> Path:
+        """Wait for the encoder, then rename the file onto its target."""
         if self._thread is not None:
             self._thread.join()
         self._raise_error()
         return super().finish()
 
     def abort(self) -> None:
+        """Stop the encoder thread and remove the temporary file."""
         if self._thread is not None and self._thread.is_alive():
             while True:
                 try:
@@ -435,97 +446,6 @@ class WebpSink(FileSink):
                     except queue.Empty:
                         pass
             self._thread.join(timeout=10)
-        super().abort()
-
-
-# -- MP4 ----------------------------------------------------------------------------------------
-class Mp4Sink(FileSink):
-    """H.264 MP4 (yuv420p) through the ffmpeg that imageio-ffmpeg brings; frames are piped to
-    it as raw RGB. Odd sizes are padded by one pixel (yuv420p needs even ones)."""
-
-    kind = MP4
-
-    def __init__(self, path: Path, fps: float, crf: int = DEFAULT_CRF, preset: str = "medium") -> None:
-        super().__init__(path, fps)
-        self.crf = crf
-        self.preset = preset
-        self._process: subprocess.Popen | None = None
-        self._log: Any = None
-
-    def open(self, size: tuple[int, int], indices: Sequence[int]) -> None:
-        executable = check_video_support()
-        super().open(size, indices)
-        self.close_file()  # ffmpeg writes the temporary itself
-        width, height = self.size
-        rate = Fraction(self.fps).limit_denominator(1001)
-        command = [
-            executable, "-hide_banner", "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width + width % 2}x{height + height % 2}",
-            "-framerate", f"{rate.numerator}/{rate.denominator}", "-i", "-", "-an",
-            "-c:v", "libx264", "-preset", self.preset, "-crf", str(self.crf), "-pix_fmt", "yuv420p",
-            "-movflags", "+faststart", "-f", "mp4", str(self.temporary),
-        ]
-        self._log = tempfile.TemporaryFile()
-        try:  # its own session: Ctrl-C goes to us, and we stop ffmpeg
-            self._process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                             stderr=self._log, start_new_session=True)
-        except OSError as error:
-            raise OutputError("-o", f"cannot run ffmpeg ({error.strerror or error}); {VIDEO_EXTRA}") from None
-
-    def prepare(self, frame: Any, rgb: np.ndarray) -> bytes:
-        height, width = rgb.shape[:2]
-        if width % 2 or height % 2:
-            rgb = np.pad(rgb, ((0, height % 2), (0, width % 2), (0, 0)), mode="edge")
-        return np.ascontiguousarray(rgb).tobytes()
-
-    def write(self, index: int, payload: bytes) -> None:
-        assert self._process is not None and self._process.stdin is not None
-        try:
-            self._process.stdin.write(payload)
-        except (BrokenPipeError, OSError):
-            self._process.wait()
-            raise OutputError("-o", f"cannot write {self.path}: ffmpeg stopped ({self._ffmpeg_said()})") from None
-
-    def _ffmpeg_said(self) -> str:
-        if self._log is None:
-            return "no message"
-        self._log.seek(0)
-        lines = [line.strip() for line in self._log.read().decode(errors="replace").splitlines() if line.strip()]
-        return lines[-1] if lines else f"exit status {self._process.returncode if self._process else '?'}"
-
-    def finish(self) -> Path:
-        process = self._process
-        if process is not None:
-            try:
-                process.stdin.close()  # type: ignore[union-attr]
-            except OSError:
-                pass
-            if process.wait() != 0:
-                message = self._ffmpeg_said()
-                self.abort()
-                raise OutputError("-o", f"cannot write {self.path}: ffmpeg failed ({message})")
-            self._process = None
-        if self._log is not None:
-            self._log.close()
-            self._log = None
-        return super().finish()
-
-    def abort(self) -> None:
-        process, self._process = self._process, None
-        if process is not None:
-            try:
-                process.kill()
-            except OSError:
-                pass
-            process.wait()
-            for stream in (process.stdin,):
-                try:
-                    stream.close()  # type: ignore[union-attr]
-                except (OSError, AttributeError, ValueError):
-                    pass
-        if self._log is not None:
-            self._log.close()
-            self._log = None
         super().abort()
 
 
@@ -542,14 +462,3 @@ def read_frame_text(path: Path) -> dict[str, str] | None:
         return text
     except Exception:  # truncated or damaged: Pillow raises SyntaxError, OSError, EOFError, ...
         return None
-
-
-def stored_settings(text: dict[str, str]) -> dict[str, Any]:
-    from ..io.output import KEY_CAMERA, KEY_RENDER, KEY_SCENE
-
-    try:
-        render = json.loads(text.get(KEY_RENDER, "{}"))
-        return {"scene": json.loads(text[KEY_SCENE]), "camera": json.loads(text[KEY_CAMERA]),
-                "render": render, "animation": render.get("animation", {})}
-    except (KeyError, ValueError):
-        return {}

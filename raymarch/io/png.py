@@ -5,7 +5,7 @@ from __future__ import annotations
 import struct
 import zlib
 from pathlib import Path
-from typing import Mapping
+from typing import BinaryIO, Callable, Mapping
 
 import numpy as np
 
@@ -58,3 +58,82 @@ def write_png(path: Path, rgb: np.ndarray, text: Mapping[str, str], compress_lev
         with open(temporary, "wb") as handle:
             handle.write(payload)
     return Path(path)
+
+
+#: Text chunks read back are at most this long (bytes, compressed or not): the scene, camera and
+#: render JSON of a raymarch PNG take a few hundred bytes.
+MAX_TEXT_CHUNK = 64 * 1024
+#: Chunks looked at before the image data; a PNG with more before it is refused.
+MAX_CHUNKS = 4096
+
+
+def read_text_chunks(handle: BinaryIO, wanted: Callable[[str], bool], max_chunk: int = MAX_TEXT_CHUNK) -> dict[str, str]:
+    """The tEXt, zTXt and iTXt chunks before the image data whose keyword ``wanted`` accepts.
+
+    Nothing else is read: other chunks are skipped, reading stops at the first IDAT, and a
+    wanted chunk longer than ``max_chunk`` (or inflating past it) is a ValueError, as is any
+    malformed PNG structure or a bad CRC. No pixels are decoded."""
+    if handle.read(8) != SIGNATURE:
+        raise ValueError("not a PNG file")
+    text: dict[str, str] = {}
+    for _ in range(MAX_CHUNKS):
+        head = handle.read(8)
+        if len(head) < 8:
+            raise ValueError("a truncated PNG file")
+        length, kind = struct.unpack(">I4s", head)
+        if kind in (b"IDAT", b"IEND"):
+            return text
+        if kind not in (b"tEXt", b"zTXt", b"iTXt"):
+            handle.seek(length + 4, 1)  # body and CRC
+            continue
+        key_part = handle.read(min(length, 80))
+        keyword = key_part.split(b"\0", 1)[0].decode("latin-1")
+        if not wanted(keyword):
+            handle.seek(length - len(key_part) + 4, 1)
+            continue
+        if length > max_chunk:
+            raise ValueError(f"text chunk {keyword} is {length} bytes, more than {max_chunk}")
+        body = key_part + handle.read(length - len(key_part))
+        crc = handle.read(4)
+        if len(body) < length or len(crc) < 4:
+            raise ValueError("a truncated PNG file")
+        if struct.unpack(">I", crc)[0] != zlib.crc32(kind + body) & 0xFFFFFFFF:
+            raise ValueError(f"text chunk {keyword} is damaged (bad CRC)")
+        text[keyword] = _text_value(kind, body, keyword, max_chunk)
+    raise ValueError(f"more than {MAX_CHUNKS} chunks before the image data")
+
+
+def _inflate(data: bytes, keyword: str, limit: int) -> bytes:
+    inflater = zlib.decompressobj()
+    try:
+        out = inflater.decompress(data, limit + 1)
+    except zlib.error:
+        raise ValueError(f"text chunk {keyword} is damaged (bad compressed data)") from None
+    if len(out) > limit:
+        raise ValueError(f"text chunk {keyword} inflates past {limit} bytes")
+    return out
+
+
+def _text_value(kind: bytes, body: bytes, keyword: str, limit: int) -> str:
+    """The text of one tEXt, zTXt or iTXt chunk body."""
+    if b"\0" not in body:
+        raise ValueError(f"text chunk {keyword} is malformed")
+    rest = body.split(b"\0", 1)[1]
+    if kind == b"tEXt":
+        return rest.decode("latin-1")
+    if kind == b"zTXt":
+        if not rest or rest[0] != 0:
+            raise ValueError(f"text chunk {keyword} has an unknown compression")
+        return _inflate(rest[1:], keyword, limit).decode("latin-1")
+    if len(rest) < 2 or rest.count(b"\0", 2) < 2:  # iTXt: flag, method, language\0, translated\0, text
+        raise ValueError(f"text chunk {keyword} is malformed")
+    compressed, method = rest[0], rest[1]
+    data = rest[2:].split(b"\0", 2)[2]
+    if compressed:
+        if method != 0:
+            raise ValueError(f"text chunk {keyword} has an unknown compression")
+        data = _inflate(data, keyword, limit)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"text chunk {keyword} is not UTF-8") from None

@@ -10,24 +10,35 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from functools import lru_cache
 from pathlib import Path
+from struct import error as struct_error
 from typing import Callable, Mapping
 
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 
 from ..model.errors import ParameterError
+from .files import InputError, check_input, open_input
 
-#: Largest image accepted (pixels per side), and the side textures are reduced to for the GPU.
+#: Largest image accepted (pixels per side, and pixels in all: 64 megapixels, 8192 x 8192),
+#: checked from the header before anything is decoded; and the side textures are reduced to
+#: for the GPU.
 MAX_IMAGE_SIDE = 16384
+MAX_IMAGE_PIXELS = 1 << 26
 MAX_TEXTURE_SIDE = 2048
+#: The image formats a texture may have (Pillow's names): plain raster formats whose headers
+#: give the size; nothing that runs an interpreter (EPS) or has no header.
+IMAGE_FORMATS = ("PNG", "JPEG", "WEBP", "GIF", "BMP", "TIFF", "PPM")
 
 #: In the Klein model the square's half side is 1/sqrt(3) (vertices at radius sqrt(2/3)).
 KLEIN_HALF_SIDE = 1.0 / math.sqrt(3.0)
 
 
 class TextureError(ParameterError):
+    """A pattern that cannot be used: reported as ``--texture: ...``."""
+
     def __init__(self, message: str) -> None:
         super().__init__("texture", message)
 
@@ -112,7 +123,8 @@ def tiling46(size: int = 1024) -> np.ndarray:
     radius = hyperbolic_radius(x, y)
     color = np.empty(x.shape + (3,))
     color[:] = np.array([0.95, 0.88, 0.72])
-    color = color * (1 - 0.25 * np.clip(radius / 1.15, 0, 1))[..., None] + np.array([0.80, 0.45, 0.25]) * 0.25 * np.clip(radius / 1.15, 0, 1)[..., None]
+    fade = np.clip(radius / 1.15, 0, 1)
+    color = color * (1 - 0.25 * fade)[..., None] + np.array([0.80, 0.45, 0.25]) * 0.25 * fade[..., None]
     color = _ink(color, rings, INK, 0.45)
     color = _ink(color, mirrors, INK, 0.7)
     color = _ink(color, edges, INK)
@@ -177,42 +189,65 @@ BUILTIN: Mapping[str, Callable[[int], np.ndarray]] = {"tiling46": tiling46, "tri
 
 @lru_cache(maxsize=8)
 def builtin(name: str, size: int = 1024) -> np.ndarray:
+    """The built-in pattern ``name`` at ``size`` x ``size`` (read-only, cached)."""
     image = BUILTIN[name](size)
     image.setflags(write=False)
     return image
 
 
 # -- users' images ----------------------------------------------------------------------------
-def _check_exists(path: Path) -> None:
-    if not path.is_file():
-        raise TextureError(f"{path} does not exist (built-in patterns: {', '.join(BUILTIN)})")
+def _check_file(path: Path) -> os.stat_result:
+    """The status of an image path that is a regular file; a TextureError otherwise."""
+    try:
+        return check_input(path, "texture")
+    except InputError as error:
+        detail = error.detail
+        if detail.endswith("does not exist"):
+            detail += f" (built-in patterns: {', '.join(BUILTIN)})"
+        raise TextureError(detail) from None
 
 
 def load_image(path: str | os.PathLike[str], kind: str = "tile") -> np.ndarray:
     """A user's tile or disk image as a square RGBA uint8 array; palette, greyscale, 16-bit and
-    alpha images are converted, anything unusable raises TextureError."""
+    alpha images are converted, anything unusable raises TextureError.
+
+    Only regular files are opened, only the :data:`IMAGE_FORMATS`, and the size in the header is
+    checked (at most :data:`MAX_IMAGE_SIDE` per side and :data:`MAX_IMAGE_PIXELS` in all) before
+    any pixel is decoded."""
     path = Path(path)
-    _check_exists(path)
+    _check_file(path)
     try:
-        with Image.open(path) as image:
-            width, height = image.size
-            if max(width, height) > MAX_IMAGE_SIDE:
-                raise TextureError(f"{path} is {width}x{height}; images may be at most {MAX_IMAGE_SIDE} pixels per side")
-            if kind == "tile" and width != height:
-                raise TextureError(f"{path} is {width}x{height}; a tile must be square")
-            image.load()
-            rgba = _to_rgba(image)
-    except TextureError:
+        with open_input(path, "texture") as handle, warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)  # an error here, not a printed warning
+            with Image.open(handle, formats=IMAGE_FORMATS) as image:
+                width, height = image.size
+                if max(width, height) > MAX_IMAGE_SIDE or width * height > MAX_IMAGE_PIXELS:
+                    raise TextureError(f"{path} is {width}x{height}; images may be at most {MAX_IMAGE_SIDE} pixels per side "
+                                       f"and {MAX_IMAGE_PIXELS // 2**20} megapixels")
+                if kind == "tile" and width != height:
+                    raise TextureError(f"{path} is {width}x{height}; a tile must be square")
+                image.load()
+                rgba = _to_rgba(image)
+    except (TextureError, InputError) as error:
+        if isinstance(error, InputError):
+            raise TextureError(error.detail) from None
         raise
-    except (UnidentifiedImageError, Image.DecompressionBombError) as error:
-        raise TextureError(f"{path} is not a readable image ({error})") from None
-    except (OSError, ValueError, SyntaxError) as error:
-        raise TextureError(f"{path} could not be read: {error}") from None
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as error:
+        raise TextureError(f"{path} is too large to decode ({_one_line(error)})") from None
+    except UnidentifiedImageError:
+        raise TextureError(f"{path} is not a readable image (formats: {', '.join(IMAGE_FORMATS)})") from None
+    except (OSError, ValueError, SyntaxError, EOFError, MemoryError, struct_error) as error:
+        raise TextureError(f"{path} could not be read: {_one_line(error)}") from None
     if kind == "disk" and width != height:  # the disk is the largest centred square
         side = min(width, height)
         top, left = (height - side) // 2, (width - side) // 2
         rgba = rgba[top : top + side, left : left + side]
     return np.ascontiguousarray(rgba)
+
+
+def _one_line(error: BaseException) -> str:
+    text = " ".join(str(error).split()) or type(error).__name__
+    return text if len(text) <= 200 else text[:197] + "..."
 
 
 def _to_rgba(image: Image.Image) -> np.ndarray:
@@ -233,14 +268,13 @@ def _to_rgba(image: Image.Image) -> np.ndarray:
 
 def texture_key(texture: str, kind: str) -> str:
     """A key for ``texture`` (a built-in name or a path) that changes when the file does, found
-    without reading the image."""
+    without reading the image. A path must be a regular file (never a FIFO, a device or a folder)."""
     if texture in BUILTIN:
         return f"builtin:{texture}"
     path = Path(texture)
-    if not path.exists() and os.sep not in texture and "." not in texture:
+    if os.sep not in texture and "." not in texture and not os.path.lexists(texture):
         raise TextureError(f"unknown pattern {texture!r}; built-in patterns are {', '.join(BUILTIN)}, or give an image path")
-    _check_exists(path)
-    stat = path.stat()
+    stat = _check_file(path)
     return f"file:{path.resolve()}:{stat.st_mtime_ns}:{stat.st_size}:{kind}"
 
 
@@ -252,7 +286,6 @@ def resolve(texture: str, kind: str) -> tuple[np.ndarray, str]:
 
 def for_gpu(image: np.ndarray) -> np.ndarray:
     """Reduced to at most MAX_TEXTURE_SIDE (area-averaged) and flipped so GL's t runs upwards."""
-    side = image.shape[0]
     if max(image.shape[:2]) > MAX_TEXTURE_SIDE:
         reduced = Image.fromarray(image, "RGBA").resize((MAX_TEXTURE_SIDE, MAX_TEXTURE_SIDE), Image.Resampling.BOX)
         image = np.asarray(reduced)

@@ -10,20 +10,28 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..model.errors import ParameterError
+from .values import is_real, shown, to_float
 
 Vector = tuple[float, float, float]
 
 
 def _check_vector(option: str, value: Sequence[float]) -> Vector:
-    try:
-        vector = tuple(float(x) for x in value)
-    except (TypeError, ValueError):
-        raise ParameterError(option, f"{value!r} is not three numbers X,Y,Z") from None
-    if len(vector) != 3:
-        raise ParameterError(option, f"{value!r} must have exactly three components X,Y,Z")
+    is_sequence = isinstance(value, (list, tuple)) or (hasattr(value, "shape") and getattr(value, "ndim", 0) == 1)
+    items = list(value) if is_sequence else []
+    if not is_sequence or not all(is_real(x) for x in items):
+        raise ParameterError(option, f"{shown(value)} is not three numbers X,Y,Z")
+    if len(items) != 3:
+        raise ParameterError(option, f"{shown(value)} must have exactly three components X,Y,Z")
+    vector = tuple(to_float(x) for x in items)
     if not all(math.isfinite(x) for x in vector):
-        raise ParameterError(option, f"{value!r} must be finite numbers")
+        raise ParameterError(option, f"{shown(value)} must be finite numbers")
     return vector  # type: ignore[return-value]
+
+
+def _check_real(option: str, value: Any, allowed: str) -> float:
+    if not is_real(value):
+        raise ParameterError(option, f"{shown(value)} is not a number; allowed {allowed}")
+    return to_float(value)
 
 
 @dataclass(frozen=True)
@@ -42,12 +50,12 @@ class Camera:
     def __post_init__(self) -> None:
         for name in ("eye", "target", "up"):
             object.__setattr__(self, name, _check_vector(name, getattr(self, name)))
-        fov = float(self.fov)
+        fov = _check_real("fov", self.fov, "(0, 180) degrees")
         if not (math.isfinite(fov) and 0.0 < fov < 180.0):
-            raise ParameterError("fov", f"{self.fov} is outside (0, 180) degrees")
-        far = float(self.far)
+            raise ParameterError("fov", f"{fov} is outside (0, 180) degrees")
+        far = _check_real("far", self.far, "(0, inf)")
         if not (math.isfinite(far) and far > 0.0):
-            raise ParameterError("far", f"{self.far} is outside (0, inf)")
+            raise ParameterError("far", f"{far} is outside (0, inf)")
         object.__setattr__(self, "fov", fov)
         object.__setattr__(self, "far", far)
         forward = np.subtract(self.target, self.eye)
@@ -65,6 +73,7 @@ class Camera:
         return forward, right, np.cross(right, forward)
 
     def tan_half_fov(self) -> float:
+        """tan(fov / 2)."""
         return math.tan(math.radians(self.fov) / 2.0)
 
     def pixel_angle(self, height: int) -> float:
@@ -83,18 +92,30 @@ class Camera:
         return dirs / np.linalg.norm(dirs, axis=-1, keepdims=True)
 
     def distance(self) -> float:
+        """Distance from the eye to the target."""
         return float(np.linalg.norm(np.subtract(self.target, self.eye)))
 
     def replace(self, **changes: Any) -> "Camera":
+        """A copy with ``changes``; an unknown field is a ParameterError."""
+        _check_names(changes)
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
+        """The fields as plain values (what PNG metadata stores)."""
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Camera":
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ParameterError("camera", f"unknown field(s) {', '.join(unknown)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in data.items()})
+        """The camera :meth:`to_dict` wrote."""
+        _check_names(data)
+        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**values)
+
+
+def _check_names(data: Any) -> None:
+    if not isinstance(data, dict):
+        raise ParameterError("camera", f"{type(data).__name__} is not a table of fields")
+    known = {f.name for f in dataclasses.fields(Camera)}
+    unknown = sorted(str(k)[:40] for k in data if k not in known)
+    if unknown:
+        raise ParameterError("camera", f"unknown field(s) {', '.join(unknown)}; allowed: {', '.join(sorted(known))}")

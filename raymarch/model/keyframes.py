@@ -28,17 +28,18 @@ interpolated; ``surface``, ``bounds`` and ``shadows`` hold until the next key th
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from ..model.camera import Camera
+from ..io.files import InputError, read_input
 from ..model.errors import ParameterError
-from ..model.scene import Scene
-from ..model.surfaces import PARAMETERS
+from ..model.scene import CELL
+from ..model.surfaces import PARAMETERS, SURFACES
+from .schema import CAMERA, CAMERA_FIELDS, SCENE, SCENE_FIELDS, Choice, Integer, Number, Record, SchemaError, Spec, show
+from .values import is_integer
 
 
 def _linear(t: float) -> float:
@@ -65,6 +66,7 @@ TOP_LEVEL = ("frames", "fps", "ease", "scene", "camera", "keys")
 
 
 def ease(name: str, t: float) -> float:
+    """The easing curve ``name`` at ``t``, clamped to [0, 1]."""
     return EASINGS[name](min(max(t, 0.0), 1.0))
 
 
@@ -81,6 +83,8 @@ def lerp(a: Any, b: Any, w: float) -> Any:
 
 @dataclass(frozen=True)
 class Key:
+    """One key of a track: its frame, its value and the easing of the segment it starts."""
+
     frame: int
     value: Any
     ease: str | None  # None: the file's (or --ease's) default
@@ -94,6 +98,7 @@ class KeyTrack:
     keys: tuple[Key, ...]
 
     def value(self, time: float, default_ease: str = "linear") -> Any:
+        """The track's value at ``time`` (a frame, possibly fractional)."""
         keys = self.keys
         if time <= keys[0].frame or len(keys) == 1:
             return keys[0].value
@@ -110,6 +115,8 @@ class KeyTrack:
 
 @dataclass(frozen=True)
 class Keyframes:
+    """A checked keyframe file: its settings, its starting scene and camera, and its tracks."""
+
     path: Path
     frames: int | None
     fps: float | None
@@ -120,6 +127,7 @@ class Keyframes:
 
     @property
     def last_frame(self) -> int:
+        """The last frame any key sets (0 without keys)."""
         return max((key.frame for track in self.tracks for key in track.keys), default=0)
 
 
@@ -127,95 +135,145 @@ def _fail(path: Path, message: str) -> ParameterError:
     return ParameterError("keyframes", f"{path}: {message}")
 
 
-def _number(path: Path, where: str, value: Any, *, finite: bool = True) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise _fail(path, f"{where} must be a number, not {value!r}")
-    if finite and not math.isfinite(value):
-        raise _fail(path, f"{where} must be finite to be interpolated, not {value!r}")
-    return float(value)
+#: Largest keyframe file read (bytes), and the most frames one may describe.
+MAX_KEYFRAME_BYTES = 1 << 20
+MAX_FRAMES = 100_000
+#: Highest frame rate a file may ask for (the animator's limit too).
+MAX_FPS = 1000.0
+
+#: What each animated name may hold in a key: the scene's and camera's schema, finite numbers
+#: only (a key's value is interpolated), and the orbit in degrees.
+KEY_SPECS: Mapping[str, Spec] = {
+    **{name: SCENE_FIELDS[name] for name in (*SCENE_NUMBERS, "surface", "bounds", "shadows")},
+    **{name: CAMERA_FIELDS[name] for name in (*CAMERA_NUMBERS, *VECTORS)},
+    ORBIT: Number(),
+}
+TOP_SPECS: Mapping[str, Spec] = {
+    "frames": Integer(1, MAX_FRAMES),
+    "fps": Number(0.0, MAX_FPS, low_open=True),
+    "ease": Choice(EASINGS),
+}
 
 
-def _value(path: Path, where: str, name: str, value: Any) -> Any:
-    if name in VECTORS:
-        if not isinstance(value, list) or len(value) != 3:
-            raise _fail(path, f"{where} must be three numbers [x, y, z], not {value!r}")
-        return tuple(_number(path, where, v) for v in value)
-    if name == "surface":
-        if not isinstance(value, str):
-            raise _fail(path, f"{where} must be a surface name, not {value!r}")
-        return value
-    if name == "bounds":
-        if isinstance(value, bool) or not isinstance(value, (str, int, float)):
-            raise _fail(path, f"{where} must be a number, 'cell' or 'none', not {value!r}")
-        return value
-    if name == "shadows":
-        if not isinstance(value, bool):
-            raise _fail(path, f"{where} must be true or false, not {value!r}")
-        return value
-    return _number(path, where, value)
+def _check(path: Path, spec: Spec, where: str, value: Any) -> Any:
+    try:
+        return spec.check(where, value)
+    except SchemaError as error:
+        raise _fail(path, str(error)) from None
 
 
-def _ease_name(path: Path, where: str, value: Any) -> str:
-    if value not in EASINGS:
-        raise _fail(path, f"{where} must be one of {', '.join(EASINGS)}, not {value!r}")
-    return value
+def _key_value(path: Path, where: str, name: str, value: Any) -> Any:
+    checked = _check(path, KEY_SPECS[name], where, value)
+    if name in (*SCENE_NUMBERS, *CAMERA_NUMBERS, ORBIT) and math.isinf(checked):
+        raise _fail(path, f"{where} must be finite to be interpolated, not {show(value)}")
+    if name == "bounds" and checked is None:
+        return "none"
+    return checked
 
 
-def _table(path: Path, name: str, value: Any, allowed: tuple[str, ...]) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise _fail(path, f"[{name}] must be a table")
-    unknown = sorted(set(value) - set(allowed))
-    if unknown:
-        raise _fail(path, f"unknown field(s) {', '.join(unknown)} in [{name}]; allowed: {', '.join(allowed)}")
-    return {k: tuple(v) if isinstance(v, list) else v for k, v in value.items()}
+def _parse(path: Path) -> dict[str, Any]:
+    """The file's TOML table: a regular file of at most MAX_KEYFRAME_BYTES bytes of UTF-8."""
+    try:
+        raw = read_input(path, "keyframes", MAX_KEYFRAME_BYTES)
+    except InputError as error:
+        raise ParameterError("keyframes", error.detail) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise _fail(path, f"is not UTF-8 text (byte {error.start} is {raw[error.start]:#04x})") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise _fail(path, f"not valid TOML ({error})") from None
+    except RecursionError:
+        raise _fail(path, "not valid TOML (nested too deeply)") from None
+    except ValueError as error:  # an integer with more digits than Python converts
+        raise _fail(path, f"not valid TOML ({error})") from None
+
+
+def _table(path: Path, name: str, value: Any, spec: Record) -> dict[str, Any]:
+    """``[scene]`` or ``[camera]`` checked against the schema of PNG metadata (their fields,
+    types and ranges); values as the options would give them."""
+    checked = _check(path, spec, name, value)
+    if checked.get("bounds", CELL) is None:
+        checked["bounds"] = "none"  # None means "not given" when the file is layered under options
+    return checked
+
+
+def _surface_checks(path: Path, scene: Mapping[str, Any], entries: list[tuple[str, int, str]],
+                    surface_keys: list[Key]) -> None:
+    """Refuse parameters that no surface of the file reads: each key's at its frame, and the
+    ``[scene]`` table's on every surface the file shows. Files that name no surface are left to
+    the command line (``--surface``, ``--from-png``) and are not checked."""
+    if "surface" not in scene and not surface_keys:
+        return
+    track = KeyTrack("surface", tuple(surface_keys)) if surface_keys else None
+
+    def surface_at(frame: int) -> str:
+        return str(track.value(frame)) if track is not None else str(scene["surface"])
+
+    for where, frame, name in entries:
+        surface = surface_at(frame)
+        reads = SURFACES[surface].parameters
+        if name not in reads:
+            listed = ", ".join(reads) if reads else "no parameters"
+            raise _fail(path, f"{where}: the {surface} surface (at frame {frame}) does not read {name}; it reads {listed}")
+    shown = {str(scene["surface"])} if "surface" in scene and track is None else {str(k.value) for k in surface_keys}
+    for name in PARAMETERS:
+        if name in scene and not any(name in SURFACES[surface].parameters for surface in shown):
+            raise _fail(path, f"scene.{name}: no surface of this file ({', '.join(sorted(shown))}) reads {name}")
 
 
 def load(path: Path) -> Keyframes:
-    """Read and check a keyframe file; a ParameterError names the file and the bad entry."""
+    """Read and check a keyframe file; a ParameterError names the file and the bad entry.
+
+    The file must be a regular file of at most :data:`MAX_KEYFRAME_BYTES` bytes of UTF-8 TOML;
+    every field is checked for its type and range (``[scene]`` and ``[camera]`` by the schema of
+    PNG metadata), ``frames`` is at most :data:`MAX_FRAMES`, and keys may not lie beyond the
+    last frame. Nothing the file names is opened here.
+    """
     path = Path(path)
-    try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
-    except OSError as error:
-        raise _fail(path, f"cannot read it ({error.strerror or error})") from None
-    except tomllib.TOMLDecodeError as error:
-        raise _fail(path, f"not valid TOML ({error})") from None
-    unknown = sorted(set(data) - set(TOP_LEVEL))
+    data = _parse(path)
+    unknown = [k for k in data if k not in TOP_LEVEL]
     if unknown:
         raise _fail(path, f"unknown field(s) {', '.join(unknown)}; allowed: {', '.join(TOP_LEVEL)}")
 
-    frames = data.get("frames")
-    if frames is not None and (isinstance(frames, bool) or not isinstance(frames, int) or frames < 1):
-        raise _fail(path, f"frames must be a whole number at least 1, not {frames!r}")
-    fps = data.get("fps")
-    if fps is not None:
-        fps = _number(path, "fps", fps)
-    default_ease = _ease_name(path, "ease", data["ease"]) if "ease" in data else None
-    scene = _table(path, "scene", data.get("scene", {}), tuple(f.name for f in dataclasses.fields(Scene)))
-    camera = _table(path, "camera", data.get("camera", {}), tuple(f.name for f in dataclasses.fields(Camera)))
+    frames = _check(path, TOP_SPECS["frames"], "frames", data["frames"]) if "frames" in data else None
+    fps = _check(path, TOP_SPECS["fps"], "fps", data["fps"]) if "fps" in data else None
+    default_ease = _check(path, TOP_SPECS["ease"], "ease", data["ease"]) if "ease" in data else None
+    scene = _table(path, "scene", data.get("scene", {}), SCENE)
+    camera = _table(path, "camera", data.get("camera", {}), CAMERA)
 
     keys = data.get("keys", [])
     if not isinstance(keys, list) or not all(isinstance(k, dict) for k in keys):
         raise _fail(path, "keys must be an array of tables, written [[keys]]")
+    last = (frames if frames is not None else MAX_FRAMES) - 1
     by_name: dict[str, list[Key]] = {}
+    parameters: list[tuple[str, int, str]] = []
     previous = -1
     for number, entry in enumerate(keys, 1):
         where = f"key {number}"
         frame = entry.get("frame")
-        if isinstance(frame, bool) or not isinstance(frame, int) or frame < 0:
-            raise _fail(path, f"{where} needs frame = a whole number at least 0, not {frame!r}")
+        if not is_integer(frame) or frame < 0:
+            raise _fail(path, f"{where} needs frame = a whole number at least 0, not {show(frame)}")
+        if frame > last:
+            limit = f"the last of frames = {frames}" if frames is not None else f"the most a file may describe ({MAX_FRAMES})"
+            raise _fail(path, f"{where}: frame {frame} lies beyond frame {last}, {limit}")
         if frame <= previous:
             raise _fail(path, f"{where}: frame {frame} must come after frame {previous} of the key before")
         previous = frame
-        unknown = sorted(set(entry) - {"frame", "ease", *ANIMATABLE})
+        unknown = [str(k)[:40] for k in entry if k not in ("frame", "ease", *ANIMATABLE)]
         if unknown:
             raise _fail(path, f"{where}: unknown field(s) {', '.join(unknown)}; allowed: frame, ease, {', '.join(ANIMATABLE)}")
-        key_ease = _ease_name(path, f"{where}: ease", entry["ease"]) if "ease" in entry else None
+        key_ease = _check(path, TOP_SPECS["ease"], f"{where}: ease", entry["ease"]) if "ease" in entry else None
         names = [n for n in entry if n in ANIMATABLE]
         if not names:
             raise _fail(path, f"{where} sets nothing; give one of {', '.join(ANIMATABLE)}")
         for name in names:
-            value = _value(path, f"{where}: {name}", name, entry[name])
-            by_name.setdefault(name, []).append(Key(frame, value, key_ease))
+            value = _key_value(path, f"{where}: {name}", name, entry[name])
+            by_name.setdefault(name, []).append(Key(int(frame), value, key_ease))
+            if name in PARAMETERS:
+                parameters.append((where, int(frame), name))
+    _surface_checks(path, scene, parameters, by_name.get("surface", []))
     tracks = tuple(KeyTrack(name, tuple(keys_)) for name, keys_ in by_name.items())
     return Keyframes(path, frames, fps, default_ease, scene, camera, tracks)

@@ -8,6 +8,9 @@ from dataclasses import dataclass
 from typing import Any, Union
 
 from ..model.surfaces import PARAMETERS, ParameterError, Surface, get_surface
+from .nodal import check_nodal, check_tiling, common_period, scene_poly
+from .trigpoly import TrigPoly
+from .values import is_integer, is_real, shown, to_float
 
 Color = tuple[float, float, float]
 
@@ -16,18 +19,34 @@ TEXTURED_SURFACES = ("schwarz", "triple-cos", "mucube")
 TEXTURE_KINDS = ("tile", "disk")
 TEXTURE_MODES = ("kaleidoscope", "chiral")
 
+#: Longest texture path a scene takes.
+MAX_TEXTURE_PATH = 4096
+
 #: ``bounds`` may be this word (one period cell), a half-size B (the box [-B, B]^3) or None.
 CELL = "cell"
 Bounds = Union[float, str, None]
 
 
-def _check_color(option: str, value: Any) -> Color:
+def _numbers(value: Any) -> tuple[float, ...] | None:
+    """The numbers of a list, tuple or array of real numbers, or None for anything else
+    (strings and booleans included)."""
+    if not isinstance(value, (list, tuple)) and not (hasattr(value, "shape") and hasattr(value, "tolist")):
+        return None
     try:
-        rgb = tuple(float(x) for x in value)
-    except (TypeError, ValueError):
-        raise ParameterError(option, f"{value!r} is not an R,G,B colour") from None
+        items = list(value)
+    except TypeError:  # a 0-d array
+        return None
+    if len(items) > 16 or not all(is_real(x) for x in items):
+        return None
+    return tuple(to_float(x) for x in items)
+
+
+def _check_color(option: str, value: Any) -> Color:
+    rgb = _numbers(value)
+    if rgb is None:
+        raise ParameterError(option, f"{shown(value)} is not an R,G,B colour")
     if len(rgb) != 3 or not all(0.0 <= x <= 1.0 for x in rgb):
-        raise ParameterError(option, f"{value!r} must be three numbers in [0, 1]")
+        raise ParameterError(option, f"{shown(value)} must be three numbers in [0, 1]")
     return rgb  # type: ignore[return-value]
 
 
@@ -58,33 +77,56 @@ class Scene:
     colors: int = 0                     # colour classes for the squares (0: none)
     light: tuple[float, float, float] | None = None  # towards the key light, world space; None: tied to the camera
     transparent: bool = False           # no background: alpha 0 where nothing is hit
+    formula: str | None = None          # surface "formula": f of f = c, in the grammar of model.formula
+    thickness: float = 0.0              # sheet |f - c| < thickness (0: the bare surface)
+    solid: str | None = None            # "positive" (f > c) or "negative" (f < c): a solid with caps
+    color_by: str = "side"              # side, mean-curvature, gaussian-curvature, x, y or z
+    color_range: tuple[float, float] | None = None  # the scalar at the colormap's ends (None: found)
+    cap_color: Color = (0.86, 0.84, 0.78)  # the caps of solids and sheets on the clip box
 
     def __post_init__(self) -> None:
         get_surface(self.surface)
         for name, parameter in PARAMETERS.items():
-            object.__setattr__(self, name, parameter.check(getattr(self, name)))
+            checked = self.family.level() if name == "c" else parameter
+            object.__setattr__(self, name, checked.check(getattr(self, name)))
+        check_nodal(self)
         object.__setattr__(self, "bounds", _check_bounds(self.bounds))
-        for name in ("color_positive", "color_negative", "sky_top", "sky_bottom"):
+        for name in ("color_positive", "color_negative", "sky_top", "sky_bottom", "cap_color"):
             object.__setattr__(self, name, _check_color(name.replace("_", "-"), getattr(self, name)))
-        fog = float(self.fog)
+        if not is_real(self.fog):
+            raise ParameterError("fog", f"{shown(self.fog)} is not a number; allowed [0, inf)")
+        fog = to_float(self.fog)
         if not math.isfinite(fog) or fog < 0.0:
-            raise ParameterError("fog", f"{self.fog} is outside [0, inf)")
+            raise ParameterError("fog", f"{fog} is outside [0, inf)")
         object.__setattr__(self, "fog", fog)
-        if self.texture_kind not in TEXTURE_KINDS:
-            raise ParameterError("texture-kind", f"{self.texture_kind!r} is not one of {', '.join(TEXTURE_KINDS)}")
-        if self.texture_mode not in TEXTURE_MODES:
-            raise ParameterError("texture-mode", f"{self.texture_mode!r} is not one of {', '.join(TEXTURE_MODES)}")
-        if isinstance(self.colors, bool) or not isinstance(self.colors, int) or not 0 <= self.colors <= 64:
-            raise ParameterError("colors", f"{self.colors!r} is outside 0..64")
+        _check_texture(self.texture)
+        if not isinstance(self.texture_kind, str) or self.texture_kind not in TEXTURE_KINDS:
+            raise ParameterError("texture-kind", f"{shown(self.texture_kind)} is not one of {', '.join(TEXTURE_KINDS)}")
+        if not isinstance(self.texture_mode, str) or self.texture_mode not in TEXTURE_MODES:
+            raise ParameterError("texture-mode", f"{shown(self.texture_mode)} is not one of {', '.join(TEXTURE_MODES)}")
+        if not is_integer(self.colors) or not 0 <= self.colors <= 64:
+            raise ParameterError("colors", f"{shown(self.colors)} is outside 0..64")
+        object.__setattr__(self, "colors", int(self.colors))
         if self.light is not None:
             object.__setattr__(self, "light", _check_light(self.light))
-        if not isinstance(self.shadows, bool) or not isinstance(self.transparent, bool):
-            raise ParameterError("shadows", f"shadows and transparent are true or false, not {self.shadows!r}, {self.transparent!r}")
+        for name in ("shadows", "transparent"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(name, f"{shown(getattr(self, name))} is not true or false")
         if self.texture is not None and self.surface not in TEXTURED_SURFACES:
-            raise ParameterError("texture", f"patterns follow the {{4,6}} tiling of {', '.join(TEXTURED_SURFACES)}, not {self.surface}")
+            raise ParameterError("texture", f"patterns follow the {{4,6}} tiling of {', '.join(TEXTURED_SURFACES)}, "
+                                            f"not {self.surface}")
+        if self.texture is not None:
+            check_tiling(self)
+
+    def poly(self) -> TrigPoly | None:
+        """The trigonometric polynomial f that this scene draws through the nodal engine, or None
+        for the surfaces with fields of their own (the sham Schwarz surface goes through the
+        engine when it is drawn as a sheet or a solid)."""
+        return scene_poly(self.surface, self.formula, self.thickness > 0.0 or self.solid is not None)
 
     @property
     def family(self) -> Surface:
+        """The surface family drawn."""
         return get_surface(self.surface)
 
     @property
@@ -93,6 +135,10 @@ class Scene:
         return {name: getattr(self, name) for name in self.family.parameters}
 
     def period(self) -> float | None:
+        """The surface's period along each axis, or None."""
+        if self.surface == "formula":
+            poly = self.poly()
+            return None if poly is None else common_period(poly)
         return self.family.period({name: getattr(self, name) for name in PARAMETERS})
 
     def clip_half_size(self) -> float | None:
@@ -103,9 +149,12 @@ class Scene:
         return self.bounds  # type: ignore[return-value]
 
     def replace(self, **changes: Any) -> "Scene":
+        """A copy with ``changes``; an unknown field is a ParameterError."""
+        _check_names("scene", changes, type(self))
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
+        """The fields as plain JSON values (an infinite p as ``"inf"``)."""
         data = dataclasses.asdict(self)
         if data["light"] is not None:
             data["light"] = list(data["light"])
@@ -115,29 +164,54 @@ class Scene:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> "Scene":
-        known = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise ParameterError("scene", f"unknown field(s) {', '.join(unknown)}")
-        return cls(**data)
+        """The scene :meth:`to_dict` wrote (lists for tuples, ``"inf"`` for an infinite p)."""
+        _check_names("scene", data, cls)
+        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        if isinstance(values.get("p"), str) and values["p"].strip().lower() in ("inf", "infinity"):
+            values["p"] = math.inf
+        return cls(**values)
+
+
+def _check_names(option: str, data: Any, cls: type) -> None:
+    """Refuse anything but a mapping of ``cls``'s field names."""
+    if not isinstance(data, dict):
+        raise ParameterError(option, f"{show_type(data)} is not a table of fields")
+    known = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(str(k)[:40] for k in data if k not in known)
+    if unknown:
+        raise ParameterError(option, f"unknown field(s) {', '.join(unknown)}; allowed: {', '.join(sorted(known))}")
+
+
+def show_type(value: Any) -> str:
+    """A short name for what ``value`` is, for messages about values of the wrong kind."""
+    return type(value).__name__
+
+
+def _check_texture(value: Any) -> None:
+    if value is None:
+        return
+    if not isinstance(value, str) or not value or "\0" in value or len(value) > MAX_TEXTURE_PATH:
+        raise ParameterError("texture", f"{shown(value)} is not a pattern name or an image path "
+                                        f"(a non-empty string of at most {MAX_TEXTURE_PATH} characters)")
 
 
 def _check_light(value: Any) -> tuple[float, float, float]:
-    try:
-        xyz = tuple(float(x) for x in value)
-    except (TypeError, ValueError):
-        raise ParameterError("light", f"{value!r} is not a direction X,Y,Z") from None
+    xyz = _numbers(value)
+    if xyz is None:
+        raise ParameterError("light", f"{shown(value)} is not a direction X,Y,Z")
     if len(xyz) != 3 or not all(math.isfinite(x) for x in xyz) or not any(xyz):
-        raise ParameterError("light", f"{value!r} must be three finite numbers, not all zero")
+        raise ParameterError("light", f"{shown(value)} must be three finite numbers, not all zero")
     norm = math.sqrt(sum(x * x for x in xyz))
     if not norm > 0.0 or not math.isfinite(norm):
-        raise ParameterError("light", f"{value!r} has no direction")
+        raise ParameterError("light", f"{shown(value)} has no direction")
     return (xyz[0] / norm, xyz[1] / norm, xyz[2] / norm)
 
 
 def _check_bounds(value: Bounds) -> Bounds:
-    if value is None or value == CELL:
+    if value is None or (isinstance(value, str) and value == CELL):
         return value
+    if not isinstance(value, str) and not is_real(value):
+        raise ParameterError("bounds", f"{shown(value)} is not a number, 'cell' or 'none'")
     if isinstance(value, str):
         text = value.strip().lower()
         if text in ("none", "unbounded"):
@@ -147,11 +221,8 @@ def _check_bounds(value: Bounds) -> Bounds:
         try:
             value = float(text)
         except ValueError:
-            raise ParameterError("bounds", f"{value!r} is not a number, 'cell' or 'none'") from None
-    try:
-        half = float(value)
-    except (TypeError, ValueError):
-        raise ParameterError("bounds", f"{value!r} is not a number, 'cell' or 'none'") from None
+            raise ParameterError("bounds", f"{shown(value)} is not a number, 'cell' or 'none'") from None
+    half = to_float(value)
     if not math.isfinite(half) or half <= 0.0:
         raise ParameterError("bounds", f"{value} is outside (0, inf); use 'none' for the unbounded lattice")
     return half

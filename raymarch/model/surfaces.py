@@ -12,6 +12,8 @@ from types import MappingProxyType
 from typing import Mapping
 
 from .errors import ParameterError
+from .nodal import BUILTINS, NODAL_SHADER_ID
+from .values import is_real, shown, to_float
 
 __all__ = ["ParameterError", "Parameter", "Surface", "SURFACES", "PARAMETERS", "get_surface"]
 
@@ -30,15 +32,16 @@ class Parameter:
     allow_infinity: bool = False
 
     def describe_range(self) -> str:
+        """The interval as messages write it."""
         low = f"({self.low:g}" if self.low_open else f"[{self.low:g}"
         high = "inf]" if self.allow_infinity else ("inf)" if math.isinf(self.high) else f"{self.high:g}]")
         return f"{low}, {high}"
 
     def check(self, value: float) -> float:
-        try:
-            value = float(value)
-        except (TypeError, ValueError):
-            raise ParameterError(self.name, f"{value!r} is not a number; allowed {self.describe_range()}") from None
+        """``value`` as a float if it is a number in the parameter's range, else a ParameterError."""
+        if not is_real(value):
+            raise ParameterError(self.name, f"{shown(value)} is not a number; allowed {self.describe_range()}")
+        value = to_float(value)
         if math.isnan(value) or (math.isinf(value) and not (self.allow_infinity and value > 0)):
             raise ParameterError(self.name, f"{value} is not allowed; {self.meaning} must be in {self.describe_range()}")
         too_low = value <= self.low if self.low_open else value < self.low
@@ -68,12 +71,21 @@ class Surface:
     shader_id: int
     parameters: tuple[str, ...]
     title: str
+    levels: tuple[float, float] | None = None  # the range of c whose level set is not empty
+
+    def level(self) -> Parameter:
+        """The level c as this surface reads it: its own range (a formula's: any finite c)."""
+        if self.name == "formula":
+            return Parameter("c", "level c of f = c", -1e9, 1e9)
+        if self.levels is None or self.name == "schwarz":
+            return PARAMETERS["c"]
+        return Parameter("c", f"level c of the {self.name} surface", self.levels[0], self.levels[1])
 
     def period(self, values: Mapping[str, float]) -> float | None:
         """Length of the period along each axis, or None for a surface that does not repeat."""
         if self.name == "schwarz":
             return 2.0 * math.pi
-        if self.name == "mucube":
+        if self.name == "mucube" or self.name in BUILTINS:
             return 2.0 * math.pi
         if self.name == "triple-cos":
             s, r = values["s"], values["r"]
@@ -83,7 +95,7 @@ class Surface:
 
 SURFACES: Mapping[str, Surface] = MappingProxyType(
     {
-        "schwarz": Surface("schwarz", 0, ("c",), "sham Schwarz surface cos x + cos y + cos z = c"),
+        "schwarz": Surface("schwarz", 0, ("c",), "sham Schwarz surface cos x + cos y + cos z = c", (-3.0, 3.0)),
         "triple-cos": Surface(
             "triple-cos",
             1,
@@ -92,11 +104,23 @@ SURFACES: Mapping[str, Surface] = MappingProxyType(
         ),
         "lame": Surface("lame", 2, ("p", "r"), "Lame surface |x|^p + |y|^p + |z|^p = r^p"),
         "mucube": Surface("mucube", 3, (), "mucube {4,6|4}: the squares between two congruent jungle gyms of cubes"),
+        **{
+            name: Surface(name, NODAL_SHADER_ID, ("c",), f"{nodal.meaning}: {nodal.formula} = c", nodal.level_range)
+            for name, nodal in BUILTINS.items()
+            if name != "schwarz"
+        },
+        "formula": Surface("formula", NODAL_SHADER_ID, ("c",), "a formula of your own (--formula): f = c"),
     }
 )
 
+#: The surfaces drawn as trigonometric polynomials (their GLSL is generated per scene).
+NODAL_SURFACES = tuple(name for name, surface in SURFACES.items() if surface.shader_id == NODAL_SHADER_ID)
+
 
 def get_surface(name: str) -> Surface:
+    """The surface called ``name``, or a ParameterError listing the surfaces."""
+    if not isinstance(name, str):
+        raise ParameterError("surface", f"{name!r} is not a surface name; choose one of {', '.join(SURFACES)}")
     try:
         return SURFACES[name]
     except KeyError:

@@ -9,6 +9,7 @@ from typing import Mapping
 
 from .camera import Camera
 from .errors import ParameterError
+from .values import is_integer, is_real, shown
 
 #: Ids of the step rules in shaders/lib/trace.glsl.
 TRACERS: Mapping[str, int] = MappingProxyType({"hart": 0, "directional": 1, "taylor": 2, "cubic": 3, "quartic": 4})
@@ -30,14 +31,21 @@ class Tracing:
     tolerance: float | None = None
 
     def __post_init__(self) -> None:
-        if self.tracer not in TRACERS and self.tracer != "floor":
-            raise ParameterError("tracer", f"unknown tracer {self.tracer!r}; choose one of {', '.join(TRACERS)}")
-        if not 1 <= int(self.max_steps) <= 1_000_000:
-            raise ParameterError("max-steps", f"{self.max_steps} is outside [1, 1000000]")
-        if not 0 <= int(self.refine_steps) <= 40:
-            raise ParameterError("refine-steps", f"{self.refine_steps} is outside [0, 40]")
-        if self.tolerance is not None and not (math.isfinite(self.tolerance) and 1e-7 <= self.tolerance <= 0.1):
-            raise ParameterError("tolerance", f"{self.tolerance} is outside [1e-07, 0.1]")
+        if not isinstance(self.tracer, str) or (self.tracer not in TRACERS and self.tracer != "floor"):
+            raise ParameterError("tracer", f"unknown tracer {shown(self.tracer)}; choose one of {', '.join(TRACERS)}")
+        for option, name, low, high in (("max-steps", "max_steps", 1, 1_000_000), ("refine-steps", "refine_steps", 0, 40)):
+            value = getattr(self, name)
+            if not is_integer(value):
+                raise ParameterError(option, f"{shown(value)} is not a whole number in [{low}, {high}]")
+            if not low <= value <= high:
+                raise ParameterError(option, f"{shown(value)} is outside [{low}, {high}]")
+            object.__setattr__(self, name, int(value))
+        if self.tolerance is not None:
+            if not is_real(self.tolerance):
+                raise ParameterError("tolerance", f"{shown(self.tolerance)} is not a number in [1e-07, 0.1]")
+            if not (math.isfinite(self.tolerance) and 1e-7 <= self.tolerance <= 0.1):
+                raise ParameterError("tolerance", f"{shown(self.tolerance)} is outside [1e-07, 0.1]")
+            object.__setattr__(self, "tolerance", float(self.tolerance))
 
     @property
     def shader_id(self) -> int:
@@ -45,6 +53,7 @@ class Tracing:
         return FLOOR_TRACER if self.tracer == "floor" else TRACERS[self.tracer]
 
     def tolerance_for(self, camera: Camera, size: tuple[int, int]) -> float:
+        """The hit tolerance for ``camera`` drawing a picture of ``size``."""
         if self.tolerance is not None:
             return float(self.tolerance)
         return min(max(0.25 * camera.pixel_angle(size[1]), 1e-6), 1e-2)

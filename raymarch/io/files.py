@@ -1,0 +1,290 @@
+"""Files that are never half-written, never written over an input, and inputs that are files.
+
+Outputs: :func:`check_writable` fails early, before any work, on an output that could not be
+written, that is not a regular file (a device such as ``/dev/null``, a FIFO, a socket, a
+folder), or that is the same file as one of the command's inputs (through symbolic and hard
+links too); :func:`atomic_path` writes under a temporary name beside the output and renames it
+into place, and clears the temporaries that killed runs left for that output.
+
+Inputs: :func:`open_input` opens only regular files (so a FIFO never blocks and a device is
+never read), with an optional size limit. Every failure is one line naming the option and path.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+import re
+import stat
+import tempfile
+import time
+from contextlib import contextmanager
+from pathlib import Path
+from typing import BinaryIO, Callable, Iterable, Iterator, Union
+
+from ..model.errors import UsageError
+
+PathLike = Union[str, "os.PathLike[str]"]
+#: An input of a command: a path, or (option, path) so that messages can name the option.
+Input = Union[PathLike, tuple[str, PathLike]]
+
+#: A temporary of ``atomic_path`` older than this is stale even if its process id is alive
+#: (ids are reused).
+STALE_AFTER_S = 24 * 3600
+
+
+class OutputError(OSError):
+    """An output path that cannot be written; ``option`` names the CLI option."""
+
+    def __init__(self, option: str, message: str) -> None:
+        super().__init__(f"{option}: {message}")
+        self.option = option
+
+
+class InputError(UsageError):
+    """An input path that cannot be read as a file; ``option`` names the CLI option."""
+
+    def __init__(self, option: str, message: str) -> None:
+        super().__init__(f"{option}: {message}")
+        self.option = option
+        self.detail = message
+
+
+def _reason(error: OSError) -> str:
+    """A short reason for an OSError: ENAMETOOLONG and friends in words, no traceback."""
+    if error.errno == errno.ENAMETOOLONG:
+        return "the file name is too long"
+    return str(error.strerror or error).lower() if error.strerror else str(error)
+
+
+def kind_of(mode: int) -> str:
+    """What a file of ``mode`` is, in words, for "is not a regular file" messages."""
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISFIFO(mode):
+        return "a named pipe (FIFO)"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a plain file"
+
+
+def _stat(path: PathLike, option: str, error_class: Callable[[str, str], Exception]) -> os.stat_result | None:
+    """``os.stat(path)``, None when nothing is there; other failures as one-line errors."""
+    try:
+        return os.stat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        return None
+    except ValueError:  # an embedded NUL
+        raise error_class(option, f"{str(path)!r} is not a valid file name") from None
+    except OSError as error:
+        raise error_class(option, f"{path}: {_reason(error)}") from None
+
+
+# -- inputs ---------------------------------------------------------------------------------------
+def check_input(path: PathLike, option: str) -> os.stat_result:
+    """The status of ``path`` if it is an existing regular file (links followed), else an
+    :class:`InputError`: missing, not a regular file (a FIFO, a device, a folder), too long a name."""
+    status = _stat(path, option, InputError)
+    if status is None:
+        raise InputError(option, f"{path} does not exist")
+    if not stat.S_ISREG(status.st_mode):
+        raise InputError(option, f"{path} is not a regular file (it is {kind_of(status.st_mode)})")
+    return status
+
+
+def open_input(path: PathLike, option: str, max_bytes: int | None = None) -> BinaryIO:
+    """``path`` opened for binary reading, if it is a regular file of at most ``max_bytes``.
+
+    It is checked before it is opened (a device is never opened), opened without blocking (a
+    FIFO swapped in meanwhile cannot hang the call) and checked again on the open descriptor.
+    """
+    check_input(path, option)
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        descriptor = os.open(path, flags)
+    except OSError as error:
+        raise InputError(option, f"{path}: cannot read it ({_reason(error)})") from None
+    try:
+        status = os.fstat(descriptor)
+        if not stat.S_ISREG(status.st_mode):
+            raise InputError(option, f"{path} is not a regular file (it is {kind_of(status.st_mode)})")
+        if max_bytes is not None and status.st_size > max_bytes:
+            raise InputError(option, f"{path} is {status.st_size} bytes, more than the {max_bytes} this input may have")
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(descriptor, True)
+        return os.fdopen(descriptor, "rb")
+    except BaseException:
+        os.close(descriptor)
+        raise
+
+
+def read_input(path: PathLike, option: str, max_bytes: int) -> bytes:
+    """The bytes of the regular file ``path``, at most ``max_bytes`` of them (see :func:`open_input`)."""
+    with open_input(path, option, max_bytes) as handle:
+        try:
+            data = handle.read(max_bytes + 1)
+        except OSError as error:
+            raise InputError(option, f"{path}: cannot read it ({_reason(error)})") from None
+    if len(data) > max_bytes:  # it grew since it was checked
+        raise InputError(option, f"{path} is more than the {max_bytes} bytes this input may have")
+    return data
+
+
+def same_file(a: PathLike, b: PathLike) -> bool:
+    """Whether ``a`` and ``b`` are one file: the same path resolved, or the same inode (through
+    symbolic or hard links). Paths that cannot be looked at are not the same file."""
+    try:
+        if os.path.samefile(a, b):
+            return True
+    except (OSError, ValueError):
+        pass
+    try:
+        return Path(a).resolve() == Path(b).resolve()
+    except (OSError, ValueError, RuntimeError):
+        return False
+
+
+def _inputs(inputs: Iterable[Input]) -> list[tuple[str, PathLike]]:
+    named: list[tuple[str, PathLike]] = []
+    for item in inputs:
+        if isinstance(item, tuple):
+            named.append((str(item[0]), item[1]))
+        elif item is not None:
+            named.append(("input", item))
+    return named
+
+
+# -- outputs --------------------------------------------------------------------------------------
+def check_writable(path: PathLike, option: str = "-o", inputs: Iterable[Input] = ()) -> Path:
+    """Fail early, before any work, when ``path`` cannot be written: its folder is missing or
+    read-only, the name is too long, it exists and is not a regular file (a device, a FIFO, a
+    socket, a folder), or it is the same file as one of ``inputs`` (paths, or (option, path)
+    pairs, that the command reads)."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    folder_status = _stat(folder, option, OutputError)
+    if folder_status is None:
+        raise OutputError(option, f"folder {folder} does not exist")
+    if not stat.S_ISDIR(folder_status.st_mode):
+        raise OutputError(option, f"{folder} is not a folder")
+    status = _stat(path, option, OutputError)
+    if status is not None:
+        if stat.S_ISDIR(status.st_mode):
+            raise OutputError(option, f"{path} is a folder, not a file")
+        if not stat.S_ISREG(status.st_mode):
+            raise OutputError(option, f"{path} exists and is not a regular file (it is {kind_of(status.st_mode)}); "
+                                      "raymarch writes only regular files")
+        for input_option, input_path in _inputs(inputs):
+            if same_file(path, input_path):
+                raise OutputError(option, f"{path} is the {input_option} input; write the output to another file")
+    if len(path.name.encode(errors="surrogateescape")) > _name_max(folder):
+        raise OutputError(option, f"{path}: the file name is too long")
+    try:  # probe by writing: permission bits say nothing for root or read-only mounts
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as error:
+        raise OutputError(option, f"folder {folder} is not writable ({error.strerror or error})") from None
+    return path
+
+
+def _name_max(folder: Path) -> int:
+    """Longest file name the folder's file system takes, less room for the temporary's affixes."""
+    try:
+        longest = os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):
+        longest = 255
+    return max(16, int(longest) - 32)  # ".NAME.PID.XXXXXXXX.tmp"
+
+
+# -- writing --------------------------------------------------------------------------------------
+def temporary_pattern(path: Path) -> re.Pattern[str]:
+    """The names :func:`atomic_path` gives ``path``'s temporaries: ``.NAME.PID.XXXXXXXX.tmp``
+    (and ``.NAME.XXXXXXXX.tmp``, the names of versions that did not record the process)."""
+    return re.compile(rf"\.{re.escape(path.name)}\.(?:(\d+)\.)?[a-z0-9_]{{8}}\.tmp")
+
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, OSError):
+        return pid > 0  # someone else's process (or an id the system cannot look up)
+    return True
+
+
+def remove_stale_temporaries(path: Path) -> list[Path]:
+    """Remove the temporaries that killed runs left beside ``path`` (ones whose process is gone,
+    ones without a process id, ones older than :data:`STALE_AFTER_S`); returns them. Those of a
+    run that is still writing the same output are left alone."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    pattern = temporary_pattern(path)
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return removed
+    now = time.time()
+    for entry in entries:
+        match = pattern.fullmatch(entry.name)
+        if match is None:
+            continue
+        try:
+            status = entry.stat(follow_symlinks=False)
+        except OSError:
+            continue
+        if not stat.S_ISREG(status.st_mode):
+            continue
+        pid = match.group(1)
+        if pid is not None and _alive(int(pid)) and now - status.st_mtime < STALE_AFTER_S:
+            continue
+        try:
+            os.unlink(entry.path)
+            removed.append(Path(entry.path))
+        except OSError:
+            pass
+    return removed
+
+
+@contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """A temporary name beside ``path``; renamed onto it only once the block succeeds.
+    Temporaries that killed runs left for ``path`` are removed first."""
+    path = Path(path)
+    remove_stale_temporaries(path)
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp",
+                                             dir=path.parent or ".")
+    except OSError as error:
+        raise OutputError("-o", f"cannot write {path} ({_reason(error)})") from None
+    os.close(handle)
+    try:
+        yield Path(temporary)
+        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual mode
+        os.replace(temporary, path)
+    except OSError as error:
+        _remove(temporary)
+        raise OutputError("-o", f"cannot write {path} ({_reason(error)})") from None
+    except BaseException:
+        _remove(temporary)
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _remove(temporary: str) -> None:
+    try:
+        os.unlink(temporary)
+    except FileNotFoundError:
+        pass

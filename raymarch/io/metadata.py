@@ -1,0 +1,240 @@
+"""PNGs that say how they were made (scene, camera, settings, command), and float AOVs as .npy."""
+
+from __future__ import annotations
+
+import json
+import math
+import shlex
+import struct
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..model import schema
+from ..model.camera import Camera
+from ..model.errors import ParameterError
+from ..model.scene import Scene
+from ..model.tracing import Tracing
+from ..version import __version__
+from .files import InputError, atomic_path, open_input
+from .png import read_text_chunks, write_png
+
+#: Text chunk keys in every PNG.
+KEY_SCENE, KEY_CAMERA, KEY_RENDER, KEY_VERSION, KEY_COMMAND = (
+    "raymarch:scene",
+    "raymarch:camera",
+    "raymarch:render",
+    "raymarch:version",
+    "raymarch:command",
+)
+
+
+def png_metadata(scene: Scene, camera: Camera, render: Mapping[str, Any], version: str, command: str) -> dict[str, str]:
+    """The text chunks of a raymarch PNG: scene, camera and settings as JSON, version, command."""
+    return {
+        KEY_SCENE: json.dumps(scene.to_dict(), sort_keys=True),
+        KEY_CAMERA: json.dumps(camera.to_dict(), sort_keys=True),
+        KEY_RENDER: json.dumps(dict(render), sort_keys=True),
+        KEY_VERSION: version,
+        KEY_COMMAND: command,
+        "Software": f"raymarch {version}",
+    }
+
+
+def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int = 1) -> str:
+    """A ``raymarch render`` command line that draws the same picture again."""
+    parts = ["raymarch", "render", f"--surface {scene.surface}"]
+    parts += [f"--{name} {getattr(scene, name)!r}" for name in scene.family.parameters]
+    bounds = scene.bounds
+    parts.append(f"--bounds {'none' if bounds is None else bounds}")
+    if scene.fog:
+        parts.append(f"--fog {scene.fog!r}")
+    if not scene.shadows:
+        parts.append("--no-shadows")
+    if scene.texture is not None:
+        parts += [f"--texture {shlex.quote(scene.texture)}", f"--texture-kind {scene.texture_kind}",
+                  f"--texture-mode {scene.texture_mode}"]
+    if scene.colors:
+        parts.append(f"--colors {scene.colors}")
+    vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
+    parts += [f"--eye={vec(camera.eye)}", f"--target={vec(camera.target)}", f"--up={vec(camera.up)}",
+              f"--fov {camera.fov!r}", f"--far {camera.far!r}", f"--size {size[0]}x{size[1]}"]
+    if aov != "color":
+        parts.append(f"--aov {aov}")
+    if ssaa != 1:
+        parts.append(f"--ssaa {ssaa}")
+    return " ".join(parts)
+
+
+def write_picture(
+    path: Path,
+    rgb: np.ndarray,
+    scene: Scene,
+    camera: Camera,
+    *,
+    ssaa: int = 1,
+    tracing: Tracing | None = None,
+    renderer_name: str = "",
+    extra: Mapping[str, Any] | None = None,
+    command: str | None = None,
+    compress_level: int = 6,
+) -> Path:
+    """Write a rendered picture as a PNG that says how to make it again (atomically).
+    ``command`` replaces the ``raymarch render`` line for pictures that command cannot draw."""
+    tracing = tracing or Tracing()
+    size = (int(rgb.shape[1]), int(rgb.shape[0]))
+    settings = {"size": list(size), "aov": "color", "ssaa": ssaa, "tracer": tracing.tracer,
+                "max_steps": tracing.max_steps, "tolerance": tracing.tolerance, "renderer": renderer_name, **(extra or {})}
+    command = command or reproduce_command(scene, camera, size, "color", ssaa)
+    text = png_metadata(scene, camera, settings, __version__, command)
+    return write_png(path, rgb, text, compress_level=compress_level)
+
+
+def write_npy(path: Path, array: np.ndarray) -> Path:
+    """Write ``array`` as float32 .npy, atomically."""
+    with atomic_path(path) as temporary:
+        with open(temporary, "wb") as handle:
+            np.save(handle, np.asarray(array, dtype=np.float32))
+    return Path(path)
+
+
+#: Largest JSON text chunk read back (characters), and the deepest nesting it may have: a
+#: raymarch PNG's JSON takes a few hundred characters and two levels.
+MAX_JSON_TEXT = 64 * 1024
+MAX_JSON_DEPTH = 8
+#: The frames an animation's PNG may say it belongs to.
+MAX_STORED_FRAMES = 10**9
+#: The supersampling cap of :mod:`raymarch.gl.renderer` (kept equal by a test; this layer does
+#: not import the GL one, so AOV names are only checked to be short names).
+MAX_STORED_SSAA = 8
+
+_SIZE = schema.Vector(2, schema.Integer(1, 1 << 16), "[width, height], whole numbers")
+#: The ``raymarch:render`` chunk: what ``write_picture`` stores, with what the animator and
+#: the window add (frame numbers, the animation record, a section's plane).
+RENDER_FIELDS: Mapping[str, schema.Spec] = {
+    "size": _SIZE,
+    "aov": schema.Word(),
+    "ssaa": schema.Integer(1, MAX_STORED_SSAA),
+    **{name: spec for name, spec in schema.TRACING_FIELDS.items() if name != "refine_steps"},
+    "renderer": schema.Text(256),
+    "seconds": schema.Number(0.0, math.inf),
+    "frame": schema.Integer(0, MAX_STORED_FRAMES - 1),
+    "frames": schema.Integer(1, MAX_STORED_FRAMES),
+    "fps": schema.Number(0.0, 1000.0, low_open=True),
+    "animation": schema.Record({
+        "frame": schema.Integer(0, MAX_STORED_FRAMES - 1),
+        "frames": schema.Integer(1, MAX_STORED_FRAMES),
+        "size": _SIZE,
+        "ssaa": schema.Integer(1, MAX_STORED_SSAA),
+        "tracing": schema.Optional(schema.TRACING),
+    }),
+    "section": schema.Optional(schema.Text(256)),
+    "section_curve": schema.Optional(schema.Text(256)),
+}
+RENDER = schema.Record(RENDER_FIELDS)
+
+
+class MetadataError(ValueError):
+    """A PNG whose raymarch metadata cannot be used; the message starts with the path."""
+
+
+def _depth(text: str) -> int:
+    """How deeply ``text`` nests JSON arrays and objects (brackets inside strings not counted)."""
+    depth = deepest = 0
+    inside = escaped = False
+    for char in text:
+        if inside:
+            if escaped:
+                escaped = False
+            elif char == "\\":
+                escaped = True
+            elif char == '"':
+                inside = False
+        elif char == '"':
+            inside = True
+        elif char in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif char in "]}":
+            depth -= 1
+    return deepest
+
+
+def _refuse_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def parse_json(key: str, text: str) -> Any:
+    """The JSON value of the text chunk ``key``, bounded: at most MAX_JSON_TEXT characters and
+    MAX_JSON_DEPTH levels (checked before parsing), no NaN or Infinity. ValueError otherwise."""
+    if len(text) > MAX_JSON_TEXT:
+        raise ValueError(f"{key} is {len(text)} characters, more than {MAX_JSON_TEXT}")
+    if _depth(text) > MAX_JSON_DEPTH:
+        raise ValueError(f"{key} nests more than {MAX_JSON_DEPTH} levels deep")
+    try:
+        return json.loads(text, parse_constant=_refuse_constant)
+    except (ValueError, RecursionError) as error:
+        detail = " ".join(str(error).split())[:120]
+        raise ValueError(f"{key} is not JSON ({detail})") from None
+
+
+def read_png_text(path: Path) -> dict[str, str]:
+    """The ``raymarch:*`` text chunks of the PNG at ``path``: only a regular file is opened, and
+    only its chunks before the image data are read (no pixel is decoded)."""
+    try:
+        with open_input(path, "--from-png") as handle:
+            return read_text_chunks(handle, lambda key: key.startswith("raymarch:"))
+    except InputError as error:
+        raise MetadataError(error.detail) from None
+    except (OSError, ValueError, struct.error) as error:
+        detail = error if isinstance(error, ValueError) else f"cannot read it ({error})"
+        raise MetadataError(f"{path}: {detail}") from None
+
+
+def read_png_metadata(path: Path) -> tuple[Scene, Camera, dict[str, Any]]:
+    """The scene, camera and render settings stored in a raymarch PNG, checked strictly: each
+    chunk must be a JSON object of known fields, each of the right type and range
+    (:mod:`raymarch.model.schema`); a :class:`MetadataError` names the file and the field."""
+    text = read_png_text(path)
+    if KEY_SCENE not in text or KEY_CAMERA not in text:
+        raise MetadataError(f"{path} carries no raymarch scene")
+    try:
+        scene_data = schema.SCENE.check("scene", parse_json("scene", text[KEY_SCENE]))
+        camera_data = schema.CAMERA.check("camera", parse_json("camera", text[KEY_CAMERA]))
+        render = RENDER.check("render", parse_json("render", text.get(KEY_RENDER, "{}")))
+    except ValueError as error:
+        raise MetadataError(f"{path}: {error}") from None
+    try:
+        scene = Scene(**scene_data)
+    except ParameterError as error:
+        raise MetadataError(f"{path}: scene: {error}") from None
+    try:
+        camera = Camera(**camera_data)
+    except ParameterError as error:
+        raise MetadataError(f"{path}: camera: {error}") from None
+    return scene, camera, _plain(render)
+
+
+def _plain(value: Any) -> Any:
+    """Tuples back to lists, as JSON gave them."""
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+def stored_settings(text: Mapping[str, str]) -> dict[str, Any]:
+    """Scene, camera, render settings and animation record parsed from a PNG's text chunks
+    (as JSON gave them); empty when they are missing, not JSON, or break the schema."""
+    try:
+        scene = parse_json("scene", text[KEY_SCENE])
+        camera = parse_json("camera", text[KEY_CAMERA])
+        render = parse_json("render", text.get(KEY_RENDER, "{}"))
+        schema.SCENE.check("scene", scene)
+        schema.CAMERA.check("camera", camera)
+        RENDER.check("render", render)
+    except (KeyError, ValueError, TypeError):
+        return {}
+    return {"scene": scene, "camera": camera, "render": render, "animation": render.get("animation", {})}
