@@ -310,7 +310,7 @@ def test_parameter_keys_change_scene_and_uniforms(open_viewer, renderer, tmp_pat
     assert c.scene.c == 3.0  # stays in its range
     frame()
 
-    surfaces = list(SURFACES)
+    surfaces = [name for name in SURFACES if name != "formula"]  # a formula is typed, not cycled to
     press(viewer, glfw.KEY_N)  # next surface: triple-cos, its current parameter is h
     assert c.scene.surface == surfaces[1] == "triple-cos" and c.parameter == "h"
     press(viewer, glfw.KEY_UP)

@@ -33,6 +33,7 @@ from .settings import (
     describe_plane,
     feature_length,
     first_parameter,
+    level_within,
     next_bounds,
     next_surface,
     orientation_of,
@@ -351,8 +352,10 @@ class Controller:
         surface = self.scene.surface
         for _ in range(len(SURFACES) - 1):
             surface = next_surface(surface, direction)
+            if surface == "formula" and self.scene.formula is None:
+                continue  # a formula is typed on the command line (--formula), not cycled to
             try:  # a surface may refuse settings the scene has (e.g. a pattern it cannot carry)
-                scene = self.scene.replace(surface=surface)
+                scene = self.scene.replace(surface=surface, c=level_within(surface, self.scene.c))
             except ParameterError as error:
                 self.say(f"skipped {surface}: {error}")
                 continue

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..model.navigation import unit
+from ..model.errors import ParameterError
 from ..model.planes import AXES, Plane, format_angle
 from ..model.scene import CELL, Scene
 from ..model.surfaces import PARAMETERS, SURFACES
@@ -98,6 +99,15 @@ def next_surface(name: str, direction: int = 1) -> str:
     """The surface after (``direction`` > 0) or before ``name`` in SURFACES, wrapping around."""
     names = list(SURFACES)
     return names[(names.index(name) + (1 if direction > 0 else -1)) % len(names)]
+
+
+def level_within(surface: str, c: float) -> float:
+    """The level ``c`` kept if ``surface`` draws it, else that surface's standard level: the
+    nodal surfaces' levels have ranges of their own."""
+    try:
+        return SURFACES[surface].level().check(c)
+    except ParameterError:
+        return 0.0
 
 
 def feature_length(scene: Scene) -> float:
