@@ -42,27 +42,55 @@ def png_metadata(scene: Scene, camera: Camera, render: Mapping[str, Any], versio
     }
 
 
-def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int = 1) -> str:
-    """A ``raymarch render`` command line that draws the same picture again."""
+def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int = 1,
+                      tracing: Tracing | None = None) -> str:
+    """A ``raymarch render`` command line that draws the same picture again: every setting of
+    the scene, camera and tracing that differs from what ``render`` would take by default, and
+    the size and supersampling always."""
+    default = Scene()
+    q = shlex.quote
+    vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
     parts = ["raymarch", "render", f"--surface {scene.surface}"]
+    if scene.formula is not None:
+        parts.append(f"--formula {q(scene.formula)}")
     parts += [f"--{name} {getattr(scene, name)!r}" for name in scene.family.parameters]
     bounds = scene.bounds
     parts.append(f"--bounds {'none' if bounds is None else bounds}")
+    if scene.thickness:
+        parts.append(f"--thickness {scene.thickness!r}")
+    if scene.solid is not None:
+        parts.append(f"--solid {scene.solid}")
     if scene.fog:
         parts.append(f"--fog {scene.fog!r}")
     if not scene.shadows:
         parts.append("--no-shadows")
+    if scene.light is not None:
+        parts.append(f"--light={vec(scene.light)}")
+    for name in ("color_positive", "color_negative"):
+        if getattr(scene, name) != getattr(default, name):
+            parts.append(f"--{name.replace('_', '-')}={vec(getattr(scene, name))}")
+    if scene.transparent:
+        parts.append("--background transparent")
+    elif (scene.sky_top, scene.sky_bottom) != (default.sky_top, default.sky_bottom):
+        parts.append(f"--background={vec(scene.sky_top)}")
+    if scene.color_by != "side":
+        parts.append(f"--color-by {scene.color_by}")
+        if scene.color_range is not None:
+            parts.append(f"--color-range={vec(scene.color_range)}")
     if scene.texture is not None:
-        parts += [f"--texture {shlex.quote(scene.texture)}", f"--texture-kind {scene.texture_kind}",
+        parts += [f"--texture {q(scene.texture)}", f"--texture-kind {scene.texture_kind}",
                   f"--texture-mode {scene.texture_mode}"]
     if scene.colors:
         parts.append(f"--colors {scene.colors}")
-    vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
     parts += [f"--eye={vec(camera.eye)}", f"--target={vec(camera.target)}", f"--up={vec(camera.up)}",
               f"--fov {camera.fov!r}", f"--far {camera.far!r}", f"--size {size[0]}x{size[1]}"]
+    if tracing is not None and tracing != Tracing():
+        parts += [f"--tracer {tracing.tracer}", f"--max-steps {tracing.max_steps}"]
+        if tracing.tolerance is not None:
+            parts.append(f"--tolerance {tracing.tolerance!r}")
     if aov != "color":
         parts.append(f"--aov {aov}")
-    if ssaa != 1:
+    else:
         parts.append(f"--ssaa {ssaa}")
     return " ".join(parts)
 
@@ -86,7 +114,7 @@ def write_picture(
     size = (int(rgb.shape[1]), int(rgb.shape[0]))
     settings = {"size": list(size), "aov": "color", "ssaa": ssaa, "tracer": tracing.tracer,
                 "max_steps": tracing.max_steps, "tolerance": tracing.tolerance, "renderer": renderer_name, **(extra or {})}
-    command = command or reproduce_command(scene, camera, size, "color", ssaa)
+    command = command or reproduce_command(scene, camera, size, "color", ssaa, tracing)
     text = png_metadata(scene, camera, settings, __version__, command)
     return write_png(path, rgb, text, compress_level=compress_level)
 
