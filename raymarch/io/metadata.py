@@ -42,11 +42,12 @@ def png_metadata(scene: Scene, camera: Camera, render: Mapping[str, Any], versio
     }
 
 
-def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int = 1,
+def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int | None = 1,
                       tracing: Tracing | None = None) -> str:
     """A ``raymarch render`` command line that draws the same picture again: every setting of
     the scene, camera and tracing that differs from what ``render`` would take by default, and
-    the size and supersampling always."""
+    the size and supersampling always (``ssaa`` None: no supersampling option, for commands
+    that have none)."""
     default = Scene()
     q = shlex.quote
     vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
@@ -90,7 +91,7 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
             parts.append(f"--tolerance {tracing.tolerance!r}")
     if aov != "color":
         parts.append(f"--aov {aov}")
-    else:
+    elif ssaa is not None:
         parts.append(f"--ssaa {ssaa}")
     return " ".join(parts)
 

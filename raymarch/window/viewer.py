@@ -439,7 +439,7 @@ class Viewer(GLResource):
         size = (int(rgb.shape[1]), int(rgb.shape[0]))
         match = c.section_match
         spec = plane_spec(c.section)
-        command = reproduce_command(self.scene, self.camera, size).replace("raymarch render", "raymarch view", 1)
+        command = reproduce_command(self.scene, self.camera, size, ssaa=None).replace("raymarch render", "raymarch view", 1)
         command += f" --section={spec} --frames 1 --screenshot {shlex.quote(Path(path).name)}"
         write_picture(Path(path), rgb, self.scene, self.camera, tracing=self.renderer.tracing,
                       renderer_name=self.renderer.renderer_name, command=command,
