@@ -19,11 +19,11 @@ from ..io.metadata import read_png_metadata
 from ..io.textures import BUILTIN, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from ..model.camera import Camera
 from ..model.errors import UsageError
-from ..model.scene import Scene
 from ..model.nodal import COLOR_BY
+from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS, SURFACES
-from ..model.trigpoly import MAX_TERMS
 from ..model.tracing import TRACERS, Tracing
+from ..model.trigpoly import MAX_TERMS
 
 __all__ = ["UsageError", "Parser", "EXIT_USAGE", "EXIT_ENVIRONMENT", "parse_vector", "parse_size", "parse_real",
            "join_negative_vectors", "add_scene_options", "scene_and_camera", "tracing_from"]
@@ -179,7 +179,8 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     camera.add_argument("--up", type=parse_vector, metavar="X,Y,Z", help="vertical direction (default 0,0,1)")
     camera.add_argument("--fov", type=parse_real, metavar="DEG", help="vertical field of view (default 45)")
     camera.add_argument("--far", type=parse_real, help="distance where rays end (default 100)")
-    parser.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH", help="picture size (default 800x600)")
+    parser.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH",
+                        help="picture size (default 800x600; at most the GL limit per side, 16384 on Mesa)")
     parser.add_argument("--from-png", type=Path, metavar="PNG",
                         help="start from the scene and camera stored in a raymarch PNG (its texture is used only if "
                              "--texture names it, or it lies beside the PNG under the stored relative name)")

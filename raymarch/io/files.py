@@ -4,7 +4,8 @@ Outputs: :func:`check_writable` fails early, before any work, on an output that 
 written, that is not a regular file (a device such as ``/dev/null``, a FIFO, a socket, a
 folder), or that is the same file as one of the command's inputs (through symbolic and hard
 links too); :func:`atomic_path` writes under a temporary name beside the output and renames it
-into place, and clears the temporaries that killed runs left for that output.
+into place; the temporaries that killed runs left for an output are cleared by the next
+:func:`check_writable` of it.
 
 Inputs: :func:`open_input` opens only regular files (so a FIFO never blocks and a device is
 never read), with an optional size limit. Every failure is one line naming the option and path.
@@ -163,7 +164,8 @@ def check_writable(path: PathLike, option: str = "-o", inputs: Iterable[Input] =
     """Fail early, before any work, when ``path`` cannot be written: its folder is missing or
     read-only, the name is too long, it exists and is not a regular file (a device, a FIFO, a
     socket, a folder), or it is the same file as one of ``inputs`` (paths, or (option, path)
-    pairs, that the command reads)."""
+    pairs, that the command reads). Once it passes, the temporaries that killed runs left for
+    ``path`` are removed (:func:`remove_stale_temporaries`)."""
     path = Path(path)
     folder = path.parent if str(path.parent) else Path(".")
     folder_status = _stat(folder, option, OutputError)
@@ -188,6 +190,7 @@ def check_writable(path: PathLike, option: str = "-o", inputs: Iterable[Input] =
             pass
     except OSError as error:
         raise OutputError(option, f"folder {folder} is not writable ({error.strerror or error})") from None
+    remove_stale_temporaries(path)  # once per run: atomic_path itself never scans the folder
     return path
 
 
@@ -255,10 +258,9 @@ def remove_stale_temporaries(path: Path) -> list[Path]:
 
 @contextmanager
 def atomic_path(path: Path) -> Iterator[Path]:
-    """A temporary name beside ``path``; renamed onto it only once the block succeeds.
-    Temporaries that killed runs left for ``path`` are removed first."""
+    """A temporary name beside ``path`` (``.NAME.PID.XXXXXXXX.tmp``, so that a later run can tell
+    a killed run's leftovers from a live one's); renamed onto it only once the block succeeds."""
     path = Path(path)
-    remove_stale_temporaries(path)
     try:
         handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp",
                                              dir=path.parent or ".")

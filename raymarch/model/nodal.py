@@ -176,14 +176,14 @@ def check_nodal(scene: Any) -> None:
     if not is_real(scene.thickness) or not 0.0 <= to_float(scene.thickness) <= 1e6:
         raise ParameterError("thickness", f"{shown(scene.thickness)} is outside [0, 1e6]")
     object.__setattr__(scene, "thickness", to_float(scene.thickness))
-    if scene.solid not in (None, "positive", "negative"):
+    if scene.solid is not None and (not isinstance(scene.solid, str) or scene.solid not in ("positive", "negative")):
         raise ParameterError("solid", f"{shown(scene.solid)} is not positive or negative")
     if (scene.thickness > 0.0 or scene.solid is not None) and scene.surface not in SOLID_SURFACES:
         raise ParameterError("thickness" if scene.thickness > 0.0 else "solid",
                              f"sheets and solids are drawn for {', '.join(SOLID_SURFACES)}, not {scene.surface}")
     if scene.thickness > 0.0 and scene.solid is not None:
         raise ParameterError("solid", "a sheet (--thickness) is already a solid; give one of --thickness and --solid")
-    if scene.color_by not in COLOR_BY:
+    if not isinstance(scene.color_by, str) or scene.color_by not in COLOR_BY:
         raise ParameterError("color-by", f"{shown(scene.color_by)} is not one of {', '.join(COLOR_BY)}")
     if scene.color_by in CURVATURE_COLORS and scene.surface not in SOLID_SURFACES:
         raise ParameterError("color-by", f"curvatures are exact for {', '.join(SOLID_SURFACES)}, not {scene.surface}")

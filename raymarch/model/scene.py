@@ -224,5 +224,5 @@ def _check_bounds(value: Bounds) -> Bounds:
             raise ParameterError("bounds", f"{shown(value)} is not a number, 'cell' or 'none'") from None
     half = to_float(value)
     if not math.isfinite(half) or half <= 0.0:
-        raise ParameterError("bounds", f"{value} is outside (0, inf); use 'none' for the unbounded lattice")
+        raise ParameterError("bounds", f"{half:g} is outside (0, inf); use 'none' for the unbounded lattice")
     return half

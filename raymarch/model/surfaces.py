@@ -120,8 +120,8 @@ NODAL_SURFACES = tuple(name for name, surface in SURFACES.items() if surface.sha
 def get_surface(name: str) -> Surface:
     """The surface called ``name``, or a ParameterError listing the surfaces."""
     if not isinstance(name, str):
-        raise ParameterError("surface", f"{name!r} is not a surface name; choose one of {', '.join(SURFACES)}")
+        raise ParameterError("surface", f"{shown(name)} is not a surface name; choose one of {', '.join(SURFACES)}")
     try:
         return SURFACES[name]
     except KeyError:
-        raise ParameterError("surface", f"unknown surface {name!r}; choose one of {', '.join(SURFACES)}") from None
+        raise ParameterError("surface", f"unknown surface {shown(name)}; choose one of {', '.join(SURFACES)}") from None

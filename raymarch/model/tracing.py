@@ -9,7 +9,7 @@ from typing import Mapping
 
 from .camera import Camera
 from .errors import ParameterError
-from .values import is_integer, is_real, shown
+from .values import is_integer, is_real, shown, to_float
 
 #: Ids of the step rules in shaders/lib/trace.glsl.
 TRACERS: Mapping[str, int] = MappingProxyType({"hart": 0, "directional": 1, "taylor": 2, "cubic": 3, "quartic": 4})
@@ -43,9 +43,9 @@ class Tracing:
         if self.tolerance is not None:
             if not is_real(self.tolerance):
                 raise ParameterError("tolerance", f"{shown(self.tolerance)} is not a number in [1e-07, 0.1]")
-            if not (math.isfinite(self.tolerance) and 1e-7 <= self.tolerance <= 0.1):
+            if not (math.isfinite(to_float(self.tolerance)) and 1e-7 <= self.tolerance <= 0.1):
                 raise ParameterError("tolerance", f"{shown(self.tolerance)} is outside [1e-07, 0.1]")
-            object.__setattr__(self, "tolerance", float(self.tolerance))
+            object.__setattr__(self, "tolerance", to_float(self.tolerance))
 
     @property
     def shader_id(self) -> int:

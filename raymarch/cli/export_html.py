@@ -1,0 +1,49 @@
+"""``raymarch export-html``: the explorer as one self-contained HTML file (WebGL2)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from ..gl.renderer import MAX_SSAA, check_ssaa
+from ..io import textures
+from ..io.files import OutputError, check_writable
+from ..web.page import DEFAULT_SSAA, render_html, write_html
+from .options import add_scene_options, scene_and_camera, tracing_from
+
+
+def run(args: argparse.Namespace) -> int:
+    """Write the explorer page for the view the options describe."""
+    scene, camera = scene_and_camera(args)
+    tracing = tracing_from(args)
+    check_ssaa(args.ssaa)
+    out = Path(args.output)
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise OutputError("-o", f"{out}: the page is written as an .html file")
+    inputs: list[tuple[str, Any]] = [("--from-png", args.from_png)] if args.from_png is not None else []
+    if scene.texture is not None and scene.texture not in textures.BUILTIN:
+        inputs.append(("--texture", scene.texture))
+    check_writable(out, inputs=inputs)
+    text = render_html(scene, camera, args.size, args.ssaa, tracing)
+    write_html(out, text)
+    if not args.quiet:
+        print(f"wrote {out.resolve()} ({args.size[0]}x{args.size[1]}, {args.ssaa}x{args.ssaa} samples when still, "
+              f"{len(text.encode('utf-8')) / 1e6:.1f} MB)")
+    return 0
+
+
+def register_command(commands: Any) -> None:
+    """Add ``raymarch export-html`` to the subcommands."""
+    parser = commands.add_parser(
+        "export-html", help="write the explorer as one self-contained HTML page (WebGL2)",
+        description="Write one HTML file that draws the same shaders with WebGL2: orbit, pan, zoom and fly, a slider "
+                    "for every parameter, screenshots that carry raymarch's PNG metadata, the view in the URL "
+                    "fragment. Nothing outside the file is loaded. The scene options set the first view; --backend "
+                    "is not used.")
+    add_scene_options(parser)
+    parser.add_argument("-o", "--output", metavar="OUT", default="raymarch.html", help="the page (default raymarch.html)")
+    parser.add_argument("--ssaa", type=int, default=DEFAULT_SSAA, metavar="N",
+                        help=f"N x N samples per pixel once the view is still, 1..{MAX_SSAA} (default {DEFAULT_SSAA})")
+    parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    parser.set_defaults(run=run)

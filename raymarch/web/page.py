@@ -1,0 +1,363 @@
+"""The explorer page: one self-contained HTML file that draws raymarch's shaders with WebGL2.
+
+Everything the page needs is inside it: the GLSL of ``shaders/`` in the ``es`` dialect
+(:func:`raymarch.gl.shaders.load_source`), the script (``explorer.js`` beside this module, as a
+``data:`` URL), the pattern images (PNG ``data:`` URLs) and the tables of :mod:`raymarch.model`
+that the panel and the uniforms read. The same :func:`page_config` feeds the notebook widget
+(:mod:`raymarch.web.widget`).
+
+The uniforms are those of :func:`raymarch.gl.uniforms.frame_uniforms`: the script ports it
+(``frameUniforms``), and the config carries Python's values for the first frame so the page
+checks its port on start-up (``window.raymarch.selfCheck()``).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import math
+import re
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import numpy as np
+
+from ..gl.ids import OUTPUT_COLOR, OUTPUT_LINEAR
+from ..gl.nodal import nodal_prelude
+from ..gl.renderer import MAX_SSAA, check_ssaa
+from ..gl.shaders import DIALECTS, expand, load_source, shader_dir
+from ..gl.uniforms import frame_uniforms
+from ..io import textures
+from ..io.files import atomic_path
+from ..io.png import encode_png
+from ..model.camera import Camera
+from ..model.errors import ParameterError
+from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES, default_color_range, scene_poly
+from ..model.scene import CELL, TEXTURE_KINDS, TEXTURE_MODES, TEXTURED_SURFACES, Scene
+from ..model.surfaces import PARAMETERS, SURFACES, Parameter
+from ..model.tracing import FLOOR_TRACER, TRACERS, Tracing
+from ..version import __version__
+
+__all__ = ["asset", "explorer_module", "stylesheet", "model_tables", "shader_sources", "pattern_data_url",
+           "plain_uniforms", "page_scene", "webgl_source", "page_config", "render_html", "write_html", "DEFAULT_SIZE", "DEFAULT_SSAA"]
+
+DEFAULT_SIZE = (800, 600)
+#: Supersampling the page refines to when still (render's default for stills).
+DEFAULT_SSAA = 3
+
+
+def asset(name: str) -> str:
+    """The text of one of the web assets shipped beside this module (explorer.js, explorer.css, resolve.frag)."""
+    return resources.files(__package__).joinpath(name).read_text(encoding="utf-8")
+
+
+def explorer_module() -> str:
+    """The explorer's ES module: the page imports it, anywidget runs it as the widget's ``_esm``."""
+    return asset("explorer.js")
+
+
+def stylesheet() -> str:
+    """The explorer's CSS."""
+    return asset("explorer.css")
+
+
+def _slider(parameter: Parameter, default: float) -> dict[str, Any]:
+    """A parameter's range for the panel: the model's interval (an infinite end cut at four
+    times the default, and a level range wider than 100 cut to [-3, 3]; the box beside the
+    slider takes any allowed value, and the slider's last step past an infinite end is
+    infinity where that is allowed), in steps of about a thousandth of the range."""
+    low, high = parameter.low, parameter.high
+    if not math.isfinite(high):
+        high = 4.0 * default
+    if high - low > 100.0:
+        low, high = -3.0, 3.0
+    step = 10.0 ** math.floor(math.log10((high - low) / 1000.0))
+    return {"ui_low": low + step if parameter.low_open else low, "ui_high": high, "step": step}
+
+
+def _parameter(parameter: Parameter, default: float) -> dict[str, Any]:
+    return {"name": parameter.name, "meaning": parameter.meaning, "low": parameter.low,
+            "high": parameter.high if math.isfinite(parameter.high) else None, "low_open": parameter.low_open,
+            "allow_infinity": parameter.allow_infinity, **_slider(parameter, default)}
+
+
+#: Two parameter sets that tell a fixed period from one that follows s and r.
+_PROBES = ({"s": 1.0, "r": math.pi}, {"s": 0.5, "r": 2.0})
+
+
+def _period(name: str, formula: str | None) -> float | str | None:
+    """A surface's period as the page computes it: a number (or None) that no parameter changes,
+    or "ratio" for 2 r / s (the triple cos family). Anything else is refused, so that a new
+    kind of period is ported to the page's script before it is drawn wrong."""
+    periods = [Scene(surface=name, formula=formula, **probe).period() for probe in _PROBES]
+    if periods[0] == periods[1]:
+        return periods[0]
+    if all(p is not None and math.isclose(p, 2.0 * probe["r"] / probe["s"]) for p, probe in zip(periods, _PROBES)):
+        return "ratio"
+    raise NotImplementedError(f"the page cannot compute the period of {name}: port Surface.period to explorer.js")
+
+
+def webgl_source(source: str, structs: Iterable[str] = ()) -> str:
+    """GLSL ES that WebGL also takes: WebGL forbids ``?:`` on structures, which GLSL ES 3.00
+    allows, so ``return c ? A : B;`` in a function returning a struct becomes ``if (c) return
+    A; return B;`` and ``S x = c ? A : B;`` becomes ``S x; if (c) x = A; else x = B;``, each on
+    its one line (the ``#line`` numbers stay right). Other text is unchanged."""
+    names = set(_STRUCT.findall(source)) | set(structs)
+    if not names:
+        return source
+    lines, current = [], ""
+    for line in source.split("\n"):
+        header = _FUNCTION.match(line)
+        if header:
+            current = header.group(1)
+        if "?" in line:
+            line = _rewrite_ternary(line, current in names, names)
+        lines.append(line)
+    return "\n".join(lines)
+
+
+_STRUCT = re.compile(r"\bstruct\s+([A-Za-z_]\w*)")
+_FUNCTION = re.compile(r"^([A-Za-z_]\w*)\s+[A-Za-z_]\w*\s*\([^;]*$")
+_RETURN = re.compile(r"^(\s*)return\s+(.*);\s*(//.*)?$")
+_DECLARE = re.compile(r"^(\s*)([A-Za-z_]\w*)\s+([A-Za-z_]\w*)\s*=\s*(.*);\s*(//.*)?$")
+
+
+def _split_ternary(expression: str) -> tuple[str, str, str] | None:
+    """``c ? a : b`` split at its top-level ``?`` and the ``:`` that matches it, or None."""
+    depth, question, pending = 0, -1, 0
+    for index, char in enumerate(expression):
+        if char in "([":
+            depth += 1
+        elif char in ")]":
+            depth -= 1
+        elif depth == 0 and char == "?":
+            if question < 0:
+                question = index
+            pending += 1
+        elif depth == 0 and char == ":" and question >= 0:
+            pending -= 1
+            if pending == 0:
+                return expression[:question].strip(), expression[question + 1 : index].strip(), expression[index + 1 :].strip()
+    return None
+
+
+def _rewrite_ternary(line: str, returns_struct: bool, structs: set[str]) -> str:
+    match = _RETURN.match(line)
+    if match and returns_struct:
+        parts = _split_ternary(match.group(2))
+        if parts:
+            rest = _rewrite_ternary(f"return {parts[2]};", True, structs).strip()
+            return f"{match.group(1)}if ({parts[0]}) return {parts[1]}; {rest}"
+        return line
+    match = _DECLARE.match(line)
+    if match and match.group(2) in structs:
+        parts = _split_ternary(match.group(4))
+        if parts:
+            indent, kind, name = match.group(1), match.group(2), match.group(3)
+            return f"{indent}{kind} {name}; if ({parts[0]}) {name} = {parts[1]}; else {name} = {parts[2]};"
+    return line
+
+
+def _surface(name: str, scene: Scene, structs: Iterable[str]) -> dict[str, Any]:
+    """What the page needs of one surface: ids, parameters and level, period, generated GLSL."""
+    surface = SURFACES[name]
+    formula = scene.formula if name == "formula" else None
+    facts: dict[str, Any] = {"id": surface.shader_id, "parameters": list(surface.parameters), "title": surface.title,
+                             "textured": name in TEXTURED_SURFACES, "solids": name in SOLID_SURFACES,
+                             "curvatures": name in SOLID_SURFACES, "formula": formula,
+                             "level": _parameter(surface.level(), 0.0), "period": _period(name, formula),
+                             "shader": {}, "prelude": {}}
+    for kind, as_solid in (("bare", False), ("solid", True)):
+        poly = scene_poly(name, formula, as_solid)
+        facts["shader"][kind] = NODAL_SHADER_ID if poly is not None else surface.shader_id
+        facts["prelude"][kind] = "" if poly is None else webgl_source(nodal_prelude(poly), structs)
+    return facts
+
+
+def model_tables(scene: Scene | None = None) -> dict[str, Any]:
+    """What the page knows of :mod:`raymarch.model`: surfaces (the formula surface only with the
+    scene's formula), parameters, tracers, pattern and colouring modes."""
+    scene = Scene() if scene is None else scene
+    defaults = Scene()
+    structs = _STRUCT.findall(load_source("raymarch.frag", "es"))
+    names = [name for name in SURFACES if name != "formula" or scene.formula is not None]
+    return {
+        "surfaces": {name: _surface(name, scene, structs) for name in names},
+        "parameters": {name: _parameter(p, getattr(defaults, name)) for name, p in PARAMETERS.items()},
+        "tracers": {**TRACERS, "floor": FLOOR_TRACER},
+        "texture_kinds": list(TEXTURE_KINDS),
+        "texture_modes": list(TEXTURE_MODES),
+        "color_by": list(COLOR_BY),
+        "curvature_colors": list(CURVATURE_COLORS),
+        "outputs": {"color": OUTPUT_COLOR, "linear": OUTPUT_LINEAR},
+        "max_ssaa": MAX_SSAA,
+        "cell": CELL,
+    }
+
+
+def resolve_source() -> str:
+    """The supersampling resolve (``resolve.frag`` beside this module) after shaders/lib/common.glsl."""
+    root = shader_dir()
+    common = expand(root / "lib" / "common.glsl", root, [])
+    return f"{DIALECTS['es']}\n{common}\n#line 1 1\n{asset('resolve.frag')}"
+
+
+def shader_sources() -> dict[str, str]:
+    """The WebGL2 programs' sources: raymarch.frag and fullscreen.vert exactly as
+    :func:`load_source` gives them in the ``es`` dialect (the page adds the variant's defines
+    as :func:`~raymarch.gl.shaders.with_defines` does), blit.frag for previews, and the resolve."""
+    return {"fragment": webgl_source(load_source("raymarch.frag", "es")), "vertex": load_source("fullscreen.vert", "es"),
+            "blit": load_source("blit.frag", "es"), "resolve": resolve_source()}
+
+
+def pattern_data_url(image: np.ndarray) -> str:
+    """A pattern image as the GPU gets it (:func:`raymarch.io.textures.for_gpu`: reduced, rows
+    flipped so the first is t = 0) in a PNG ``data:`` URL; RGB when it is opaque."""
+    data = textures.for_gpu(np.asarray(image, dtype=np.uint8))
+    if bool(np.all(data[..., 3] == 255)):
+        data = np.ascontiguousarray(data[..., :3])
+    return "data:image/png;base64," + base64.b64encode(encode_png(data, {}, compress_level=9)).decode("ascii")
+
+
+@lru_cache(maxsize=8)
+def _builtin_url(name: str) -> str:
+    return pattern_data_url(textures.builtin(name))
+
+
+def _patterns(scene: Scene, names: Iterable[str] | None) -> dict[str, dict[str, Any]]:
+    """The built-in patterns (all, or ``names``) and the scene's own image, by the name the scene gives it."""
+    wanted = list(textures.BUILTIN) if names is None else list(names)
+    for name in wanted:
+        if name not in textures.BUILTIN:
+            raise ParameterError("texture", f"unknown pattern {name!r}; built-in patterns are {', '.join(textures.BUILTIN)}")
+    if scene.texture is not None and scene.texture in textures.BUILTIN and scene.texture not in wanted:
+        wanted.append(scene.texture)
+    out = {name: {"url": _builtin_url(name), "label": name} for name in wanted}
+    if scene.texture is not None and scene.texture not in textures.BUILTIN:
+        image, _ = textures.resolve(scene.texture, scene.texture_kind)
+        out[scene.texture] = {"url": pattern_data_url(image), "label": Path(scene.texture).name}
+    return out
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars, arrays and tuples as JSON's numbers and lists."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    if isinstance(value, (tuple, list, np.ndarray)):
+        return [_plain(v) for v in value]
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    return value
+
+
+def plain_uniforms(scene: Scene, camera: Camera, size: tuple[int, int], tracing: Tracing, output: int = OUTPUT_COLOR) -> dict[str, Any]:
+    """:func:`frame_uniforms` as JSON values: what the page's ``frameUniforms`` must give."""
+    return _plain(frame_uniforms(scene, camera, size, tracing, output))
+
+
+def tracing_dict(tracing: Tracing) -> dict[str, Any]:
+    """The tracing settings as the page reads them."""
+    return {"tracer": tracing.tracer, "max_steps": tracing.max_steps, "refine_steps": tracing.refine_steps,
+            "tolerance": tracing.tolerance}
+
+
+def page_scene(scene: Scene) -> Scene:
+    """The scene as the page draws it: a colouring by a scalar gets the range the renderer would
+    find (:func:`~raymarch.model.nodal.default_color_range`, which the page cannot compute), so
+    the page, its screenshots and ``raymarch render --from-png`` all use the same range."""
+    if scene.color_by != "side" and scene.color_range is None:
+        return scene.replace(color_range=default_color_range(scene))
+    return scene
+
+
+def page_config(
+    scene: Scene | None = None,
+    camera: Camera | None = None,
+    size: tuple[int, int] = DEFAULT_SIZE,
+    ssaa: int = DEFAULT_SSAA,
+    tracing: Tracing | None = None,
+    patterns: Iterable[str] | None = None,
+) -> dict[str, Any]:
+    """Everything the explorer script reads: shaders, model tables, patterns, the first view
+    and Python's uniforms for it."""
+    scene = Scene() if scene is None else scene
+    camera = Camera() if camera is None else camera
+    tracing = Tracing() if tracing is None else tracing
+    if not isinstance(scene, Scene):
+        raise ParameterError("scene", f"{type(scene).__name__} is not a raymarch.Scene")
+    if not isinstance(camera, Camera):
+        raise ParameterError("camera", f"{type(camera).__name__} is not a raymarch.Camera")
+    width, height = (int(size[0]), int(size[1]))
+    if width < 1 or height < 1:
+        raise ParameterError("size", f"{width}x{height}: width and height must be at least 1")
+    scene = page_scene(scene)
+    return {
+        "version": __version__,
+        "size": [width, height],
+        "ssaa": check_ssaa(ssaa),
+        "tracing": tracing_dict(tracing),
+        "scene": _plain(scene.to_dict()),
+        "camera": _plain(camera.to_dict()),
+        "model": model_tables(scene),
+        "shaders": shader_sources(),
+        "patterns": _patterns(scene, patterns),
+        "uniforms": plain_uniforms(scene, camera, (width, height), tracing),
+    }
+
+
+_PAGE = """<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<meta name="generator" content="raymarch {version}">
+<title>{title}</title>
+<style>
+body {{ margin: 16px; background: #eef0f3; }}
+{css}
+</style>
+</head>
+<body>
+<div id="raymarch-root" class="raymarch-explorer" data-raymarch="drawing"></div>
+<noscript>This explorer needs JavaScript and WebGL2; <code>raymarch render</code> draws the same picture.</noscript>
+<script type="application/json" id="raymarch-config">{config}</script>
+<script nomodule>document.getElementById("raymarch-root").textContent = "This explorer needs a browser with JavaScript modules and WebGL2.";</script>
+<script type="module">
+import {{ createExplorer }} from "{module}";
+const config = JSON.parse(document.getElementById("raymarch-config").textContent);
+createExplorer(document.getElementById("raymarch-root"), config, {{ standalone: true }});
+</script>
+</body>
+</html>
+"""
+
+
+def render_html(
+    scene: Scene | None = None,
+    camera: Camera | None = None,
+    size: tuple[int, int] = DEFAULT_SIZE,
+    ssaa: int = DEFAULT_SSAA,
+    tracing: Tracing | None = None,
+    patterns: Iterable[str] | None = None,
+) -> str:
+    """The explorer page for the view, as text: no external URL anywhere."""
+    config = page_config(scene, camera, size, ssaa, tracing, patterns)
+    # Inside <script> only "</script" and "<!--" matter; JSON strings may spell every "<" as \u003c.
+    text = json.dumps(config, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
+    module = "data:text/javascript;base64," + base64.b64encode(explorer_module().encode("utf-8")).decode("ascii")
+    title = f"raymarch: {SURFACES[config['scene']['surface']].title}"
+    return _PAGE.format(version=html.escape(__version__), title=html.escape(title), css=stylesheet(), config=text, module=module)
+
+
+def write_html(path: Path, text: str) -> Path:
+    """Write a page atomically."""
+    with atomic_path(Path(path)) as temporary:
+        temporary.write_text(text, encoding="utf-8")
+    return Path(path)
