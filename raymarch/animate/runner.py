@@ -7,13 +7,16 @@ already holds; :func:`stitch` joins a folder of finished frames into one file.
 
 from __future__ import annotations
 
+import fcntl
+import hashlib
 import json
+import math
 import os
 import signal
 import sys
 import tempfile
 import time
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable, Iterator, Sequence
@@ -22,6 +25,7 @@ import numpy as np
 from PIL import Image
 
 from ..gl.renderer import Renderer
+from ..io import textures
 from ..io.encoders import (
     APNG,
     DEFAULT_WEBP_QUALITY,
@@ -41,11 +45,13 @@ from ..io.encoders import (
     output_kind,
     read_frame_text,
 )
-from ..io.files import OutputError, check_writable
+from ..io.files import OutputError, check_input, check_writable, open_input
 from ..io.metadata import stored_settings
 from ..io.pipeline import deliver
+from ..io.png import SIGNATURE, read_text_chunks
+from ..io.textures import BUILTIN
 from ..io.video import DEFAULT_CRF, Mp4Sink, check_video_support
-from ..model.animation import DEFAULT_FPS, Animation, Frame, parse_range
+from ..model.animation import DEFAULT_FPS, MAX_FPS, MIN_FPS, Animation, Frame, parse_range
 from ..model.errors import ParameterError, UsageError
 from ..model.tracing import Tracing
 
@@ -112,8 +118,10 @@ def progress_bar(total: int, quiet: bool, description: str) -> Any:
     return tqdm(total=total, unit="frame", desc=description, disable=disable, file=sys.stderr, dynamic_ncols=True)
 
 
-def check_output(kind: str, out: Path, fps: float) -> None:
-    """Fail before any work when ``out`` cannot take ``kind`` at ``fps``."""
+def check_output(kind: str, out: Path, fps: float, inputs: Iterable[Any] = ()) -> None:
+    """Fail before any work when ``out`` cannot take ``kind`` at ``fps``, or is one of ``inputs``."""
+    if not (math.isfinite(fps) and MIN_FPS <= fps <= MAX_FPS):
+        raise ParameterError("fps", f"{fps:g} is outside [{MIN_FPS:g}, {MAX_FPS:g}] frames per second")
     if kind == FOLDER:
         if out.exists() and not out.is_dir():
             raise OutputError("-o", f"{out} is a file, not a folder (give FILE.gif, .webp, .png or .mp4 for a file)")
@@ -124,9 +132,9 @@ def check_output(kind: str, out: Path, fps: float) -> None:
             except OSError as error:
                 raise OutputError("-o", f"folder {out} is not writable ({error.strerror or error})") from None
         else:
-            check_writable(out)  # its parent exists and takes files
+            check_writable(out, inputs=inputs)  # its parent exists and takes files
         return
-    check_writable(out)
+    check_writable(out, inputs=inputs)
     if kind == MP4:
         check_video_support()
     if kind == GIF and fps > TICKS[GIF]:
@@ -149,29 +157,117 @@ def _difference(stored: dict[str, Any], expected: dict[str, Any]) -> str | None:
     return None
 
 
+def _header_text(path: Path) -> dict[str, str]:
+    """The raymarch text chunks at the head of a PNG; {} for a file that is not a PNG, carries
+    none, or is cut short inside them."""
+    try:
+        with open_input(path, "-o") as handle:
+            return read_text_chunks(handle, lambda key: key.startswith("raymarch:"))
+    except (ValueError, OSError):
+        return {}
+
+
+def _written_by_raymarch(path: Path) -> bool:
+    """Whether ``path`` starts as raymarch writes frames: the PNG signature, the header chunk,
+    then a text chunk whose keyword is a raymarch one (true also of a frame cut short later)."""
+    try:
+        with open_input(path, "-o") as handle:
+            head = handle.read(8 + 25 + 8 + 16)
+    except OSError:
+        return False
+    if len(head) < 8 + 25 + 8 or head[:8] != SIGNATURE or head[12:16] != b"IHDR":
+        return False
+    kind, keyword = head[37:41], head[41:].split(b"\0", 1)[0]
+    return kind in (b"tEXt", b"zTXt", b"iTXt") and keyword.startswith(b"raymarch:")
+
+
 def scan_folder(folder: Path, animation: Animation, indices: Iterable[int], size: tuple[int, int], ssaa: int,
                 tracing: Tracing, overwrite: bool) -> tuple[set[int], int]:
-    """Frames of ``indices`` already complete in ``folder`` (resume), and how many damaged ones
-    will be drawn again. A complete frame of some other animation is an error."""
+    """Frames of ``indices`` already complete in ``folder`` (resume), and how many of this
+    animation's frames were cut short and will be drawn again. A file in the frame's place that
+    is not a frame of this animation is never touched: one that is no raymarch frame at all is
+    an error, and so is a frame of some other animation (unless ``overwrite``)."""
     done: set[int] = set()
     damaged = 0
-    if not folder.is_dir() or overwrite:
+    if not folder.is_dir():
         return done, damaged
     for index in indices:
         path = folder / frame_name(index, animation.frames)
-        if not path.exists():
+        if not os.path.lexists(path):
             continue
-        text = read_frame_text(path)
-        stored = stored_settings(text) if text is not None else {}
+        if path.is_symlink() or not path.is_file():
+            raise OutputError("-o", f"{path} is in the place of frame {index} but is not a regular file; "
+                                    "raymarch leaves it alone: move it away or use another folder")
+        if not _written_by_raymarch(path):
+            raise OutputError("-o", f"{path} is in the place of frame {index} but is no raymarch frame; "
+                                    "raymarch leaves it alone: move it away or use another folder")
+        stored = stored_settings(_header_text(path))
         if not stored:
-            damaged += 1
+            damaged += 1  # a raymarch frame cut short inside its metadata: drawn again
             continue
         difference = _difference(stored, _expected(animation.frame(index), animation.frames, size, ssaa, tracing))
-        if difference:
+        if difference and not overwrite:
             raise OutputError("-o", f"{path} belongs to another animation ({difference}); "
                                     "use another folder, or --overwrite to draw its frames again")
+        if difference or overwrite:
+            continue
+        if read_frame_text(path) is None:
+            damaged += 1  # this animation's frame, cut short: drawn again
+            continue
         done.add(index)
     return done, damaged
+
+
+@contextmanager
+def folder_lock(folder: Path, animation_key: str) -> Iterator[None]:
+    """Hold ``folder`` for one animation while frames are written: runs of the same animation
+    (pieces of one sweep, in several processes) share it; a run of another animation is refused
+    with one line. The locks are flock(2) locks, on the folder itself (held only while runs are
+    counted) and on a hidden file per animation that the last run of it removes, so a killed
+    run holds nothing and a finished one leaves nothing behind."""
+    mine = folder / f".raymarch.run.{animation_key}"
+    gate = os.open(folder, os.O_RDONLY)
+    try:
+        fcntl.flock(gate, fcntl.LOCK_EX)
+        try:
+            for other in folder.glob(".raymarch.run.*"):
+                if other.name == mine.name:
+                    continue
+                with open(other, "a+") as handle:
+                    try:
+                        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    except BlockingIOError:
+                        raise OutputError("-o", f"{folder} is being written by another animation right now; "
+                                                "wait for it to finish or use another folder") from None
+                other.unlink(missing_ok=True)  # held by no one: a killed run's
+            held = open(mine, "a+")
+            fcntl.flock(held, fcntl.LOCK_SH)
+        finally:
+            fcntl.flock(gate, fcntl.LOCK_UN)
+        try:
+            yield
+        finally:
+            fcntl.flock(gate, fcntl.LOCK_EX)
+            try:
+                fcntl.flock(held, fcntl.LOCK_UN)
+                try:
+                    fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    mine.unlink(missing_ok=True)  # the last run of this animation
+                except BlockingIOError:
+                    pass
+                held.close()
+            finally:
+                fcntl.flock(gate, fcntl.LOCK_UN)
+    finally:
+        os.close(gate)
+
+
+def animation_key(animation: Animation, size: tuple[int, int], ssaa: int, tracing: Tracing) -> str:
+    """A short name for what makes an animation's frames: its frames' scenes and cameras at the
+    ends and the middle, its length, size, supersampling and tracing."""
+    picks = sorted({0, animation.frames // 2, animation.frames - 1})
+    record = [_expected(animation.frame(k), animation.frames, size, ssaa, tracing) for k in picks]
+    return hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()[:16]
 
 
 def remove_stale_temporaries(folder: Path, indices: Iterable[int], total: int) -> None:
@@ -198,7 +294,11 @@ def render_animation(animation: Animation, fps: float, target: str, size: tuple[
     start, stop = span or (0, animation.frames)
     kind = output_kind(target)
     out = Path(target)
-    check_output(kind, out, fps)
+    textures_used = {frame.scene.texture: frame.scene.texture_kind for frame in
+                     (animation.frame(start), animation.frame(stop - 1)) if frame.scene.texture is not None}
+    check_output(kind, out, fps, inputs=[("--texture", path) for path in textures_used if path not in BUILTIN])
+    for texture, texture_kind in textures_used.items():  # a bad image fails before any output exists
+        textures.resolve(texture, texture_kind)
     wanted = range(start, stop)
     done, damaged = scan_folder(out, animation, wanted, size, ssaa, tracing, overwrite) if kind == FOLDER else (set(), 0)
     todo = [k for k in wanted if k not in done]
@@ -213,16 +313,18 @@ def render_animation(animation: Animation, fps: float, target: str, size: tuple[
             return 0
         if kind == FOLDER:
             out.mkdir(exist_ok=True)
+        lock = folder_lock(out, animation_key(animation, size, ssaa, tracing)) if kind == FOLDER else nullcontext()
         text = {"Software": "raymarch", "raymarch:animation": animation.describe()}
-        sink = make_sink(kind, out, fps, animation.frames, encoding, ssaa=ssaa, tracing=tracing,
-                         renderer_name=renderer.renderer_name, text=text)
-        bar = progress_bar(len(todo), quiet, out.name)
-        try:
-            with terminate_as_interrupt():
-                deliver(sink, size, todo, rendered(renderer, animation, todo, size, ssaa),
-                        threads=encoding.threads, depth=encoding.queue, progress=bar)
-        finally:
-            bar.close()
+        with lock:
+            sink = make_sink(kind, out, fps, animation.frames, encoding, ssaa=ssaa, tracing=tracing,
+                             renderer_name=renderer.renderer_name, text=text)
+            bar = progress_bar(len(todo), quiet, out.name)
+            try:
+                with terminate_as_interrupt():
+                    deliver(sink, size, todo, rendered(renderer, animation, todo, size, ssaa),
+                            threads=encoding.threads, depth=encoding.queue, progress=bar)
+            finally:
+                bar.close()
         name = renderer.renderer_name
     elapsed = time.perf_counter() - started
     if not quiet:
@@ -261,9 +363,11 @@ def stitch(folder: Path, target: str | None, *, fps: float | None = None, frame_
     if kind == FOLDER:
         raise UsageError(f"--stitch: -o {target} is a folder; give FILE.gif, .webp, .png (APNG) or .mp4")
     found = {int(m.group(1)): folder / m.group(0) for m in map(FRAME_PATTERN.match, os.listdir(folder)) if m}
+    for path in found.values():
+        check_input(path, "--stitch")  # a FIFO or a device among the frames is never opened
     if not found:
         raise UsageError(f"--stitch: {folder} holds no frame_NNNNN.png frames")
-    first_text = read_frame_text(found[min(found)]) or {}
+    first_text = _header_text(found[min(found)])
     settings = stored_settings(first_text).get("render", {}) if first_text else {}
     total = int(settings.get("frames", max(found) + 1))
     start, stop = parse_range(frame_range, total)
@@ -289,7 +393,7 @@ def stitch(folder: Path, target: str | None, *, fps: float | None = None, frame_
                          f"{found[kb].name} is {b[0]}x{b[1]})")
     size = next(iter(sizes))
     fps = fps or float(settings.get("fps", DEFAULT_FPS))
-    check_output(kind, out, fps)
+    check_output(kind, out, fps, inputs=[("--stitch", found[k]) for k in sorted(found)])
 
     def frames() -> Iterator[tuple[Frame, np.ndarray]]:
         for k in indices:

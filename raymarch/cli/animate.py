@@ -219,9 +219,14 @@ def build_animation(args: argparse.Namespace, default_frames: int = DEFAULT_FRAM
         raise ParameterError("fps", f"{fps:g} is outside (0, {MAX_FPS:g}]")
     easing = args.ease or (keyframes.ease if keyframes else None) or "linear"
     animation = Animation(scene, camera, frames, sweeps, orbit, tracks, easing, args.pingpong)
-    for index in range(frames):  # every frame must be drawable before anything is drawn
-        animation.frame(index)
     return animation, fps
+
+
+def check_frames(animation: Animation, span: tuple[int, int]) -> None:
+    """Every frame of ``span`` must be drawable before anything is drawn; frames outside it are
+    not built at all (a piece of a long sweep costs only its own frames)."""
+    for index in range(*span):
+        animation.frame(index)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -236,6 +241,7 @@ def run(args: argparse.Namespace) -> int:
     animation, fps = build_animation(args)
     tracing = tracing_from(args)
     span = parse_range(args.range, animation.frames)
+    check_frames(animation, span)
     return render_animation(animation, fps, args.output or DEFAULT_OUTPUT, tuple(args.size or DEFAULT_SIZE),
                             tracing=tracing, backend=args.backend, ssaa=args.ssaa, span=span,
                             overwrite=args.overwrite, encoding=encoding_from(args), quiet=args.quiet)

@@ -14,10 +14,14 @@ from ..model.errors import UsageError
 from .options import parse_size
 
 
+#: Most timed frames per measurement.
+MAX_REPEATS = 1000
+
+
 def run_bench(args: argparse.Namespace) -> int:
     """Run the benchmarks the options ask for and print a table (or JSON)."""
-    if args.repeats < 1:
-        raise UsageError(f"--repeats: {args.repeats} is outside 1..1000")
+    if not 1 <= args.repeats <= MAX_REPEATS:
+        raise UsageError(f"--repeats: {args.repeats} is outside 1..{MAX_REPEATS}")
     if args.sweep_frames < 2:
         raise UsageError(f"--sweep-frames: {args.sweep_frames} must be at least 2")
     results, info = bench_tracers(args.size, args.repeats, args.backend)
@@ -37,7 +41,7 @@ def register_command(commands: Any) -> None:
     """Add ``raymarch bench`` to the subcommands."""
     parser = commands.add_parser("bench", help="steps and frame times of each tracer; raymarching against meshing")
     parser.add_argument("--size", type=parse_size, default=(512, 512), metavar="WxH", help="frame size (default 512x512)")
-    parser.add_argument("--repeats", type=int, default=5, help="timed frames per measurement, after one warm-up (median)")
+    parser.add_argument("--repeats", type=int, default=5, help=f"timed frames per measurement, after one warm-up (median), 1..{MAX_REPEATS}")
     parser.add_argument("--sweep-frames", type=int, default=12, help="frames of the overshoot sweep for the meshing comparison")
     parser.add_argument("--grid", type=int, default=96, help="marching-cubes grid (96^3 gives about 70,000 triangles)")
     parser.add_argument("--no-mesh", action="store_true", help="skip the meshing comparison (needs scikit-image)")

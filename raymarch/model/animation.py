@@ -29,6 +29,9 @@ DEFAULT_FRAMES = 101           # h in steps of 0.04; frame 25 is h = 1, the sham
 DEFAULT_FPS = 25.0             # 4 s; GIF delays are whole 1/100 s, so 25 fps is exact there
 DEFAULT_SIZE = (512, 512)
 MAX_FPS = 1000.0
+#: Slowest frame rate: a GIF delay is at most 65535/100 s, an APNG one 65535 s; below 0.01 frames
+#: per second (100 s a frame) no animation is meant.
+MIN_FPS = 0.01
 
 #: Names ``--param`` can sweep: the surface parameters, the fog, and the camera's fov and far.
 SWEEPABLE = (*PARAMETERS, "fog", "fov", "far")
