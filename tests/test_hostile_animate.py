@@ -118,3 +118,12 @@ def test_validation_costs_nothing_outside_the_range(tmp_path: Path, monkeypatch)
 def test_bench_repeats_are_bounded(capsys) -> None:
     assert raymarch(["bench", "--repeats", "100000"]) == 2
     assert "1..1000" in one_line(capsys)
+
+
+def test_an_animation_never_writes_over_the_picture_it_starts_from(tmp_path: Path, capsys) -> None:
+    picture = tmp_path / "start.png"
+    assert raymarch(["render", "--size", "16x12", "--ssaa", "1", "-q", "-o", str(picture)]) == 0
+    before = picture.read_bytes()
+    assert raymarch(["animate", *SMALL, "--from-png", str(picture), "-o", str(picture)]) == 2
+    assert "input" in one_line(capsys)
+    assert picture.read_bytes() == before

@@ -288,15 +288,17 @@ def remove_stale_temporaries(folder: Path, indices: Iterable[int], total: int) -
 # -- rendering ----------------------------------------------------------------------------------
 def render_animation(animation: Animation, fps: float, target: str, size: tuple[int, int], *, tracing: Tracing,
                      backend: str = "auto", ssaa: int = 1, span: tuple[int, int] | None = None,
-                     overwrite: bool = False, encoding: Encoding = Encoding(), quiet: bool = False) -> int:
+                     overwrite: bool = False, encoding: Encoding = Encoding(), quiet: bool = False,
+                     inputs: Iterable[Any] = ()) -> int:
     """Render frames ``span`` (START, STOP; all by default) of ``animation`` into ``target``: a
-    folder of PNG frames (resuming what it holds) or one file. Prints a summary unless ``quiet``."""
+    folder of PNG frames (resuming what it holds) or one file, never one of ``inputs`` (paths, or
+    (option, path) pairs, the command read). Prints a summary unless ``quiet``."""
     start, stop = span or (0, animation.frames)
     kind = output_kind(target)
     out = Path(target)
     textures_used = {frame.scene.texture: frame.scene.texture_kind for frame in
                      (animation.frame(start), animation.frame(stop - 1)) if frame.scene.texture is not None}
-    check_output(kind, out, fps, inputs=[("--texture", path) for path in textures_used if path not in BUILTIN])
+    check_output(kind, out, fps, inputs=[*inputs, *(("--texture", path) for path in textures_used if path not in BUILTIN)])
     for texture, texture_kind in textures_used.items():  # a bad image fails before any output exists
         textures.resolve(texture, texture_kind)
     wanted = range(start, stop)

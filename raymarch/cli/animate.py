@@ -244,7 +244,8 @@ def run(args: argparse.Namespace) -> int:
     check_frames(animation, span)
     return render_animation(animation, fps, args.output or DEFAULT_OUTPUT, tuple(args.size or DEFAULT_SIZE),
                             tracing=tracing, backend=args.backend, ssaa=args.ssaa, span=span,
-                            overwrite=args.overwrite, encoding=encoding_from(args), quiet=args.quiet)
+                            overwrite=args.overwrite, encoding=encoding_from(args), quiet=args.quiet,
+                            inputs=[("--keyframes", args.keyframes), ("--from-png", args.from_png)])
 
 
 def run_stitch(args: argparse.Namespace) -> int:

@@ -153,7 +153,8 @@ def _inputs(inputs: Iterable[Input]) -> list[tuple[str, PathLike]]:
     named: list[tuple[str, PathLike]] = []
     for item in inputs:
         if isinstance(item, tuple):
-            named.append((str(item[0]), item[1]))
+            if item[1] is not None:
+                named.append((str(item[0]), item[1]))
         elif item is not None:
             named.append(("input", item))
     return named
