@@ -124,6 +124,6 @@ def test_an_animation_never_writes_over_the_picture_it_starts_from(tmp_path: Pat
     picture = tmp_path / "start.png"
     assert raymarch(["render", "--size", "16x12", "--ssaa", "1", "-q", "-o", str(picture)]) == 0
     before = picture.read_bytes()
-    assert raymarch(["animate", *SMALL, "--from-png", str(picture), "-o", str(picture)]) == 2
+    assert raymarch(["animate", *SMALL, "--from-png", str(picture), "--orbit", "90", "-o", str(picture)]) == 2
     assert "input" in one_line(capsys)
     assert picture.read_bytes() == before
