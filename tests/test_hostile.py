@@ -34,10 +34,10 @@ from hypothesis import strategies as st
 from PIL import Image, PngImagePlugin
 from raymarch import Camera, ParameterError, Renderer, Scene, Tracing, cli, render
 from raymarch.gl.glpass import ReleasedError
-from raymarch.io import files
+from raymarch.io import files, keyframes
 from raymarch.io.files import OutputError, check_writable, remove_stale_temporaries
 from raymarch.io.metadata import KEY_CAMERA, KEY_RENDER, KEY_SCENE, MetadataError, read_png_metadata
-from raymarch.model import keyframes, schema
+from raymarch.model import schema
 from raymarch.model.budget import MAX_SAMPLES, check_budget
 
 LONG = "n" * 300

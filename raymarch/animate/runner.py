@@ -296,8 +296,8 @@ def render_animation(animation: Animation, fps: float, target: str, size: tuple[
     start, stop = span or (0, animation.frames)
     kind = output_kind(target)
     out = Path(target)
-    textures_used = {frame.scene.texture: frame.scene.texture_kind for frame in
-                     (animation.frame(start), animation.frame(stop - 1)) if frame.scene.texture is not None}
+    ends = [animation.frame(start).scene, animation.frame(stop - 1).scene]
+    textures_used = {scene.texture: scene.texture_kind for scene in ends if scene is not None and scene.texture is not None}
     check_output(kind, out, fps, inputs=[*inputs, *(("--texture", path) for path in textures_used if path not in BUILTIN)])
     for texture, texture_kind in textures_used.items():  # a bad image fails before any output exists
         textures.resolve(texture, texture_kind)

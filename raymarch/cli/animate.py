@@ -16,6 +16,7 @@ from ..animate.bench import BENCH_FRAMES, BENCH_SIZE, run_bench
 from ..animate.runner import DEFAULT_COMPRESS_LEVEL, Encoding, render_animation, stitch
 from ..gl.renderer import MAX_SSAA, check_ssaa
 from ..io.encoders import DEFAULT_WEBP_QUALITY
+from ..io.keyframes import load as load_keyframes
 from ..io.pipeline import default_threads
 from ..io.video import DEFAULT_CRF
 from ..model.animation import (
@@ -33,7 +34,6 @@ from ..model.animation import (
 from ..model.camera import Camera
 from ..model.errors import ParameterError, UsageError
 from ..model.keyframes import EASINGS, ORBIT, Keyframes
-from ..model.keyframes import load as load_keyframes
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 from .options import Parser, add_scene_options, join_negative_vectors, parse_real, scene_and_camera, tracing_from

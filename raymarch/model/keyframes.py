@@ -34,7 +34,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from ..io.files import InputError, read_input
 from ..model.errors import ParameterError
 from ..model.scene import CELL
 from ..model.surfaces import PARAMETERS, SURFACES
@@ -171,12 +170,8 @@ def _key_value(path: Path, where: str, name: str, value: Any) -> Any:
     return checked
 
 
-def _parse(path: Path) -> dict[str, Any]:
-    """The file's TOML table: a regular file of at most MAX_KEYFRAME_BYTES bytes of UTF-8."""
-    try:
-        raw = read_input(path, "keyframes", MAX_KEYFRAME_BYTES)
-    except InputError as error:
-        raise ParameterError("keyframes", error.detail) from None
+def _parse(path: Path, raw: bytes) -> dict[str, Any]:
+    """The TOML table of a keyframe file's bytes, which must be UTF-8."""
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
@@ -224,16 +219,16 @@ def _surface_checks(path: Path, scene: Mapping[str, Any], entries: list[tuple[st
             raise _fail(path, f"scene.{name}: no surface of this file ({', '.join(sorted(shown))}) reads {name}")
 
 
-def load(path: Path) -> Keyframes:
-    """Read and check a keyframe file; a ParameterError names the file and the bad entry.
+def parse_keyframes(raw: bytes, path: Path) -> Keyframes:
+    """Check the bytes of the keyframe file ``path`` (read by :func:`raymarch.io.keyframes.load`);
+    a ParameterError names the file and the bad entry.
 
-    The file must be a regular file of at most :data:`MAX_KEYFRAME_BYTES` bytes of UTF-8 TOML;
-    every field is checked for its type and range (``[scene]`` and ``[camera]`` by the schema of
+    The file must be UTF-8 TOML; every field is checked for its type and range (``[scene]`` and ``[camera]`` by the schema of
     PNG metadata), ``frames`` is at most :data:`MAX_FRAMES`, and keys may not lie beyond the
     last frame. Nothing the file names is opened here.
     """
     path = Path(path)
-    data = _parse(path)
+    data = _parse(path, raw)
     unknown = [k for k in data if k not in TOP_LEVEL]
     if unknown:
         raise _fail(path, f"unknown field(s) {', '.join(unknown)}; allowed: {', '.join(TOP_LEVEL)}")
