@@ -9,13 +9,24 @@ from typing import Any
 
 from ..gl.renderer import AOVS, MAX_SSAA, Renderer, check_ssaa
 from ..io import textures
+from ..io.exr import EXR_EXTRA, check_exr_support, write_exr
 from ..io.files import OutputError, check_writable
 from ..io.metadata import write_npy, write_picture
 from ..model.budget import MAX_SAMPLES, check_budget
+from ..model.errors import UsageError
 from .options import add_scene_options, scene_and_camera, tracing_from
 
 #: Supersampling of stills: at 3 x 3 the clip box's rims show no staircase.
 DEFAULT_SSAA = 3
+
+
+def parse_aovs(text: str) -> list[str]:
+    """The AOVs named by ``--aov`` (comma-separated), each once, each one the renderer makes."""
+    names = [name.strip() for name in str(text).split(",") if name.strip()]
+    unknown = [name for name in names if name not in AOVS]
+    if not names or unknown:
+        raise UsageError(f"--aov: {', '.join(unknown) or repr(text)} is not an AOV; choose from {', '.join(AOVS)}")
+    return list(dict.fromkeys(names))
 
 
 def default_output(aov: str) -> Path:
@@ -29,22 +40,34 @@ def run(args: argparse.Namespace) -> int:
     tracing = tracing_from(args)
     check_ssaa(args.ssaa)
     check_budget(args.size, args.ssaa)
-    out = Path(args.output) if args.output else default_output(args.aov)
+    aovs = parse_aovs(args.aov)
+    out = Path(args.output) if args.output else default_output(aovs[0])
+    exr = out.suffix.lower() == ".exr"
+    if exr:
+        check_exr_support()
+    elif len(aovs) > 1:
+        raise OutputError("-o", f"{out}: several AOVs ({args.aov}) go into one .exr file; give -o NAME.exr")
     inputs: list[tuple[str, Any]] = [("--from-png", args.from_png)] if args.from_png is not None else []
     if scene.texture is not None and scene.texture not in textures.BUILTIN:
         inputs.append(("--texture", scene.texture))
     check_writable(out, inputs=inputs)  # never an input, a device, a FIFO or a folder
-    wanted = ".png" if args.aov == "color" else ".npy"
-    if out.suffix.lower() != wanted:
-        raise OutputError("-o", f"{out}: the {args.aov} AOV is written as a {wanted} file")
+    wanted = ".png" if aovs == ["color"] else ".npy"
+    if not exr and out.suffix.lower() != wanted:
+        raise OutputError("-o", f"{out}: the {args.aov} AOV is written as a {wanted} file (or any AOVs as .exr)")
     if scene.texture is not None:
         textures.resolve(scene.texture, scene.texture_kind)  # a bad image fails before any work
     started = time.perf_counter()
     with Renderer(backend=args.backend, tracing=tracing) as renderer:
         size = renderer.check_size(args.size)
-        image = renderer.render(scene, camera, size, args.aov, args.ssaa)
+        if exr:
+            layers = {aov: (renderer.linear_color(scene, camera, size, args.ssaa)[..., : 4 if scene.transparent else 3]
+                            if aov == "color" else renderer.render(scene, camera, size, aov)) for aov in aovs}
+        else:
+            image = renderer.render(scene, camera, size, aovs[0], args.ssaa)
         gl_name = renderer.renderer_name
-    if args.aov == "color":
+    if exr:
+        write_exr(out, layers)
+    elif aovs == ["color"]:
         write_picture(out, image, scene, camera, ssaa=args.ssaa, tracing=tracing, renderer_name=gl_name)
     else:
         write_npy(out, image)
@@ -60,8 +83,11 @@ def register_command(commands: Any) -> None:
                                  description="Render one picture or AOV headless. Inputs (--texture, --from-png) must be "
                                              "regular files; the output is never one of them, nor a device, FIFO or folder.")
     add_scene_options(render)
-    render.add_argument("-o", "--output", metavar="OUT", help="output file: .png for color, .npy for the other AOVs")
-    render.add_argument("--aov", choices=list(AOVS), default="color", help="what to write (default color)")
+    render.add_argument("-o", "--output", metavar="OUT",
+                        help="output file: .png for color, .npy for the other AOVs, or .exr for any AOVs as named "
+                             f"channels ({EXR_EXTRA})")
+    render.add_argument("--aov", default="color", metavar="AOV[,AOV...]",
+                        help=f"what to write (default color): {', '.join(AOVS)}; several, comma-separated, into one .exr")
     render.add_argument("--ssaa", type=int, default=DEFAULT_SSAA, metavar="N",
                         help=f"N x N samples per pixel of the colour picture, 1..{MAX_SSAA} (default {DEFAULT_SSAA}: "
                              "clean clip rims; AOVs take one sample at each pixel centre); width x height x N^2 may be "

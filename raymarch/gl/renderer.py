@@ -6,6 +6,7 @@ differ only in the framebuffer the frame goes to.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import moderngl
@@ -61,16 +62,18 @@ class Renderer(GLPass):
     """Owns (or borrows) a moderngl context and the raymarching programs.
 
     Pass ``ctx`` to draw into a context someone else made (a window); otherwise a headless
-    context is created with ``backend`` and released with the renderer. Programs are
+    context is created with ``backend`` (on the EGL ``device`` of that index, if given) and
+    released with the renderer. Programs are
     specialised per surface, output, tracer and pattern (:meth:`_variant`).
     """
 
     fragment = "raymarch.frag"
 
-    def __init__(self, ctx: moderngl.Context | None = None, backend: str = "auto", tracing: Tracing | None = None):
+    def __init__(self, ctx: moderngl.Context | None = None, backend: str = "auto", tracing: Tracing | None = None,
+                 device: int | None = None):
         if tracing is not None and not isinstance(tracing, Tracing):
             raise ParameterError("tracing", f"{shown(tracing)} is not a raymarch.Tracing")
-        super().__init__(ctx, backend)
+        super().__init__(ctx, backend, device)
         self.tracing = tracing or Tracing()
         self._textures: dict[str, moderngl.Texture] = {}
         self._key = self._variant(Scene(), OUTPUT_COLOR)
@@ -173,13 +176,23 @@ class Renderer(GLPass):
                     image[y0 : y0 + th, x0 : x0 + tw] = np.frombuffer(raw, image.dtype).reshape(th, tw, 4)
         return image[::-1]  # GL rows run bottom to top
 
-    def color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1) -> np.ndarray:
-        """The shaded picture: (H, W, 3) uint8 sRGB, or (H, W, 4) with straight alpha (the
-        fraction of samples that meet the surface) for a scene with a transparent background."""
-        channels = 4 if scene.transparent else 3
-        if check_ssaa(ssaa) == 1:
-            return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR)[..., :channels])
-        # An N x N grid of samples in each pixel, averaged in linear light.
+    def depth_at(self, scene: Scene, camera: Camera, size: tuple[int, int], pixel: tuple[int, int]) -> float:
+        """Distance along the ray through the centre of ``pixel`` (column, row from the top) of a
+        picture of ``size`` to the surface, +inf on a miss: one pixel traced, for picking."""
+        width, height = self.check_size(size)
+        column, row = int(pixel[0]), int(pixel[1])
+        if not (0 <= column < width and 0 <= row < height):
+            raise ParameterError("pixel", f"({column}, {row}) is outside the {width}x{height} picture")
+        with self.current():
+            target = self.target(1, 1, "data")
+            self.draw(target, scene, camera, (width, height), OUTPUT_DEPTH, offset=(column, height - 1 - row))
+            data = np.frombuffer(target.read(components=4, dtype="f4"), np.float32)
+        return float(data[0]) if data[3] > 0.5 else math.inf
+
+    def linear_color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1) -> np.ndarray:
+        """The shaded picture in linear light, (H, W, 4) float64: colour (straight, not
+        premultiplied) and coverage, the fraction of the N x N samples that meet the surface."""
+        check_ssaa(ssaa)
         colour, coverage = None, None
         for a in range(ssaa):
             for b in range(ssaa):
@@ -189,10 +202,22 @@ class Renderer(GLPass):
                 colour = sample[..., :3] * weight if colour is None else colour + sample[..., :3] * weight
                 coverage = sample[..., 3:4] if coverage is None else coverage + sample[..., 3:4]
         assert colour is not None and coverage is not None
+        coverage = coverage / (ssaa * ssaa)
+        rgb = colour / np.maximum(coverage * ssaa * ssaa, 1e-12) if scene.transparent else colour / (ssaa * ssaa)
+        return np.concatenate([rgb, coverage], axis=-1)
+
+    def color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1) -> np.ndarray:
+        """The shaded picture: (H, W, 3) uint8 sRGB, or (H, W, 4) with straight alpha (the
+        fraction of samples that meet the surface) for a scene with a transparent background.
+        Supersampling averages an N x N grid of samples in each pixel in linear light."""
+        channels = 4 if scene.transparent else 3
+        if check_ssaa(ssaa) == 1:
+            return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR)[..., :channels])
+        linear = self.linear_color(scene, camera, size, ssaa)
+        rgb = linear_to_srgb8(linear[..., :3])
         if not scene.transparent:
-            return linear_to_srgb8(colour / (ssaa * ssaa))
-        rgb = linear_to_srgb8(colour / np.maximum(coverage, 1e-12))
-        alpha = np.round(coverage / (ssaa * ssaa) * 255.0).astype(np.uint8)
+            return rgb
+        alpha = np.round(linear[..., 3:4] * 255.0).astype(np.uint8)
         return np.concatenate([rgb, alpha], axis=-1)
 
     def _depth_steps_side(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
