@@ -27,3 +27,16 @@ def test_bench_reports_every_tracer_on_every_scene(capsys):
 def test_bench_refuses_bad_counts(capsys):
     assert cli.main(["bench", "--repeats", "0"]) == 2
     assert "--repeats" in capsys.readouterr().err
+
+
+def test_bench_reports_shading_beside_tracing_and_the_nodal_surfaces(capsys):
+    assert cli.main(["bench", "--json", "--size", "32x24", "--repeats", "1", "--no-mesh"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert {r["scene"] for r in report["shading"]} == set(SCENES)
+    for row in report["shading"]:
+        assert row["trace_ms"] > 0 and row["shaded_ms"] > 0 and row["no_shadows_ms"] > 0
+    surfaces = {r["surface"] for r in report["nodal"]}
+    assert {"gyroid", "schwarz-d", "neovius", "iwp", "fischer-koch-s", "lidinoid", "split-p", "formula (20 terms)"} <= surfaces
+    for row in report["nodal"]:
+        assert row["p99_steps"] >= 1 and 0.0 <= row["capped"] <= 1.0 and row["median_depth_error"] < 1e-3
+    assert next(r for r in report["nodal"] if r["surface"] == "formula (20 terms)")["terms"] >= 20

@@ -8,6 +8,7 @@ from dataclasses import asdict
 from typing import Any
 
 from ..bench.mesh import bench_sweep, check_mesh_support
+from ..bench.shading import bench_nodal, bench_shading, report_shading
 from ..bench.tracers import bench_tracers, report
 from ..gl.context import BACKENDS
 from ..model.errors import UsageError
@@ -25,15 +26,18 @@ def run_bench(args: argparse.Namespace) -> int:
     if args.sweep_frames < 2:
         raise UsageError(f"--sweep-frames: {args.sweep_frames} must be at least 2")
     results, info = bench_tracers(args.size, args.repeats, args.backend)
+    shading = bench_shading(args.size, args.repeats, args.backend)
+    nodal = bench_nodal(args.size, args.backend)
     sweep = None
     if not args.no_mesh:
         check_mesh_support()
         sweep = bench_sweep(args.size, args.sweep_frames, args.grid, args.backend)
     if args.json:
         print(json.dumps({"size": list(args.size), "machine": info, "tracers": [asdict(r) for r in results],
+                          "shading": [asdict(r) for r in shading], "nodal": [asdict(r) for r in nodal],
                           "sweep": sweep}, indent=2))
     else:
-        print(report(results, sweep, info, args.size))
+        print(report(results, sweep, info, args.size) + "\n" + report_shading(shading, nodal))
     return 0
 
 
@@ -41,7 +45,8 @@ def register_command(commands: Any) -> None:
     """Add ``raymarch bench`` to the subcommands."""
     parser = commands.add_parser("bench", help="steps and frame times of each tracer; raymarching against meshing")
     parser.add_argument("--size", type=parse_size, default=(512, 512), metavar="WxH", help="frame size (default 512x512)")
-    parser.add_argument("--repeats", type=int, default=5, help=f"timed frames per measurement, after one warm-up (median), 1..{MAX_REPEATS}")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help=f"timed frames per measurement, after one warm-up (median), 1..{MAX_REPEATS}")
     parser.add_argument("--sweep-frames", type=int, default=12, help="frames of the overshoot sweep for the meshing comparison")
     parser.add_argument("--grid", type=int, default=96, help="marching-cubes grid (96^3 gives about 70,000 triangles)")
     parser.add_argument("--no-mesh", action="store_true", help="skip the meshing comparison (needs scikit-image)")
