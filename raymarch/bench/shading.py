@@ -91,12 +91,14 @@ def bench_nodal(size: tuple[int, int], backend: str) -> list[NodalResult]:
 def report_shading(shading: list[ShadingResult], nodal: list[NodalResult]) -> str:
     """Both tables as Markdown."""
     lines = ["", "Shading beside tracing (default tracer):", "",
-             "| scene | trace only ms | shaded ms | shaded, no shadows ms | shading share |", "| --- | ---: | ---: | ---: | ---: |"]
+             "| scene | trace only ms | shaded ms | shaded, no shadows ms | shading share |",
+             "| --- | ---: | ---: | ---: | ---: |"]
     for r in shading:
         lines.append(f"| {r.scene} | {r.trace_ms:.1f} | {r.shaded_ms:.1f} | {r.no_shadows_ms:.1f} | "
                      f"{100 * (1 - r.trace_ms / r.shaded_ms):.0f}% |")
     lines += ["", "Nodal surfaces (default tracer, standard level, one cell):", "",
-              "| surface | terms | mean steps | p99 steps | capped | median depth error |", "| --- | ---: | ---: | ---: | ---: | ---: |"]
+              "| surface | terms | mean steps | p99 steps | capped | median depth error |",
+              "| --- | ---: | ---: | ---: | ---: | ---: |"]
     for n in nodal:
         lines.append(f"| {n.surface} | {n.terms} | {n.mean_steps:.2f} | {n.p99_steps:.0f} | {100 * n.capped:.3f}% | "
                      f"{n.median_depth_error:.1e} |")

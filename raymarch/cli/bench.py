@@ -14,7 +14,6 @@ from ..gl.context import BACKENDS
 from ..model.errors import UsageError
 from .options import parse_size
 
-
 #: Most timed frames per measurement.
 MAX_REPEATS = 1000
 
