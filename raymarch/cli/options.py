@@ -24,6 +24,7 @@ from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS, SURFACES
 from ..model.tracing import TRACERS, Tracing
 from ..model.trigpoly import MAX_TERMS
+from ..model.values import parse_number
 
 __all__ = ["UsageError", "Parser", "EXIT_USAGE", "EXIT_ENVIRONMENT", "parse_vector", "parse_size", "parse_real",
            "join_negative_vectors", "add_scene_options", "scene_and_camera", "tracing_from"]
@@ -45,12 +46,14 @@ class Parser(argparse.ArgumentParser):
 
 # -- value parsers ------------------------------------------------------------------------------
 def parse_vector(text: str) -> tuple[float, float, float]:
-    """``X,Y,Z`` as three finite floats."""
+    """``X,Y,Z`` as three finite numbers, each written as any number option is (``pi,0,-pi/2``)."""
     parts = text.split(",")
     try:
-        values = tuple(float(p) for p in parts)
+        values = tuple(parse_number(p) for p in parts)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not X,Y,Z") from None
+        if any(part.strip().lower() in ("nan", "inf", "-inf", "+inf") for part in parts):
+            raise argparse.ArgumentTypeError(f"{text!r} must be finite numbers") from None
+        raise argparse.ArgumentTypeError(f"{text!r} is not X,Y,Z (numbers, which may use pi: 2pi,0,pi/2)") from None
     if len(values) != 3:
         raise argparse.ArgumentTypeError(f"{text!r} must have three components X,Y,Z")
     if not all(math.isfinite(v) for v in values):
@@ -103,11 +106,14 @@ def parse_range_pair(text: str) -> tuple[float, float]:
 
 
 def parse_real(text: str) -> float:
-    """A number (``inf`` and ``nan`` are read, and refused by the checks that need finite ones)."""
+    """A number: decimals, ``pi`` and their products and quotients (``2pi``, ``-3pi/4``), or
+    ``inf`` and ``nan`` (read, and refused by the range checks that name what is allowed)."""
+    if text.strip().lower() in ("inf", "+inf", "infinity", "nan"):
+        return float(text.strip().lower())  # the range check that follows names what is allowed
     try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        return parse_number(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def join_negative_vectors(argv: Sequence[str]) -> list[str]:

@@ -27,6 +27,7 @@ import numpy as np
 from .curves import Curve
 from .errors import ParameterError
 from .scene import Scene
+from .values import parse_number
 
 AXES = {"x": 0, "y": 1, "z": 2}
 _PLANE_AXIS = re.compile(r"^\s*([xyzXYZ])\s*=\s*(.+)$")
@@ -136,22 +137,12 @@ class Plane:
 
 
 def parse_angle(text: str, option: str) -> float:
-    """A number that may be written with pi: '1.5', 'pi', '-pi/2', '2pi/3', '3*pi/4', '0.5pi'."""
-    t = text.strip().lower().replace("π", "pi").replace(" ", "")
-    match = re.fullmatch(r"([-+]?)(\d*\.?\d*(?:e[-+]?\d+)?)\*?pi(?:/(\d*\.?\d+))?", t)
+    """A number that may be written with pi: '1.5', 'pi', '-pi/2', '2pi/3', '3*pi/4', '0.5pi'
+    (the syntax of every numeric option, :func:`raymarch.model.values.parse_number`)."""
     try:
-        if match:
-            sign = -1.0 if match.group(1) == "-" else 1.0
-            factor = float(match.group(2)) if match.group(2) else 1.0
-            divisor = float(match.group(3)) if match.group(3) else 1.0
-            value = sign * factor * math.pi / divisor
-        else:
-            value = float(t)
-    except (ValueError, ZeroDivisionError):
-        raise ParameterError(option, f"{text!r} is not a number (pi may be used: pi/2, 2pi/3)") from None
-    if not math.isfinite(value):
-        raise ParameterError(option, f"{text!r} is not a finite number")
-    return value
+        return parse_number(text)
+    except ValueError as error:
+        raise ParameterError(option, str(error)) from None
 
 
 def format_angle(value: float) -> str:

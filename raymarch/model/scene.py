@@ -10,7 +10,7 @@ from typing import Any, Union
 from ..model.surfaces import PARAMETERS, ParameterError, Surface, get_surface
 from .nodal import check_nodal, check_tiling, common_period, scene_poly
 from .trigpoly import TrigPoly
-from .values import is_integer, is_real, shown, to_float
+from .values import is_integer, is_real, parse_number, shown, to_float
 
 Color = tuple[float, float, float]
 
@@ -219,9 +219,9 @@ def _check_bounds(value: Bounds) -> Bounds:
         if text == CELL:
             return CELL
         try:
-            value = float(text)
+            value = parse_number(text)
         except ValueError:
-            raise ParameterError("bounds", f"{shown(value)} is not a number, 'cell' or 'none'") from None
+            raise ParameterError("bounds", f"{shown(value)} is not a number (2pi, 6.2832), 'cell' or 'none'") from None
     half = to_float(value)
     if not math.isfinite(half) or half <= 0.0:
         raise ParameterError("bounds", f"{half:g} is outside (0, inf); use 'none' for the unbounded lattice")
