@@ -17,6 +17,7 @@ def run(args: argparse.Namespace) -> int:
     """Write the explorer page for the view the options describe."""
     scene, camera = scene_and_camera(args)
     tracing = tracing_from(args)
+    args.size = args.size or (800, 600)
     check_ssaa(args.ssaa)
     out = Path(args.output)
     if out.suffix.lower() not in (".html", ".htm"):

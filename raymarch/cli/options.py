@@ -27,7 +27,7 @@ from ..model.trigpoly import MAX_TERMS
 from ..model.values import parse_number
 
 __all__ = ["UsageError", "Parser", "EXIT_USAGE", "EXIT_ENVIRONMENT", "parse_vector", "parse_size", "parse_real",
-           "join_negative_vectors", "add_scene_options", "scene_and_camera", "tracing_from"]
+           "join_negative_vectors", "add_scene_options", "scene_and_camera", "tracing_from", "check_parameters_read"]
 
 EXIT_USAGE = 2
 EXIT_ENVIRONMENT = 1
@@ -185,14 +185,14 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
     camera.add_argument("--up", type=parse_vector, metavar="X,Y,Z", help="vertical direction (default 0,0,1)")
     camera.add_argument("--fov", type=parse_real, metavar="DEG", help="vertical field of view (default 45)")
     camera.add_argument("--far", type=parse_real, help="distance where rays end (default 100)")
-    parser.add_argument("--size", type=parse_size, default=(800, 600), metavar="WxH",
+    parser.add_argument("--size", type=parse_size, default=None, metavar="WxH",
                         help="picture size (default 800x600; at most the GL limit per side, 16384 on Mesa)")
     parser.add_argument("--from-png", type=Path, metavar="PNG",
                         help="start from the scene and camera stored in a raymarch PNG (its texture is used only if "
                              "--texture names it, or it lies beside the PNG under the stored relative name)")
     tracing = parser.add_argument_group("tracing")
-    tracing.add_argument("--tracer", choices=list(TRACERS), default=Tracing.tracer, help=f"step rule (default {Tracing.tracer})")
-    tracing.add_argument("--max-steps", type=int, default=Tracing.max_steps, help="cap on field evaluations per ray")
+    tracing.add_argument("--tracer", choices=list(TRACERS), default=None, help=f"step rule (default {Tracing.tracer})")
+    tracing.add_argument("--max-steps", type=int, default=None, help=f"cap on field evaluations per ray (default {Tracing.max_steps})")
     tracing.add_argument("--tolerance", type=parse_real, default=None,
                          help="hit tolerance relative to distance (default: a quarter of a pixel's footprint)")
     parser.add_argument("--backend", choices=list(BACKENDS), default="auto",
@@ -218,14 +218,45 @@ def stored_texture(png: Path, texture: str) -> str:
                      f"picture's word; pass --texture {quoted} to use it, or --texture none")
 
 
+def check_parameters_read(args: argparse.Namespace, scene: Scene) -> None:
+    """Refuse a surface parameter given on the command line that the scene's surface does not
+    read (``--h 2`` on the sham Schwarz surface would be dropped without a word)."""
+    for name in PARAMETERS:
+        if getattr(args, name, None) is not None and name not in scene.family.parameters:
+            reads = ", ".join(f"--{p}" for p in scene.family.parameters) or "no parameters"
+            raise UsageError(f"--{name}: the {scene.surface} surface does not read {name} (it reads {reads})")
+
+
+def restore_settings(args: argparse.Namespace, stored: dict[str, Any]) -> None:
+    """Take the size, supersampling and tracing a picture was made with (its ``raymarch:render``
+    metadata; an animation frame keeps them under ``animation``) for every one of those options
+    not given on the command line: a picture redraws exactly, and an option beside
+    ``--from-png`` changes only itself."""
+    frame = stored.get("animation") or {}
+    tracing = frame.get("tracing") or {}
+    values = {
+        "size": stored.get("size") or frame.get("size"),
+        "ssaa": stored.get("ssaa") or frame.get("ssaa"),
+        "tracer": stored.get("tracer") or tracing.get("tracer"),
+        "max_steps": stored.get("max_steps") or tracing.get("max_steps"),
+        "tolerance": stored.get("tolerance") if "tolerance" in stored else tracing.get("tolerance"),
+    }
+    for name, value in values.items():
+        if value is not None and hasattr(args, name) and getattr(args, name) is None:
+            setattr(args, name, tuple(value) if name == "size" else value)
+    if getattr(args, "tracer", None) == "floor":
+        args.tracer = None  # the benchmark's floor shader draws no picture worth redrawing
+
+
 def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
     """The scene and camera the options describe, on top of ``--from-png``'s when given."""
     scene, camera = Scene(), Camera()
     if args.from_png is not None:
         try:
-            scene, camera, _ = read_png_metadata(args.from_png)
+            scene, camera, stored = read_png_metadata(args.from_png)
         except (OSError, ValueError) as error:
             raise UsageError(f"--from-png: {error}") from None
+        restore_settings(args, stored)
         if scene.texture is not None and args.texture is None:
             scene = scene.replace(texture=stored_texture(args.from_png, scene.texture))
     names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "texture_kind", "texture_mode", "colors", "light",
@@ -250,6 +281,7 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
 
 def tracing_from(args: argparse.Namespace) -> Tracing:
     """The tracing settings the options describe."""
-    return Tracing(tracer=args.tracer, max_steps=args.max_steps, tolerance=args.tolerance)
+    return Tracing(tracer=args.tracer or Tracing.tracer,
+                   max_steps=Tracing.max_steps if args.max_steps is None else args.max_steps, tolerance=args.tolerance)
 
 

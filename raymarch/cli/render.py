@@ -14,10 +14,12 @@ from ..io.files import OutputError, check_writable
 from ..io.metadata import write_npy, write_picture
 from ..model.budget import MAX_SAMPLES, check_budget
 from ..model.errors import UsageError
-from .options import add_scene_options, scene_and_camera, tracing_from
+from .options import add_scene_options, check_parameters_read, scene_and_camera, tracing_from
 
 #: Supersampling of stills: at 3 x 3 the clip box's rims show no staircase.
 DEFAULT_SSAA = 3
+#: The picture's size when neither --size nor a --from-png picture gives one.
+DEFAULT_SIZE = (800, 600)
 
 
 def parse_aovs(text: str) -> list[str]:
@@ -37,7 +39,10 @@ def default_output(aov: str) -> Path:
 def run(args: argparse.Namespace) -> int:
     """Render the picture or AOV the options describe and write it."""
     scene, camera = scene_and_camera(args)
+    check_parameters_read(args, scene)
     tracing = tracing_from(args)
+    args.size = args.size or DEFAULT_SIZE
+    args.ssaa = DEFAULT_SSAA if args.ssaa is None else args.ssaa
     check_ssaa(args.ssaa)
     check_budget(args.size, args.ssaa)
     aovs = parse_aovs(args.aov)
@@ -88,7 +93,7 @@ def register_command(commands: Any) -> None:
                              f"channels ({EXR_EXTRA})")
     render.add_argument("--aov", default="color", metavar="AOV[,AOV...]",
                         help=f"what to write (default color): {', '.join(AOVS)}; several, comma-separated, into one .exr")
-    render.add_argument("--ssaa", type=int, default=DEFAULT_SSAA, metavar="N",
+    render.add_argument("--ssaa", type=int, default=None, metavar="N",
                         help=f"N x N samples per pixel of the colour picture, 1..{MAX_SSAA} (default {DEFAULT_SSAA}: "
                              "clean clip rims; AOVs take one sample at each pixel centre); width x height x N^2 may be "
                              f"at most {MAX_SAMPLES:,} (2^28), and the picture must fit in the free memory")

@@ -35,9 +35,10 @@ def register_command(commands: Any) -> None:
     parser = commands.add_parser(
         "view", help="explore the scene in a window (mouse and keys; H shows them)",
         description="Open a window on the scene. Left drag orbits, right drag (or shift+left) pans, the wheel "
-                    "zooms, F flies (WASD), Up/Down step the current parameter, N and B cycle surfaces and bounds, "
-                    "X shows a section plane ([ and ] move it), P saves a screenshot, H toggles the overlay with "
-                    "the full key list.",
+                    "zooms towards the point under the cursor, a double-click makes that point the orbit centre, "
+                    "F frames the whole box, G flies (WASD), Up/Down step the current parameter, N and B cycle "
+                    "surfaces and bounds, X shows a section plane ([ and ] move it), P saves a screenshot, F11 "
+                    "toggles fullscreen, H shows the overlay with the full key list.",
     )
     add_scene_options(parser)
     view = parser.add_argument_group("window")
@@ -46,8 +47,9 @@ def register_command(commands: Any) -> None:
                       help="write the last frame here (full resolution, as `raymarch render` writes it) when the view ends")
     view.add_argument("--vsync", action=argparse.BooleanOptionalAction, default=True,
                       help="wait for the display's refresh on swap (default on; --no-vsync to measure)")
-    view.add_argument("--overlay", action=argparse.BooleanOptionalAction, default=True,
-                      help="start with the overlay shown (H toggles)")
+    view.add_argument("--overlay", action=argparse.BooleanOptionalAction, default=False,
+                      help="start with the overlay (scene, timings, keys) shown; by default it is hidden and a hint "
+                           "'H: keys' shows for a few seconds (H toggles)")
     view.add_argument("--preview-scale", type=_preview_scale, default=None, metavar="S|auto",
                       help=f"resolution of frames while moving, as a fraction in [{MIN_PREVIEW_SCALE:g}, 1]; "
                            f"auto (default) keeps them near {1e3 * PREVIEW_BUDGET_S:.0f} ms")
@@ -81,7 +83,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         check_writable(args.screenshot, "--screenshot")
     # --backend picks a headless context for `raymarch render`; the window draws with its own.
     try:
-        viewer = Viewer(scene, camera, args.size, tracing, vsync=args.vsync, overlay=args.overlay,
+        viewer = Viewer(scene, camera, args.size or (800, 600), tracing, vsync=args.vsync, overlay=args.overlay,
                         preview_scale=args.preview_scale, section=section)
     except NoDisplayError as error:
         raise UsageError(f"no display to open a window on ({error}); `raymarch render` draws pictures without one") from None
