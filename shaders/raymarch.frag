@@ -53,6 +53,12 @@ vec2 curvatures_at(vec3 p) {
 float scalar_at(vec3 p) {
     if (u_color_by == COLOR_BY_MEAN_CURVATURE) return curvatures_at(p).x;
     if (u_color_by == COLOR_BY_GAUSSIAN_CURVATURE) return curvatures_at(p).y;
+#ifdef TRUE_DISTANCE
+    if (u_color_by == COLOR_BY_TRUE_DISTANCE) {  // signed distance to the true minimal surface
+        vec3 q = fold(p);
+        return truemin_field(q) / max(length(truemin_gradient(q)), 1e-6);
+    }
+#endif
     vec3 world = p + u_lattice_offset * u_period;
     return u_color_by == COLOR_BY_X ? world.x : (u_color_by == COLOR_BY_Y ? world.y : world.z);
 }

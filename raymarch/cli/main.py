@@ -13,11 +13,11 @@ from ..gl.context import ContextError
 from ..io.files import OutputError
 from ..model.errors import ParameterError, UsageError
 from ..version import __version__
-from . import animate, bench, export_html, figure, formula, info, render, view
+from . import animate, bench, export_html, export_mesh, figure, formula, info, render, sham, view
 from .options import EXIT_ENVIRONMENT, EXIT_USAGE, Parser, join_negative_vectors
 
 #: The subcommand modules, in the order ``--help`` lists them; each has ``register_command``.
-COMMANDS = (render, info, view, animate, bench, figure, formula, export_html)
+COMMANDS = (render, info, view, animate, bench, figure, formula, sham, export_html, export_mesh)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -14,6 +14,7 @@ from ..io.files import OutputError, check_writable
 from ..io.metadata import write_npy, write_picture
 from ..model.budget import MAX_SAMPLES, check_budget
 from ..model.errors import UsageError
+from .cluster import add_device_option
 from .options import add_scene_options, check_parameters_read, scene_and_camera, tracing_from
 
 #: Supersampling of stills: at 3 x 3 the clip box's rims show no staircase.
@@ -61,8 +62,10 @@ def run(args: argparse.Namespace) -> int:
         raise OutputError("-o", f"{out}: the {args.aov} AOV is written as a {wanted} file (or any AOVs as .exr)")
     if scene.texture is not None:
         textures.resolve(scene.texture, scene.texture_kind)  # a bad image fails before any work
+    if args.egl_device is not None and args.backend == "osmesa":
+        raise UsageError(f"--egl-device {args.egl_device} picks an EGL device; it does not go with --backend osmesa")
     started = time.perf_counter()
-    with Renderer(backend=args.backend, tracing=tracing) as renderer:
+    with Renderer(backend=args.backend, tracing=tracing, device=args.egl_device) as renderer:
         size = renderer.check_size(args.size)
         if exr:
             layers = {aov: (renderer.linear_color(scene, camera, size, args.ssaa)[..., : 4 if scene.transparent else 3]
@@ -88,6 +91,7 @@ def register_command(commands: Any) -> None:
                                  description="Render one picture or AOV headless. Inputs (--texture, --from-png) must be "
                                              "regular files; the output is never one of them, nor a device, FIFO or folder.")
     add_scene_options(render)
+    add_device_option(render)
     render.add_argument("-o", "--output", metavar="OUT",
                         help="output file: .png for color, .npy for the other AOVs, or .exr for any AOVs as named "
                              f"channels ({EXR_EXTRA})")

@@ -133,7 +133,12 @@ def glsl_sample(poly: TrigPoly, prefix: str) -> str:
                    f"        along += vec2(-c, s * wd) * (wd * wd);\n    }}\n}}\n")
 
 
-def nodal_prelude(poly: TrigPoly) -> str:
+def nodal_prelude(poly: TrigPoly, true_surface: TrigPoly | None = None) -> str:
     """The GLSL a program for a trigonometric-polynomial surface is compiled with: ``NODAL_SURFACE``
-    defined and the ``nodal_*`` functions that shaders/lib/surfaces.glsl calls."""
-    return "#define NODAL_SURFACE 1\n" + glsl_functions(poly, "nodal") + glsl_sample(poly, "nodal")
+    defined and the ``nodal_*`` functions that shaders/lib/surfaces.glsl calls; with
+    ``true_surface``, also ``TRUE_DISTANCE`` and its ``truemin_*`` functions, for colouring by the
+    distance to it."""
+    text = "#define NODAL_SURFACE 1\n" + glsl_functions(poly, "nodal") + glsl_sample(poly, "nodal")
+    if true_surface is not None:
+        text += "#define TRUE_DISTANCE 1\n" + glsl_functions(true_surface, "truemin")
+    return text

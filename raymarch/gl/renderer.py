@@ -17,7 +17,8 @@ from ..model.budget import check_budget
 from ..model.camera import Camera
 from ..model.color import linear_to_srgb8
 from ..model.errors import ParameterError
-from ..model.nodal import SOLID_SURFACES, default_color_range
+from ..model.nodal import SOLID_SURFACES
+from ..model.polys import default_color_range
 from ..model.scene import TEXTURED_SURFACES, Scene
 from ..model.tracing import Tracing
 from ..model.values import shown
@@ -99,7 +100,8 @@ class Renderer(GLPass):
     def _prelude(scene: Scene) -> str:
         """The generated GLSL of the scene's polynomial, for surfaces drawn by the nodal engine."""
         poly = scene.poly()
-        return "" if poly is None else nodal_prelude(poly)
+        true_surface = scene.true_poly() if scene.color_by == "true-distance" else None
+        return "" if poly is None else nodal_prelude(poly, true_surface)
 
     @property
     def program(self) -> moderngl.Program:

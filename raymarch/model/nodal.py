@@ -19,7 +19,7 @@ from .values import is_real, shown, to_float
 #: The shader id of every trigonometric-polynomial surface (their functions are generated).
 NODAL_SHADER_ID = 4
 #: What ``--color-by`` can colour hits by; 'side' is the default two colours.
-COLOR_BY = ("side", "mean-curvature", "gaussian-curvature", "x", "y", "z")
+COLOR_BY = ("side", "mean-curvature", "gaussian-curvature", "x", "y", "z", "true-distance")
 
 # ----------------------------------------------------------------------------------------------
 # The classical nodal surfaces
@@ -136,16 +136,6 @@ def parsed(formula: str) -> TrigPoly:
     return parse(formula)
 
 
-def scene_poly(surface: str, formula: str | None, as_solid: bool) -> TrigPoly | None:
-    """The polynomial a scene with ``surface`` (and ``formula``) draws through the nodal engine;
-    the sham Schwarz surface only when it is drawn as a sheet or solid (``as_solid``)."""
-    if surface == "formula":
-        return parsed(formula) if formula is not None else None
-    if surface in BUILTINS and (surface != "schwarz" or as_solid):
-        return BUILTINS[surface].poly()
-    return None
-
-
 def common_period(poly: TrigPoly) -> float:
     """One length that is a period along every axis: the least common multiple of the axes'
     periods (each 2π/q for a rational q, so the multiple is 2π over the gcd of the q's)."""
@@ -157,7 +147,10 @@ def common_period(poly: TrigPoly) -> float:
 
 
 #: Surfaces that may be drawn as sheets or solids: every trigonometric polynomial.
-SOLID_SURFACES = ("schwarz", *(name for name in BUILTINS if name != "schwarz"), "formula")
+SOLID_SURFACES = ("schwarz", *(name for name in BUILTINS if name != "schwarz"), "formula",
+                  "minimal-p", "minimal-d", "minimal-g")
+#: The shams whose true minimal surfaces raymarch knows, and the true surfaces themselves.
+TRUE_DISTANCE_SURFACES = ("schwarz", "schwarz-d", "gyroid", "minimal-p", "minimal-d", "minimal-g")
 #: --color-by values that need the field's Hessian (the cosine family and polynomials have it).
 CURVATURE_COLORS = ("mean-curvature", "gaussian-curvature")
 
@@ -185,6 +178,9 @@ def check_nodal(scene: Any) -> None:
         raise ParameterError("solid", "a sheet (--thickness) is already a solid; give one of --thickness and --solid")
     if not isinstance(scene.color_by, str) or scene.color_by not in COLOR_BY:
         raise ParameterError("color-by", f"{shown(scene.color_by)} is not one of {', '.join(COLOR_BY)}")
+    if scene.color_by == "true-distance" and scene.surface not in TRUE_DISTANCE_SURFACES:
+        raise ParameterError("color-by", f"true-distance needs a sham with a known true surface "
+                                         f"({', '.join(TRUE_DISTANCE_SURFACES)}), not {scene.surface}")
     if scene.color_by in CURVATURE_COLORS and scene.surface not in SOLID_SURFACES:
         raise ParameterError("color-by", f"curvatures are exact for {', '.join(SOLID_SURFACES)}, not {scene.surface}")
     if scene.color_range is not None:
@@ -233,24 +229,3 @@ def curvatures(poly: TrigPoly, points: np.ndarray) -> tuple[np.ndarray, np.ndarr
             cofactor[:, i, j] = (-1) ** (i + j) * np.linalg.det(h[:, rows][:, :, cols])
     gaussian = np.einsum("ni,nij,nj->n", g, cofactor, g) / g2 ** 2
     return mean, gaussian
-
-
-def default_color_range(scene: Any) -> tuple[float, float]:
-    """The range ``--color-by`` maps onto the colormap when none is given: for curvatures the
-    2nd to 98th percentile over points of the drawn surfaces (symmetric about 0 for the mean
-    curvature), found without drawing; for x, y, z the clip box (or the period cell)."""
-    half = scene.clip_half_size() or (scene.period() or 2.0 * math.pi) / 2.0
-    if scene.color_by not in CURVATURE_COLORS:
-        return (-half, half)
-    poly = scene_poly(scene.surface, scene.formula, True)
-    assert poly is not None
-    levels = (scene.c - scene.thickness, scene.c + scene.thickness) if scene.thickness > 0.0 else (scene.c,)
-    points = np.concatenate([surface_points(poly, level, half) for level in levels])
-    if len(points) < 10:
-        return (-1.0, 1.0)
-    mean, gaussian = curvatures(poly, points)
-    if scene.color_by == "mean-curvature":
-        reach = float(np.quantile(np.abs(mean), 0.98)) or 1.0
-        return (-reach, reach)
-    low, high = (float(v) for v in np.quantile(gaussian, [0.02, 0.98]))
-    return (low, high) if high > low else (low - 1.0, high + 1.0)

@@ -8,7 +8,8 @@ from dataclasses import dataclass
 from typing import Any, Union
 
 from ..model.surfaces import PARAMETERS, ParameterError, Surface, get_surface
-from .nodal import check_nodal, check_tiling, common_period, scene_poly
+from .nodal import check_nodal, check_tiling, common_period
+from .polys import scene_poly, true_poly
 from .trigpoly import TrigPoly
 from .values import is_integer, is_real, parse_number, shown, to_float
 
@@ -64,6 +65,7 @@ class Scene:
     r: float = math.pi
     h: float = 1.0
     p: float = 4.0
+    blend: float = 1.0                  # minimal-*: 0 the sham, 1 the true minimal surface
     bounds: Bounds = CELL
     color_positive: Color = (0.93, 0.55, 0.22)
     color_negative: Color = (0.20, 0.52, 0.80)
@@ -122,7 +124,13 @@ class Scene:
         """The trigonometric polynomial f that this scene draws through the nodal engine, or None
         for the surfaces with fields of their own (the sham Schwarz surface goes through the
         engine when it is drawn as a sheet or a solid)."""
-        return scene_poly(self.surface, self.formula, self.thickness > 0.0 or self.solid is not None)
+        through_engine = self.thickness > 0.0 or self.solid is not None or self.color_by == "true-distance"
+        return scene_poly(self.surface, self.formula, through_engine, self.blend)
+
+    def true_poly(self) -> TrigPoly | None:
+        """The true minimal surface this scene's surface stands for (for colouring by the distance
+        to it), or None."""
+        return true_poly(self.surface, self.blend)
 
     @property
     def family(self) -> Surface:

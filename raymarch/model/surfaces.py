@@ -59,6 +59,7 @@ PARAMETERS: Mapping[str, Parameter] = MappingProxyType(
         "r": Parameter("r", "size r", 0.0, math.inf, low_open=True),
         "h": Parameter("h", "overshoot h", 0.0, 4.0),
         "p": Parameter("p", "Lame power p", 1.0, math.inf, allow_infinity=True),
+        "blend": Parameter("blend", "blend B from the sham (0) to the true minimal surface (1)", 0.0, 1.0),
     }
 )
 
@@ -85,7 +86,7 @@ class Surface:
         """Length of the period along each axis, or None for a surface that does not repeat."""
         if self.name == "schwarz":
             return 2.0 * math.pi
-        if self.name == "mucube" or self.name in BUILTINS:
+        if self.name == "mucube" or self.name in BUILTINS or self.name.startswith("minimal-"):
             return 2.0 * math.pi
         if self.name == "triple-cos":
             s, r = values["s"], values["r"]
@@ -110,6 +111,12 @@ SURFACES: Mapping[str, Surface] = MappingProxyType(
             if name != "schwarz"
         },
         "formula": Surface("formula", NODAL_SHADER_ID, ("c",), "a formula of your own (--formula): f = c"),
+        **{
+            f"minimal-{kind}": Surface(f"minimal-{kind}", NODAL_SHADER_ID, ("c", "blend"),
+                                       f"the true {title} minimal surface, a Fourier nodal form fitted to its "
+                                       "Weierstrass points (--blend 0 is its sham)", (-1.0, 1.0))
+            for kind, title in (("p", "Schwarz P"), ("d", "Schwarz D"), ("g", "gyroid"))
+        },
     }
 )
 

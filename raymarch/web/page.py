@@ -35,14 +35,15 @@ from ..io.files import atomic_path
 from ..io.png import encode_png
 from ..model.camera import Camera
 from ..model.errors import ParameterError
-from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES, default_color_range, scene_poly
+from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES
+from ..model.polys import default_color_range, scene_poly
 from ..model.scene import CELL, TEXTURE_KINDS, TEXTURE_MODES, TEXTURED_SURFACES, Scene
 from ..model.surfaces import PARAMETERS, SURFACES, Parameter
 from ..model.tracing import FLOOR_TRACER, TRACERS, Tracing
 from ..version import __version__
 
-__all__ = ["asset", "explorer_module", "stylesheet", "model_tables", "shader_sources", "pattern_data_url",
-           "plain_uniforms", "page_scene", "webgl_source", "page_config", "render_html", "write_html", "DEFAULT_SIZE", "DEFAULT_SSAA"]
+__all__ = ["asset", "explorer_module", "stylesheet", "model_tables", "shader_sources", "pattern_data_url", "plain_uniforms",
+           "page_scene", "webgl_source", "page_config", "render_html", "write_html", "DEFAULT_SIZE", "DEFAULT_SSAA"]
 
 DEFAULT_SIZE = (800, 600)
 #: Supersampling the page refines to when still (render's default for stills).
@@ -85,19 +86,28 @@ def _parameter(parameter: Parameter, default: float) -> dict[str, Any]:
 
 
 #: Two parameter sets that tell a fixed period from one that follows s and r.
-_PROBES = ({"s": 1.0, "r": math.pi}, {"s": 0.5, "r": 2.0})
+_PROBES: tuple[dict[str, Any], ...] = ({"s": 1.0, "r": math.pi}, {"s": 0.5, "r": 2.0})
 
 
 def _period(name: str, formula: str | None) -> float | str | None:
     """A surface's period as the page computes it: a number (or None) that no parameter changes,
     or "ratio" for 2 r / s (the triple cos family). Anything else is refused, so that a new
     kind of period is ported to the page's script before it is drawn wrong."""
-    periods = [Scene(surface=name, formula=formula, **probe).period() for probe in _PROBES]
+    level = SURFACES[name].level()
+    c = min(max(0.0, level.low), level.high)
+    periods = [Scene(surface=name, formula=formula, c=c, **probe).period() for probe in _PROBES]
     if periods[0] == periods[1]:
         return periods[0]
     if all(p is not None and math.isclose(p, 2.0 * probe["r"] / probe["s"]) for p, probe in zip(periods, _PROBES)):
         return "ratio"
-    raise NotImplementedError(f"the page cannot compute the period of {name}: port Surface.period to explorer.js")
+    raise _Unported(f"the page cannot compute the period of {name}: port Surface.period to explorer.js")
+
+
+class _Unported(ParameterError):
+    """A surface the page's script does not know how to draw yet (reported as ``--surface: ...``)."""
+
+    def __init__(self, detail: str) -> None:
+        super().__init__("surface", detail)
 
 
 def webgl_source(source: str, structs: Iterable[str] = ()) -> str:
@@ -183,9 +193,17 @@ def model_tables(scene: Scene | None = None) -> dict[str, Any]:
     scene = Scene() if scene is None else scene
     defaults = Scene()
     structs = _STRUCT.findall(load_source("raymarch.frag", "es"))
-    names = [name for name in SURFACES if name != "formula" or scene.formula is not None]
+    surfaces = {}
+    for name in SURFACES:
+        if name == "formula" and scene.formula is None:
+            continue
+        try:
+            surfaces[name] = _surface(name, scene, structs)
+        except _Unported:  # left out of the selector (tests/test_web.py names it)
+            if name == scene.surface:
+                raise
     return {
-        "surfaces": {name: _surface(name, scene, structs) for name in names},
+        "surfaces": surfaces,
         "parameters": {name: _parameter(p, getattr(defaults, name)) for name, p in PARAMETERS.items()},
         "tracers": {**TRACERS, "floor": FLOOR_TRACER},
         "texture_kinds": list(TEXTURE_KINDS),
@@ -257,7 +275,8 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def plain_uniforms(scene: Scene, camera: Camera, size: tuple[int, int], tracing: Tracing, output: int = OUTPUT_COLOR) -> dict[str, Any]:
+def plain_uniforms(scene: Scene, camera: Camera, size: tuple[int, int], tracing: Tracing,
+                   output: int = OUTPUT_COLOR) -> dict[str, Any]:
     """:func:`frame_uniforms` as JSON values: what the page's ``frameUniforms`` must give."""
     return _plain(frame_uniforms(scene, camera, size, tracing, output))
 
@@ -270,7 +289,7 @@ def tracing_dict(tracing: Tracing) -> dict[str, Any]:
 
 def page_scene(scene: Scene) -> Scene:
     """The scene as the page draws it: a colouring by a scalar gets the range the renderer would
-    find (:func:`~raymarch.model.nodal.default_color_range`, which the page cannot compute), so
+    find (:func:`~raymarch.model.polys.default_color_range`, which the page cannot compute), so
     the page, its screenshots and ``raymarch render --from-png`` all use the same range."""
     if scene.color_by != "side" and scene.color_range is None:
         return scene.replace(color_range=default_color_range(scene))
@@ -309,6 +328,7 @@ def page_config(
         "shaders": shader_sources(),
         "patterns": _patterns(scene, patterns),
         "uniforms": plain_uniforms(scene, camera, (width, height), tracing),
+        "defaults": {"scene": _plain(Scene().to_dict()), "tracing": tracing_dict(Tracing())},
     }
 
 
@@ -328,11 +348,14 @@ body {{ margin: 16px; background: #eef0f3; }}
 <div id="raymarch-root" class="raymarch-explorer" data-raymarch="drawing"></div>
 <noscript>This explorer needs JavaScript and WebGL2; <code>raymarch render</code> draws the same picture.</noscript>
 <script type="application/json" id="raymarch-config">{config}</script>
-<script nomodule>document.getElementById("raymarch-root").textContent = "This explorer needs a browser with JavaScript modules and WebGL2.";</script>
+<script nomodule>
+document.getElementById("raymarch-root").textContent = "This explorer needs a browser with JavaScript modules and WebGL2.";
+</script>
 <script type="module">
-import {{ createExplorer }} from "{module}";
-const config = JSON.parse(document.getElementById("raymarch-config").textContent);
-createExplorer(document.getElementById("raymarch-root"), config, {{ standalone: true }});
+{module}
+// ---- this page --------------------------------------------------------------------------------
+createExplorer(document.getElementById("raymarch-root"), JSON.parse(document.getElementById("raymarch-config").textContent),
+               {{ standalone: true }});
 </script>
 </body>
 </html>
@@ -351,7 +374,9 @@ def render_html(
     config = page_config(scene, camera, size, ssaa, tracing, patterns)
     # Inside <script> only "</script" and "<!--" matter; JSON strings may spell every "<" as \u003c.
     text = json.dumps(config, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
-    module = "data:text/javascript;base64," + base64.b64encode(explorer_module().encode("utf-8")).decode("ascii")
+    module = explorer_module()
+    if re.search(r"</script|<!--", module, re.IGNORECASE):
+        raise ValueError("explorer.js may not contain '</script' or '<!--': the page inlines it")
     title = f"raymarch: {SURFACES[config['scene']['surface']].title}"
     return _PAGE.format(version=html.escape(__version__), title=html.escape(title), css=stylesheet(), config=text, module=module)
 
