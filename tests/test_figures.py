@@ -320,3 +320,25 @@ def test_figure_9_animated_form_is_the_overshoot_sweep(tmp_path, capsys):
     assert cli.main(["figure", "5", "--animate", "-o", str(tmp_path / "x.gif")]) == 2
     assert "only figure 9" in capsys.readouterr().err
     assert not (tmp_path / "x.gif").exists()
+
+
+def test_figure_9_caption_animate_default_and_figure_animate_are_one_sweep(monkeypatch, tmp_path):
+    import re
+
+    from raymarch import cli
+    from raymarch.cli import animate
+    from raymarch.figures.paper import get_figure
+
+    caption = get_figure("9").caption
+    command = re.search(r"raymarch animate (--[^(]*?)\s*\(", caption).group(1).split()
+    default, _ = animate.build_animation(animate.parse_args([]))
+    captioned, _ = animate.build_animation(animate.parse_args(command))
+    assert captioned.frames == default.frames == 101
+    assert all(captioned.frame(k) == default.frame(k) for k in range(default.frames))
+    calls = []
+    monkeypatch.setattr(animate, "render_animation", lambda *a, **k: calls.append((a, k)) or 0)
+    assert cli.main(["figure", "9", "--animate", "-o", str(tmp_path / "f.gif"), "-q"]) == 0
+    assert cli.main(["animate", "-o", str(tmp_path / "f.gif"), "-q"]) == 0
+    (fig_args, fig_kw), (anim_args, anim_kw) = calls
+    assert fig_args[1:] == anim_args[1:] and fig_kw == anim_kw  # fps, output, size, ssaa, tracing, backend ...
+    assert all(fig_args[0].frame(k) == anim_args[0].frame(k) for k in range(default.frames))

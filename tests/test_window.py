@@ -37,6 +37,7 @@ from raymarch.window import scheduler
 from raymarch.window import settings as stepping
 from raymarch.window import viewer as window
 from raymarch.window.controller import Controller
+from raymarch.window.hud import window_title
 
 glfw = pytest.importorskip("glfw")
 
@@ -174,7 +175,7 @@ def uniform(viewer, name):
     (Scene(surface="triple-cos", h=2.5), Camera(eye=(-6.0, 5.0, 4.0), fov=50.0)),
 ], ids=["default", "overshoot"])
 def test_screenshot_equals_headless_render(open_viewer, renderer, tmp_path, scene, camera):
-    viewer = open_viewer(scene, camera)  # the overlay is on: it must not be in the screenshot
+    viewer = open_viewer(scene, camera, overlay=True)  # the overlay is on: it must not be in the screenshot
     out = tmp_path / "shot.png"
     assert viewer.run(frames=2, screenshot=out) == 2
     assert viewer.renderer.tracing == renderer.tracing
@@ -354,7 +355,7 @@ def test_fly_mode_moves_with_wasd(open_viewer):
     viewer = open_viewer(Scene(bounds=None), camera, overlay=False)
     c = viewer.controller
     cb = viewer.callbacks
-    press(viewer, glfw.KEY_F)
+    press(viewer, glfw.KEY_G)
     assert c.fly_mode
     forward, right, _ = camera.basis()
     cb["key"](viewer.window, glfw.KEY_W, 0, glfw.PRESS, 0)
@@ -393,13 +394,14 @@ def test_zoom_pan_and_fly_are_pure():
     _, right, up = camera.basis()
     assert np.allclose(np.subtract(moved.target, camera.target), right + 2 * up)
     flown = nav.fly(camera, 1.0, 0.0, 0.0)
-    assert np.allclose(np.subtract(flown.eye, camera.eye), camera.basis()[0]) and flown.basis()[0] == pytest.approx(camera.basis()[0])
+    assert np.allclose(np.subtract(flown.eye, camera.eye), camera.basis()[0])
+    assert flown.basis()[0] == pytest.approx(camera.basis()[0])
 
 
 def test_motion_does_not_depend_on_the_frame_rate():
     def flown(dts):
         c = Controller(Scene(bounds=None), Camera(eye=(0.1, 0.0, 0.0), target=(5.0, 0.3, 0.2)))
-        c.on_key(None, glfw.KEY_F, 0, glfw.PRESS, 0)
+        c.on_key(None, glfw.KEY_G, 0, glfw.PRESS, 0)
         c.on_key(None, glfw.KEY_W, 0, glfw.PRESS, 0)
         c.on_key(None, glfw.KEY_D, 0, glfw.PRESS, 0)
         for dt in dts:
@@ -472,7 +474,7 @@ def test_p_saves_a_screenshot_and_prints_its_path(open_viewer, renderer, tmp_pat
 
 
 def test_overlay_draws_on_the_window_only(open_viewer, renderer, tmp_path, monkeypatch):
-    viewer = open_viewer()
+    viewer = open_viewer(overlay=True)
     frames = []
     real_swap = glfw.swap_buffers
     monkeypatch.setattr(glfw, "swap_buffers", lambda w: (frames.append(viewer.read_screen()), real_swap(w)))
@@ -638,7 +640,7 @@ def test_x_events_drive_the_window_like_a_user(display, renderer, tmp_path):
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     user = XUser()
     try:
-        assert user.find(b"raymarch"), "the window did not appear"
+        assert user.find(window_title(Scene(c=0.3)).encode()), "the window did not appear"
         time.sleep(0.3)
         user.key("Up")                      # c: 0.3 -> 0.4
         user.drag((80, 60), (110, 60))     # orbit by a quarter of half a turn

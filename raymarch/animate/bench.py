@@ -22,11 +22,13 @@ BENCH_SIZE = (512, 512)
 
 
 def run_bench(animation: Animation, fps: float, size: tuple[int, int] | None = None, *, tracing: Tracing,
-              backend: str = "auto", ssaa: int = 1, encoding: Encoding = Encoding(), repeat: int = 2) -> int:
+              backend: str = "auto", ssaa: int = 1, encoding: Encoding = Encoding(), repeat: int = 2,
+              device: int | None = None) -> int:
     """Render-only time of a sweep, and its total time with PNG frames, with GIF (and MP4).
 
     The modes take turns, ``repeat`` rounds of them, and each is reported by its fastest
-    round: on a shared machine the slow rounds measure the neighbours, not raymarch."""
+    round: on a shared machine the slow rounds measure the neighbours, not raymarch. ``device``
+    picks the EGL device."""
     indices = list(range(animation.frames))
     threads = encoding.threads or default_threads()
     depth = encoding.queue or 2 * threads + 2
@@ -39,7 +41,7 @@ def run_bench(animation: Animation, fps: float, size: tuple[int, int] | None = N
     times: dict[str, list[float]] = {label: [] for label, _ in modes}
     cpu: dict[str, list[float]] = {label: [] for label, _ in modes}
     written: dict[str, int] = {}
-    with Renderer(backend=backend, tracing=tracing) as renderer:
+    with Renderer(backend=backend, tracing=tracing, device=device) as renderer:
         size = renderer.check_size(tuple(size or BENCH_SIZE))
         warm_up = sorted(set(indices[:: max(1, len(indices) // 8)]))
         for _ in rendered(renderer, animation, warm_up, size, ssaa):  # compile and warm up

@@ -25,6 +25,7 @@ import numpy as np
 from PIL import Image
 
 from ..gl.renderer import Renderer
+from ..gl.sections import SectionRenderer
 from ..io import textures
 from ..io.encoders import (
     APNG,
@@ -53,6 +54,7 @@ from ..io.textures import BUILTIN
 from ..io.video import DEFAULT_CRF, Mp4Sink, check_video_support
 from ..model.animation import DEFAULT_FPS, MAX_FPS, MIN_FPS, Animation, Frame, parse_range
 from ..model.errors import ParameterError, UsageError
+from ..model.planes import matching_curve
 from ..model.tracing import Tracing
 
 DEFAULT_COMPRESS_LEVEL = 1     # PNG frames: zlib level 1 takes a third of the time of 6, for ~40% more bytes
@@ -71,10 +73,25 @@ class Encoding:
 
 def rendered(renderer: Renderer, animation: Animation, indices: Iterable[int], size: tuple[int, int],
              ssaa: int = 1) -> Iterator[tuple[Frame, np.ndarray]]:
-    """Frames ``indices`` of ``animation``, rendered lazily, one at a time."""
-    for index in indices:
-        frame = animation.frame(index)
-        yield frame, renderer.render(frame.scene, frame.camera, size, "color", ssaa)  # type: ignore[arg-type]
+    """Frames ``indices`` of ``animation``, rendered lazily, one at a time; a frame with a section
+    plane is the cut view, :meth:`raymarch.gl.sections.SectionRenderer.cut` (with the paper's
+    matching curve where there is one), on the renderer's context and tracing."""
+    sections: SectionRenderer | None = None
+    try:
+        for index in indices:
+            frame = animation.frame(index)
+            scene, camera, plane = frame.scene, frame.camera, frame.section
+            assert scene is not None and camera is not None
+            if plane is None:
+                yield frame, renderer.render(scene, camera, size, "color", ssaa)
+                continue
+            if sections is None:
+                sections = SectionRenderer(renderer.ctx)
+            yield frame, sections.cut(scene, camera, plane, size, matching_curve(scene, plane), ssaa=ssaa,
+                                      tracing=renderer.tracing)
+    finally:
+        if sections is not None:
+            sections.release()
 
 
 def make_sink(kind: str, path: Path, fps: float, frames: int, encoding: Encoding, *, ssaa: int = 1,
@@ -145,11 +162,13 @@ def check_output(kind: str, out: Path, fps: float, inputs: Iterable[Any] = ()) -
 def _expected(frame: Frame, total: int, size: tuple[int, int], ssaa: int, tracing: Tracing) -> dict[str, Any]:
     expected = {"scene": frame.scene.to_dict(), "camera": frame.camera.to_dict(),  # type: ignore[union-attr]
                 "animation": frame_record(frame.index, total, size, ssaa, tracing)}
+    # A cut view keeps its plane in the frame's render settings; a whole scene has none there.
+    expected["render"] = {"section": None if frame.section is None else frame.section.spec()}
     return json.loads(json.dumps(expected, sort_keys=True))  # as stored: lists, not tuples
 
 
 def _difference(stored: dict[str, Any], expected: dict[str, Any]) -> str | None:
-    for part in ("scene", "camera", "animation"):
+    for part in ("scene", "camera", "animation", "render"):
         have, want = stored.get(part) or {}, expected[part]
         for key, value in want.items():
             if have.get(key) != value:
@@ -289,10 +308,11 @@ def remove_stale_temporaries(folder: Path, indices: Iterable[int], total: int) -
 def render_animation(animation: Animation, fps: float, target: str, size: tuple[int, int], *, tracing: Tracing,
                      backend: str = "auto", ssaa: int = 1, span: tuple[int, int] | None = None,
                      overwrite: bool = False, encoding: Encoding = Encoding(), quiet: bool = False,
-                     inputs: Iterable[Any] = ()) -> int:
+                     inputs: Iterable[Any] = (), device: int | None = None) -> int:
     """Render frames ``span`` (START, STOP; all by default) of ``animation`` into ``target``: a
     folder of PNG frames (resuming what it holds) or one file, never one of ``inputs`` (paths, or
-    (option, path) pairs, the command read). Prints a summary unless ``quiet``."""
+    (option, path) pairs, the command read), on the EGL ``device`` if given. Prints a summary
+    unless ``quiet``."""
     start, stop = span or (0, animation.frames)
     kind = output_kind(target)
     out = Path(target)
@@ -305,7 +325,7 @@ def render_animation(animation: Animation, fps: float, target: str, size: tuple[
     done, damaged = scan_folder(out, animation, wanted, size, ssaa, tracing, overwrite) if kind == FOLDER else (set(), 0)
     todo = [k for k in wanted if k not in done]
     started = time.perf_counter()
-    with Renderer(backend=backend, tracing=tracing) as renderer:
+    with Renderer(backend=backend, tracing=tracing, device=device) as renderer:
         size = renderer.check_size(size)
         if kind == FOLDER:
             remove_stale_temporaries(out, wanted, animation.frames)

@@ -26,6 +26,7 @@ from ..model.animation import (
     DEFAULT_SURFACE,
     DEFAULT_SWEEP,
     MAX_FPS,
+    SECTION,
     SWEEPABLE,
     Animation,
     Sweep,
@@ -34,8 +35,10 @@ from ..model.animation import (
 from ..model.camera import Camera
 from ..model.errors import ParameterError, UsageError
 from ..model.keyframes import EASINGS, ORBIT, Keyframes
+from ..model.planes import Plane
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
+from .cluster import add_chunk_options, add_device_option, chunk_from
 from .options import Parser, add_scene_options, join_negative_vectors, parse_real, scene_and_camera, tracing_from
 
 DEFAULT_OUTPUT = "raymarch.gif"
@@ -68,8 +71,12 @@ def register_command(commands: Any) -> None:
     sweep.add_argument("--orbit", type=parse_real, metavar="DEG",
                        help="turn the camera by DEG degrees around the target over the animation")
     sweep.add_argument("--keyframes", type=Path, metavar="FILE.toml", help="scene, camera and keys from a TOML file")
+    sweep.add_argument("--section", metavar="PLANE",
+                       help="draw every frame cut by this plane, as `raymarch view --section` does: AXIS=VALUE (z=pi/2) "
+                            "or NX,NY,NZ@D; --param section --from A --to B moves it (its offset n.p)")
     sweep.add_argument("--frames", type=int, metavar="N", help=f"number of frames N (default {DEFAULT_FRAMES})")
     sweep.add_argument("--range", metavar="START:STOP", help="render only frames START..STOP-1 of the N")
+    add_chunk_options(sweep)
     sweep.add_argument("--fps", type=parse_real, help=f"frames per second (default {DEFAULT_FPS:g})")
     sweep.add_argument("--ssaa", type=int, default=1, metavar="N", help=f"N x N samples per pixel, 1..{MAX_SSAA}")
     out = parser.add_argument_group("output")
@@ -91,6 +98,7 @@ def register_command(commands: Any) -> None:
     out.add_argument("--repeat", type=int, default=2, metavar="N",
                      help="--bench: rounds of each mode, the best reported (default 2)")
     out.add_argument("-q", "--quiet", action="store_true", help="no progress bar, print nothing on success")
+    add_device_option(parser)
     parser.set_defaults(run=run)
 
 
@@ -218,8 +226,21 @@ def build_animation(args: argparse.Namespace, default_frames: int = DEFAULT_FRAM
     if not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
         raise ParameterError("fps", f"{fps:g} is outside (0, {MAX_FPS:g}]")
     easing = args.ease or (keyframes.ease if keyframes else None) or "linear"
-    animation = Animation(scene, camera, frames, sweeps, orbit, tracks, easing, args.pingpong)
+    section = section_plane(args.section)
+    if section is None and any(sweep.name == SECTION for sweep in sweeps):
+        raise UsageError("--param section: give the plane to move with --section PLANE (e.g. z=0 or 1,1,1@0)")
+    animation = Animation(scene, camera, frames, sweeps, orbit, tracks, easing, args.pingpong, section)
     return animation, fps
+
+
+def section_plane(text: str | None) -> Plane | None:
+    """``--section``'s plane (None without the option)."""
+    if text is None:
+        return None
+    try:
+        return Plane.parse(text)
+    except ParameterError as error:
+        raise ParameterError("section", error.detail) from None
 
 
 def check_frames(animation: Animation, span: tuple[int, int]) -> None:
@@ -234,25 +255,37 @@ def run(args: argparse.Namespace) -> int:
     if args.stitch is not None:
         return run_stitch(args)
     check_settings(args)
+    if args.egl_device is not None and args.backend == "osmesa":
+        raise UsageError(f"--egl-device {args.egl_device} picks an EGL device; it does not go with --backend osmesa")
     if args.bench:
         animation, fps = build_animation(args, default_frames=BENCH_FRAMES)
         return run_bench(animation, fps, args.size, tracing=tracing_from(args), backend=args.backend, ssaa=args.ssaa,
-                         encoding=encoding_from(args), repeat=args.repeat)
+                         encoding=encoding_from(args), repeat=args.repeat, device=args.egl_device)
+    chunk = chunk_from(args)
     animation, fps = build_animation(args)
     tracing = tracing_from(args)
-    span = parse_range(args.range, animation.frames)
+    span = chunk.span(animation.frames) if chunk is not None else parse_range(args.range, animation.frames)
+    if span[0] >= span[1]:  # more chunks than frames: this one has none
+        if not args.quiet:
+            print(f"chunk {chunk.index} of {chunk.count} has no frames of the {animation.frames}; nothing to do")  # type: ignore[union-attr]
+        return 0
     check_frames(animation, span)
     return render_animation(animation, fps, args.output or DEFAULT_OUTPUT, tuple(args.size or DEFAULT_SIZE),
                             tracing=tracing, backend=args.backend, ssaa=args.ssaa, span=span,
                             overwrite=args.overwrite, encoding=encoding_from(args), quiet=args.quiet,
-                            inputs=[("--keyframes", args.keyframes), ("--from-png", args.from_png)])
+                            inputs=[("--keyframes", args.keyframes), ("--from-png", args.from_png)],
+                            device=args.egl_device)
 
 
 def run_stitch(args: argparse.Namespace) -> int:
     """``--stitch FOLDER -o FILE``: join complete PNG frames into one GIF, WebP, APNG or MP4."""
     given = [option for option, value in (("--param", args.param), ("--orbit", args.orbit), ("--keyframes", args.keyframes),
                                           ("--frames", args.frames), ("--pingpong", args.pingpong), ("--ease", args.ease),
-                                          ("--bench", args.bench), ("--overwrite", args.overwrite)) if value]
+                                          ("--bench", args.bench), ("--overwrite", args.overwrite),
+                                          ("--chunk-index", args.chunk_index is not None),
+                                          ("--chunk-count", args.chunk_count is not None),
+                                          ("--egl-device", args.egl_device is not None),
+                                          ("--section", args.section)) if value]
     if given:
         raise UsageError(f"--stitch joins frames already drawn; {given[0]} does not apply to it")
     check_settings(args)

@@ -37,9 +37,15 @@ def _plane(text: str) -> Plane:
         raise argparse.ArgumentTypeError(error.detail) from None
 
 
+#: Supersampling of the figures' panels; ``figure 9 --animate`` takes the animator's (1) unless told.
+FIGURE_SSAA = 2
+
+
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--panel-size", type=int, metavar="PX", help="pixels per panel side (default: the figure's own)")
-    parser.add_argument("--ssaa", type=int, default=2, metavar="N", help=f"N x N samples per pixel, 1..{MAX_SSAA} (default 2)")
+    parser.add_argument("--ssaa", type=int, default=None, metavar="N",
+                        help=f"N x N samples per pixel, 1..{MAX_SSAA} (default {FIGURE_SSAA}; figure 9 --animate: 1, "
+                             "as raymarch animate)")
     parser.add_argument("--backend", choices=list(BACKENDS), default="auto", help="headless GL: egl, osmesa, or auto")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
 
@@ -64,8 +70,9 @@ def register_command(commands: Any) -> None:
     group.add_argument("--no-squircle", dest="squircle", action="store_false",
                        help="figure 10: do not draw the matching oblique squircle")
     parser.add_argument("--animate", action="store_true",
-                        help="figure 9 only: its animated form, the overshoot sweep h = 0..4 through the animator "
-                             "(-o takes .gif, .webp, .png, .mp4 or a folder; default figure_9.gif)")
+                        help="figure 9 only: its animated form, the overshoot sweep h = 0..4 of `raymarch animate` "
+                             "with no options, the same frames (-o takes .gif, .webp, .png, .mp4 or a folder; "
+                             "default figure_9.gif)")
     group.add_argument("--texture", metavar="NAME|PATH",
                        help="figures 1, 4: a built-in pattern (tiling46, triangles246, pinwheel), an image, or 'none'")
     group.add_argument("--texture-kind", choices=["tile", "disk"], help="figures 1, 4: how the image is read")
@@ -84,7 +91,8 @@ def register_command(commands: Any) -> None:
 
 def options_from(args: argparse.Namespace) -> FigureOptions:
     """The figure options the command line gives (``gallery`` has only the common ones)."""
-    return FigureOptions(panel_size=getattr(args, "panel_size", None), ssaa=args.ssaa,
+    ssaa = FIGURE_SSAA if args.ssaa is None else args.ssaa
+    return FigureOptions(panel_size=getattr(args, "panel_size", None), ssaa=ssaa,
                          extent=getattr(args, "extent", None), p=getattr(args, "p", None), s=getattr(args, "s", None),
                          h=getattr(args, "h", None), r=getattr(args, "r", None), z=getattr(args, "z", None),
                          planes=tuple(getattr(args, "plane", []) or ()), squircle=getattr(args, "squircle", True),
@@ -98,10 +106,11 @@ def cmd_figure(args: argparse.Namespace) -> int:
     if args.animate:
         if spec.number != 9:
             raise UsageError(f"--animate: only figure 9 has an animated form (figure {spec.number} has none)")
-        # The animator's default is exactly Figure 9's sweep: triple cos, s = 1, r = pi, h from 0 to 4.
+        # The animator's default is exactly Figure 9's sweep (triple cos, s = 1, r = pi, h from 0 to 4,
+        # as its caption says), drawn as the animator draws it: one sample per pixel unless --ssaa.
         size = (args.panel_size, args.panel_size) if args.panel_size else None
-        return animate.run_default_sweep(args.output or "figure_9.gif", backend=args.backend, ssaa=args.ssaa,
-                                         size=size, quiet=args.quiet)
+        return animate.run_default_sweep(args.output or "figure_9.gif", backend=args.backend,
+                                         ssaa=1 if args.ssaa is None else args.ssaa, size=size, quiet=args.quiet)
     out = Path(args.output) if args.output else Path(f"figure_{spec.number}.png")
     write_figure(spec.number, out, options_from(args), args.backend, args.quiet)
     return 0

@@ -18,6 +18,7 @@ from ..gl.context import BACKENDS
 from ..io.metadata import read_png_metadata
 from ..io.textures import BUILTIN, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from ..model.camera import Camera
+from ..model.framing import frame_scene
 from ..model.errors import UsageError
 from ..model.nodal import COLOR_BY
 from ..model.scene import Scene
@@ -276,7 +277,16 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
     camera_changes: dict[str, Any] = {
         name: getattr(args, name) for name in ("eye", "target", "up", "fov", "far") if getattr(args, name) is not None
     }
-    return scene.replace(**scene_changes), camera.replace(**camera_changes)
+    scene, camera = scene.replace(**scene_changes), camera.replace(**camera_changes)
+    if args.from_png is None and args.eye is None and args.target is None:
+        # No viewpoint given: the default camera shows one period cell; a bigger box (several
+        # cells) moves it back along the same direction until the whole box is in view.
+        half = scene.clip_half_size()
+        cell = (scene.period() or 2.0 * math.pi) / 2.0
+        if half is not None and half > cell * (1.0 + 1e-9):
+            width, height = args.size or (4, 3)
+            camera = frame_scene(scene, camera, width / height)
+    return scene, camera
 
 
 def tracing_from(args: argparse.Namespace) -> Tracing:

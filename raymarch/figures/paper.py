@@ -293,7 +293,8 @@ def figure_8(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], in
         "One unit cell [−π, π]³ at increasing overshoot h. At h = 0 the surface is a sham octahedron around each "
         "lattice point; h = 1 is the sham Schwarz surface cos x + cos y + cos z = 0, whose two sides are "
         "congruent; towards h = 4 the surface shrinks to small blobs around the cell's corners and vanishes. "
-        "Animated, with the animator: raymarch animate --surface triple-cos --param h --from 0 --to 3.5.",
+        "Animated: raymarch figure 9 --animate, the frames of raymarch animate with no options, which is "
+        "raymarch animate --surface triple-cos --param h --from 0 --to 4 (101 frames, h = 1 at frame 25).",
         takes=("h",), panel_size=240)
 def figure_9(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], int, str]:
     """The panels of figure 9."""

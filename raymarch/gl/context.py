@@ -1,5 +1,9 @@
 """Headless OpenGL contexts: EGL first (llvmpipe without a GPU, the GPU where there is one),
-OSMesa as the fallback. Each context is a plain object that releases what it creates."""
+OSMesa as the fallback. Each context is a plain object that releases what it creates.
+
+On a machine with several GPUs, ``create_context("egl", device=N)`` picks the N-th EGL device
+(glcontext's ``device_index``, the order of ``eglQueryDevicesEXT``); the environment variable
+``GLCONTEXT_DEVICE_INDEX``, which glcontext reads itself, overrides it."""
 
 from __future__ import annotations
 
@@ -8,6 +12,9 @@ import ctypes.util
 from typing import Any
 
 import moderngl
+
+from ..model.errors import ParameterError
+from ..model.values import is_integer, shown
 
 #: OpenGL version the shaders need (GLSL 3.30 core).
 REQUIRED_GL = 330
@@ -66,9 +73,11 @@ class OSMesaLoader:
             raise ContextError("OSMesa could not make its context current")
 
     def load_opengl_function(self, name: str) -> int:
+        """The address of the GL function ``name`` (0 if there is none)."""
         return self._lib.OSMesaGetProcAddress(name.encode()) or 0
 
-    def load(self, name: str) -> int:  # older moderngl spelling
+    def load(self, name: str) -> int:
+        """:meth:`load_opengl_function` under older moderngl's name."""
         return self.load_opengl_function(name)
 
     def __enter__(self) -> None:
@@ -79,17 +88,37 @@ class OSMesaLoader:
         self._previous.pop()
 
     def release(self) -> None:
+        """Destroy the OSMesa context."""
         if self._handle:
             self._lib.OSMesaDestroyContext(self._handle)
             self._handle = None
 
 
-def _create_egl() -> moderngl.Context:
+#: Largest EGL device index taken (machines have a handful of GPUs).
+MAX_DEVICE = 1023
+
+
+def check_device(device: object) -> int | None:
+    """``device`` if it is None or an EGL device index 0..MAX_DEVICE, else a ParameterError."""
+    if device is None:
+        return None
+    if isinstance(device, bool) or not is_integer(device) or not 0 <= int(device) <= MAX_DEVICE:  # type: ignore[call-overload]
+        raise ParameterError("egl-device", f"{shown(device)} is not an EGL device index 0..{MAX_DEVICE}")
+    return int(device)  # type: ignore[call-overload]
+
+
+def _create_egl(device: int | None = None) -> moderngl.Context:
+    settings: dict[str, Any] = {"backend": "egl", "require": REQUIRED_GL}
+    if device is not None:
+        settings["device_index"] = device
     try:
-        return moderngl.create_standalone_context(backend="egl", require=REQUIRED_GL)
+        return moderngl.create_standalone_context(**settings)
     except Exception as error:  # glcontext raises plain Exceptions with C messages
+        message = " ".join(str(error).split()) or type(error).__name__
+        if device is not None and "device" in message:  # "requested device index 3, but found 1 devices"
+            raise ContextError(f"EGL device {device} is not there ({message}); devices count from 0") from error
         raise ContextError(
-            f"EGL context failed ({str(error).strip() or type(error).__name__}); "
+            f"EGL context failed ({message}); "
             "install the Debian packages libegl1 and libgl1"
         ) from error
 
@@ -108,8 +137,16 @@ def _create_osmesa() -> moderngl.Context:
     return ctx
 
 
-def create_context(backend: str = "auto") -> moderngl.Context:
-    """A standalone moderngl context. ``auto`` tries EGL, then OSMesa."""
+def create_context(backend: str = "auto", device: int | None = None) -> moderngl.Context:
+    """A standalone moderngl context. ``auto`` tries EGL, then OSMesa. ``device`` picks the EGL
+    device by its index (:func:`check_device`); with it, ``auto`` means EGL alone (a missing
+    device is an error, not a quiet fall back to OSMesa) and ``osmesa`` is refused."""
+    device = check_device(device)
+    if device is not None:
+        if backend == "osmesa":
+            raise ContextError(f"an EGL device ({device}) was asked for, but the backend is osmesa")
+        if backend in ("auto", "egl"):
+            return _create_egl(device)
     if backend == "egl":
         return _create_egl()
     if backend == "osmesa":

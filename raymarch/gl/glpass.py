@@ -90,7 +90,8 @@ class GLPass(GLResource):
     """Fullscreen-triangle programs on a context, drawn into framebuffers.
 
     Pass ``ctx`` to draw into a context someone else made (a window, or a shared headless one);
-    otherwise a headless context is created with ``backend`` and released with the pass.
+    otherwise a headless context is created with ``backend`` (on EGL ``device``, if given) and
+    released with the pass.
     Subclasses name their ``fragment`` shader and may specialise it per draw through
     :meth:`program_for`'s defines.
     """
@@ -98,9 +99,9 @@ class GLPass(GLResource):
     fragment = "raymarch.frag"
     vertex = "fullscreen.vert"
 
-    def __init__(self, ctx: moderngl.Context | None = None, backend: str = "auto") -> None:
+    def __init__(self, ctx: moderngl.Context | None = None, backend: str = "auto", device: int | None = None) -> None:
         self._owns_context = ctx is None
-        self.ctx = create_context(backend) if ctx is None else ctx
+        self.ctx = create_context(backend, device) if ctx is None else ctx
         self._programs: dict[tuple[tuple[str, Any], ...], tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._targets: dict[tuple[int, int, str], moderngl.Framebuffer] = {}
         self._entered = 0

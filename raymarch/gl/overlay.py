@@ -82,16 +82,16 @@ def _quad(x0: float, y0: float, x1: float, y1: float, u0: float, v0: float, u1: 
 
 
 def layout(atlas: FontAtlas, lines: Sequence[tuple[str, Sequence[float]]], origin: tuple[float, float] = (8.0, 8.0),
-           padding: float = 6.0) -> np.ndarray:
-    """Vertices (N, VERTEX_FLOATS) float32 for a panel holding ``lines`` of (text, colour):
-    two triangles per glyph, pixel coordinates from the top left of the window, atlas
-    coordinates in texels."""
+           padding: float = 6.0, panel: Sequence[float] = PANEL_COLOR) -> np.ndarray:
+    """Vertices (N, VERTEX_FLOATS) float32 for a panel of colour ``panel`` holding ``lines`` of
+    (text, colour): two triangles per glyph, pixel coordinates from the top left of the window,
+    atlas coordinates in texels."""
     ox, oy = origin
     lines = [(ascii_text(text), color) for text, color in lines]
     width = max((atlas.width(text) for text, _ in lines), default=0.0)
     height = atlas.line_height * len(lines)
     su, sv = atlas.solid
-    vertices = _quad(ox - padding, oy - padding, ox + width + padding, oy + height + padding, su, sv, su, sv, PANEL_COLOR)
+    vertices = _quad(ox - padding, oy - padding, ox + width + padding, oy + height + padding, su, sv, su, sv, panel)
     for row, (text, color) in enumerate(lines):
         pen, top = float(ox), float(oy + row * atlas.line_height)
         for ch in text:
@@ -132,11 +132,13 @@ class Overlay(GLResource):
         self.texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST)
         self.pixels = pixels
 
-    def draw(self, lines: Sequence[tuple[str, Sequence[float]]], screen_size: tuple[int, int]) -> None:
-        """Draw a panel of ``lines`` (text, colour) at the top left of a framebuffer of ``screen_size``."""
+    def draw(self, lines: Sequence[tuple[str, Sequence[float]]], screen_size: tuple[int, int], opacity: float = 1.0) -> None:
+        """Draw a panel of ``lines`` (text, colour) at the top left of a framebuffer of ``screen_size``;
+        ``opacity`` scales the panel's (a fading hint)."""
         self.check_alive()
         assert self.atlas is not None and self.texture is not None
-        vertices = layout(self.atlas, lines, origin=(round(self.pixels * 0.8), round(self.pixels * 0.8)))
+        panel = (*PANEL_COLOR[:3], PANEL_COLOR[3] * opacity)
+        vertices = layout(self.atlas, lines, origin=(round(self.pixels * 0.8), round(self.pixels * 0.8)), panel=panel)
         data = vertices.tobytes()
         if len(data) > self.buffer.size:
             self.buffer.orphan(2 * len(data))

@@ -26,7 +26,7 @@ import numpy as np
 from PIL import Image
 
 from .files import OutputError, atomic_path
-from .metadata import write_picture
+from .metadata import reproduce_command, write_picture
 from .png import SIGNATURE, png_chunk
 
 FOLDER, GIF, WEBP, APNG, MP4 = "folder", "gif", "webp", "apng", "mp4"
@@ -140,9 +140,15 @@ class FolderSink(Sink):
         size = (int(rgb.shape[1]), int(rgb.shape[0]))
         extra = {"frame": frame.index, "frames": self.total, "fps": self.fps,
                  "animation": frame_record(frame.index, self.total, size, self.ssaa, self.tracing)}
+        command = None
+        section = getattr(frame, "section", None)
+        if section is not None:  # a cut view, which `raymarch view --section` draws (at one sample per pixel)
+            extra["section"] = section.spec()
+            command = reproduce_command(frame.scene, frame.camera, size, ssaa=None).replace(
+                "raymarch render", "raymarch view", 1) + f" --section={section.spec()} --frames 1 --screenshot frame.png"
         return write_picture(self.frame_path(frame.index), rgb, frame.scene, frame.camera, ssaa=self.ssaa,
                              tracing=self.tracing, renderer_name=self.renderer_name, extra=extra,
-                             compress_level=self.compress_level)
+                             compress_level=self.compress_level, command=command)
 
 
 class FileSink(Sink):

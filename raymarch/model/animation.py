@@ -19,6 +19,7 @@ from .camera import Camera
 from .errors import ParameterError, UsageError
 from .keyframes import CAMERA_NAMES, ORBIT, SCENE_NAMES, KeyTrack, ease, lerp
 from .navigation import rotate
+from .planes import Plane
 from .scene import Scene
 from .surfaces import PARAMETERS
 
@@ -33,17 +34,22 @@ MAX_FPS = 1000.0
 #: per second (100 s a frame) no animation is meant.
 MIN_FPS = 0.01
 
-#: Names ``--param`` can sweep: the surface parameters, the fog, and the camera's fov and far.
-SWEEPABLE = (*PARAMETERS, "fog", "fov", "far")
+#: The swept name that moves an animation's section plane along its normal (its offset n . p).
+SECTION = "section"
+#: Names ``--param`` can sweep: the surface parameters, the fog, the camera's fov and far, and
+#: the section plane's offset.
+SWEEPABLE = (*PARAMETERS, "fog", "fov", "far", SECTION)
 
 
 @dataclass(frozen=True)
 class Frame:
-    """Frame ``index`` of a run: its scene and camera (None for frames read back from files)."""
+    """Frame ``index`` of a run: its scene and camera (None for frames read back from files),
+    and the plane that cuts it (None: the whole scene)."""
 
     index: int
     scene: Scene | None
     camera: Camera | None
+    section: Plane | None = None
 
 
 @dataclass(frozen=True)
@@ -78,7 +84,8 @@ class Animation:
     k/(N-1) (so the first and last frames are the ends of the sweep), or with ``pingpong``
     1 - |1 - 2k/N| (there and back, looping with no frame repeated). A whole number of turns
     of orbit is spread evenly, frame k at ``orbit * k / N``, so the loop is seamless. Keyframe
-    tracks are read at the time ``phase * (N - 1)``, in frames.
+    tracks are read at the time ``phase * (N - 1)``, in frames. With a ``section`` plane every
+    frame is the cut view of the scene by it; a sweep named :data:`SECTION` sets its offset.
     """
 
     scene: Scene
@@ -89,6 +96,7 @@ class Animation:
     keys: tuple[KeyTrack, ...] = ()
     ease: str = "linear"
     pingpong: bool = False
+    section: Plane | None = None
 
     def phase(self, index: int) -> float:
         """Where frame ``index`` is along the animation, in [0, 1], before easing."""
@@ -130,9 +138,12 @@ class Animation:
             scene = self.scene.replace(**{k: v for k, v in values.items() if k in SCENE_NAMES})
             camera = self.camera.replace(**{k: v for k, v in values.items() if k in CAMERA_NAMES})
             camera = orbit_camera(camera, values.get(ORBIT, 0.0))
+            section = self.section
+            if section is not None and SECTION in values:
+                section = section.moved(values[SECTION])
         except ParameterError as error:
             raise ParameterError(error.option, f"{error.detail} at frame {index} of {self.frames}") from None
-        return Frame(index, scene, camera)
+        return Frame(index, scene, camera, section)
 
     def describe(self) -> str:
         """One line saying what moves: ``triple-cos: h 0 -> 4, orbit 90 deg``."""
@@ -140,6 +151,8 @@ class Animation:
         if self.orbit:
             parts.append(f"orbit {self.orbit:g} deg")
         parts += [f"{t.name} keyed" for t in self.keys]
+        if self.section is not None and not any(s.name == SECTION for s in self.sweeps):
+            parts.append(f"cut by {self.section.spec()}")
         if self.pingpong:
             parts.append("ping-pong")
         if self.ease != "linear":
@@ -158,3 +171,14 @@ def parse_range(text: str | None, frames: int) -> tuple[int, int]:
         if 0 <= start < stop <= frames:
             return start, stop
     raise UsageError(f"--range: {text!r} is not START:STOP with 0 <= START < STOP <= {frames} (the number of frames)")
+
+
+def chunk_span(index: int, count: int, frames: int) -> tuple[int, int]:
+    """Frames START..STOP-1 of chunk ``index`` of ``count``: contiguous, non-overlapping slices
+    that cover 0..frames-1 in order, their sizes differing by at most one (chunk i starts at
+    floor(i * frames / count)). A chunk may be empty when there are more chunks than frames."""
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise ParameterError("chunk-count", f"{count!r} is not a whole number of chunks, at least 1")
+    if isinstance(index, bool) or not isinstance(index, int) or not 0 <= index < count:
+        raise ParameterError("chunk-index", f"{index!r} is outside 0..{count - 1} (chunks count from 0)")
+    return index * frames // count, (index + 1) * frames // count

@@ -113,10 +113,12 @@ class Plane:
 
     @property
     def normal(self) -> tuple[float, float, float]:
+        """The unit normal u x v."""
         return tuple(np.cross(self.u, self.v))  # type: ignore[return-value]
 
     @property
     def offset(self) -> float:
+        """d of the plane n . p = d."""
         return float(np.dot(self.normal, self.origin))
 
     def point(self, x, y) -> np.ndarray:
@@ -125,13 +127,28 @@ class Plane:
         return (np.asarray(self.origin) + x[..., None] * np.asarray(self.u) + y[..., None] * np.asarray(self.v))
 
     def describe(self) -> str:
+        """The plane for captions: ``z = pi/2``, or its normal and offset."""
         if self.axis is not None:
             value = self.origin[AXES[self.axis]]
             return f"{self.axis} = {format_angle(value)}"
         n = self.normal
         return f"n = ({n[0]:.3g}, {n[1]:.3g}, {n[2]:.3g}), n·p = {self.offset:.3g}"
 
+    def spec(self) -> str:
+        """The plane written as ``--section`` reads it back (:meth:`parse`): ``z=1.5`` for an
+        axis-aligned plane with its normal along +axis, else ``NX,NY,NZ@D``."""
+        n = self.normal
+        if self.axis is not None and n[AXES[self.axis]] > 0:
+            return f"{self.axis}={float(self.origin[AXES[self.axis]])!r}"
+        return ",".join(repr(float(x)) for x in n) + f"@{self.offset!r}"
+
+    def moved(self, offset: float) -> "Plane":
+        """The parallel plane n . p = ``offset`` (the same normal)."""
+        n = np.asarray(self.normal, dtype=np.float64)
+        return Plane.through(n * float(offset), n)
+
     def uniforms(self) -> dict[str, Any]:
+        """The plane's uniforms for shaders/section.frag."""
         return {"u_plane_origin": tuple(map(float, self.origin)), "u_plane_u": tuple(map(float, self.u)),
                 "u_plane_v": tuple(map(float, self.v)), "u_plane_normal": tuple(map(float, self.normal))}
 
@@ -206,6 +223,7 @@ def matching_curve(scene: Scene, plane: Plane) -> Curve | None:
 
 
 def describe_curve(curve: Curve) -> str:
+    """A plane curve for captions and the overlay: its kind and parameters."""
     if curve.kind == "lame":
         return f"Lamé p = {'∞' if math.isinf(curve.p) else f'{curve.p:.4g}'}, r = {curve.r:.4g}"
     text = f"oblique squircle s = {format_fraction(curve.s)}, r = {format_angle(curve.r)}"
@@ -213,6 +231,7 @@ def describe_curve(curve: Curve) -> str:
 
 
 def format_fraction(value: float) -> str:
+    """``value`` as a small fraction (``1/2``) where it is one, else a short decimal."""
     for d in (1, 2, 3, 4, 6, 8):
         n = value * d
         if abs(n - round(n)) < 1e-9:
@@ -228,6 +247,8 @@ CURVATURE = {"schwarz": 1.0, "triple-cos": 2.0, "lame": 0.0, "mucube": 0.0}
 
 @dataclass(frozen=True)
 class SectionStyle:
+    """Colours and line widths of sections: the curve, the matching curve, the fills and the grid."""
+
     section_color: tuple[float, float, float] = (0.08, 0.08, 0.10)
     section_width: float = 3.5
     match_color: tuple[float, float, float] = (1.0, 0.80, 0.10)

@@ -718,7 +718,20 @@ class WebRenderer {
         this.setUniforms(entry, uniforms);
         gl.activeTexture(gl.TEXTURE0);
         gl.bindTexture(gl.TEXTURE_2D, pattern.texture);
+        // On the canvas an opaque scene keeps alpha 1 where rays miss (the colour pass writes coverage).
+        const keepAlpha = framebuffer === null && !scene.transparent;
+        if (keepAlpha) {
+            gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+            gl.colorMask(false, false, false, true);
+            gl.clearColor(0, 0, 0, 1);
+            gl.enable(gl.SCISSOR_TEST);
+            gl.scissor(viewport[0], viewport[1], viewport[2], viewport[3]);
+            gl.clear(gl.COLOR_BUFFER_BIT);
+            gl.disable(gl.SCISSOR_TEST);
+            gl.colorMask(true, true, true, false);
+        }
         this._run(framebuffer, viewport, blend);
+        if (keepAlpha) gl.colorMask(true, true, true, true);
     }
 
     _run(framebuffer, viewport, blend) {
@@ -777,21 +790,36 @@ class WebRenderer {
         this._run(null, [0, 0, this.targets.width, this.targets.height], null);
     }
 
-    /** Resolves once the GPU has done everything asked so far, without blocking the page. */
-    fence() {
+    /** A fence after everything asked so far. */
+    sync() {
         const gl = this.gl;
         const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
         gl.flush();
+        return sync;
+    }
+
+    /** Resolves once the GPU has passed sync, without blocking the page. */
+    wait(sync) {
+        const gl = this.gl;
         return new Promise((resolve, reject) => {
             const poll = () => {
                 if (gl.isContextLost()) { reject(new Error("the WebGL context was lost")); return; }
-                const status = gl.clientWaitSync(sync, 0, 0);
-                if (status === gl.TIMEOUT_EXPIRED) { setTimeout(poll, 1); return; }
+                if (gl.clientWaitSync(sync, 0, 0) === gl.TIMEOUT_EXPIRED) { setTimeout(poll, 1); return; }
                 gl.deleteSync(sync);
                 resolve();
             };
             setTimeout(poll, 0);
         });
+    }
+
+    /** Resolves once the GPU has done everything asked so far. */
+    fence() {
+        return this.wait(this.sync());
+    }
+
+    drop(syncs) {
+        for (const sync of syncs) this.gl.deleteSync(sync);
+        syncs.length = 0;
     }
 
     /** The canvas as RGBA rows, top first. */
@@ -869,7 +897,7 @@ export class Explorer {
             this._fail(error);
             return;
         }
-        this.canvas.addEventListener("webglcontextlost", (event) => { event.preventDefault(); this._fail(new Error("the WebGL context was lost")); });
+        this._listen(this.canvas, "webglcontextlost", (event) => { event.preventDefault(); this._fail(new Error("the WebGL context was lost")); });
         this._bindInput();
         if (this.standalone) this._bindFragment();
         this._changed(false);
@@ -1093,8 +1121,10 @@ export class Explorer {
 
     /** Frees the GL context and the listeners. */
     destroy() {
+        this.destroyed = true;
         for (const cleanup of this.cleanups) cleanup();
         this.cleanups = [];
+        this.listeners = [];
         this.failed = this.failed || new Error("destroyed");
         if (this.renderer) this.renderer.release();
         this.root.replaceChildren();
@@ -1105,7 +1135,7 @@ export class Explorer {
     _changed(moving) {
         this.version += 1;
         if (moving) this.movingUntil = performance.now() + MOVING_MS;
-        this._status("drawing");
+        if (!this.failed) this._status("drawing");
         this._syncPanel();
         const state = this.state();
         for (const listener of this.listeners) {
@@ -1125,6 +1155,7 @@ export class Explorer {
     }
 
     _fail(error) {
+        if (this.destroyed) return;
         this.failed = error;
         this.running = false;
         this.root.dataset.raymarch = "error";
@@ -1206,23 +1237,37 @@ export class Explorer {
         r.ensureTargets(width, height);
         r.prepare(scene, this.tracing, ssaa);
         const samples = ssaa * ssaa;
+        // Bands (top first) keep each draw short; two are in flight at a time, so the GPU never
+        // waits for the page, and a change is noticed within a band or two.
+        const queue = [];
+        const submit = async () => {
+            queue.push(r.sync());
+            if (queue.length > 1) await r.wait(queue.shift());
+            if (version === this.version) return true;
+            r.drop(queue);
+            return false;
+        };
         const pass = async (output, framebuffer, subpixel, blend) => {
             for (let top = height; top > 0;) {
                 const rows = Math.min(this._bandRows(width, height), top);
-                const start = performance.now();
                 r.draw({ scene, camera, tracing: this.tracing, size, output, subpixel, framebuffer,
                          viewport: [0, top - rows, width, rows], pattern, blend });
-                await r.fence();
-                this._measure(width * rows, (performance.now() - start) / 1000);
-                if (version !== this.version) return false;
+                if (!(await submit())) return false;
                 top -= rows;
             }
+            return true;
+        };
+        const start = performance.now();
+        const finish = async () => {
+            while (queue.length) await r.wait(queue.shift());
+            if (version !== this.version) return false;
+            this._measure(width * height * samples, (performance.now() - start) / 1000);
             return true;
         };
         if (ssaa === 1) {
             this.progress = "drawing";
             this._showProgress();
-            return pass(this.model.outputs.color, null, [0.0, 0.0], null);
+            return (await pass(this.model.outputs.color, null, [0.0, 0.0], null)) && finish();
         }
         r.clearSum();
         const blend = r.sampleBlend(scene.transparent, samples);
@@ -1231,13 +1276,11 @@ export class Explorer {
             const a = Math.floor(i / ssaa), b = i % ssaa;
             const subpixel = [(a + 0.5) / ssaa - 0.5, (b + 0.5) / ssaa - 0.5];
             if (!(await pass(this.model.outputs.linear, r.targets.sum.framebuffer, subpixel, blend))) return false;
-            r.resolve(i + 1, samples, scene.transparent);
-            await r.fence();
-            if (version !== this.version) return false;
+            r.resolve(i + 1, samples, scene.transparent);  // the mean so far: refinement shows
             this.progress = `sample ${i + 1}/${samples}`;
             this._showProgress();
         }
-        return true;
+        return finish();
     }
 
     // -- the page: canvas and panel ---------------------------------------------------------------
@@ -1299,23 +1342,34 @@ export class Explorer {
         c.title = element("div", { className: "rm-note" });
         surface.append(c.title);
         c.parameters = {};
-        for (const [name, parameter] of Object.entries(model.parameters)) {
-            const top = parameter.allow_infinity ? parameter.ui_high + parameter.step : parameter.ui_high;
-            const slider = element("input", { type: "range", name, min: String(parameter.ui_low), max: String(top), step: String(parameter.step),
-                                              "aria-label": parameter.meaning });
-            const box = element("input", { type: "text", name: `${name}-value`, className: "rm-value", size: "7", "aria-label": `${parameter.meaning}, exactly` });
+        for (const name of Object.keys(model.parameters)) {
+            const slider = element("input", { type: "range", name });
+            const box = element("input", { type: "text", name: `${name}-value`, className: "rm-value", size: "7" });
+            const entry = { slider, box, row: this._row(name, slider, box) };
             const fromSlider = () => {
+                const spec = this._parameterSpec(name);
                 const x = Number(slider.value);
-                return parameter.allow_infinity && x > parameter.ui_high ? "inf" : x;
+                return spec.allow_infinity && x > spec.ui_high ? "inf" : x;
             };
             slider.addEventListener("input", () => this._try(() => this.set({ [name]: fromSlider() }, { moving: true })));
             slider.addEventListener("change", () => this._try(() => this.set({ [name]: fromSlider() })));
             box.addEventListener("change", () => this._try(() => this.set({ [name]: box.value })));
-            const row = this._row(name, slider, box);
-            row.title = `${parameter.meaning}, in ${describeRange(parameter)}`;
-            c.parameters[name] = { row, slider, box, parameter };
-            surface.append(row);
+            c.parameters[name] = entry;
+            surface.append(entry.row);
         }
+        c.solid = this._select("solid", [["none", "the surface"], ["sheet", "a sheet |f - c| < t"], ["positive", "the solid f > c"],
+                                         ["negative", "the solid f < c"]], (v) => {
+            if (v === "sheet") this.set({ solid: null, thickness: this.scene.thickness > 0 ? this.scene.thickness : 0.2 });
+            else this.set({ solid: v, thickness: 0.0 });
+        });
+        c.thickness = element("input", { type: "range", name: "thickness", min: "0.001", max: "1", step: "0.001", "aria-label": "half-thickness t of the sheet" });
+        c.thicknessBox = element("input", { type: "text", name: "thickness-value", className: "rm-value", size: "7" });
+        c.thickness.addEventListener("input", () => this._try(() => this.set({ thickness: Number(c.thickness.value) }, { moving: true })));
+        c.thickness.addEventListener("change", () => this._try(() => this.set({ thickness: Number(c.thickness.value) })));
+        c.thicknessBox.addEventListener("change", () => this._try(() => this.set({ thickness: c.thicknessBox.value })));
+        c.solidRow = this._row("draw", c.solid);
+        c.thicknessRow = this._row("thickness", c.thickness, c.thicknessBox);
+        surface.append(c.solidRow, c.thicknessRow);
         c.boundsMode = this._select("bounds", [["cell", "one period cell"], ["none", "unbounded lattice"], ["box", "box [-B, B]³"]], (v) => {
             if (v === "box") this.set({ bounds: typeof this.scene.bounds === "number" ? this.scene.bounds : (clipHalfSize(this.model, this.scene) || 2 * this.scene.r) });
             else this.set({ bounds: v });
@@ -1340,7 +1394,7 @@ export class Explorer {
             if (v === "camera") this.set({ light: null });
             else this.set({ light: cameraLight(this.camera) });
         });
-        c.lightVector = element("input", { type: "text", name: "light-value", className: "rm-value", size: "16", "aria-label": "direction towards the light X,Y,Z" });
+        c.lightVector = element("input", { type: "text", name: "light-value", className: "rm-value rm-wide", size: "16", "aria-label": "direction towards the light X,Y,Z" });
         c.lightVector.addEventListener("change", () => this._try(() => this.set({ light: c.lightVector.value })));
         c.shadows = element("input", { type: "checkbox", name: "shadows" });
         c.shadows.addEventListener("change", () => this._try(() => this.set({ shadows: c.shadows.checked })));
@@ -1370,6 +1424,11 @@ export class Explorer {
             text: "drag: orbit · right-drag or shift-drag: pan · wheel: zoom to the cursor · W A S D, Q E: fly · arrows: look around · shift: faster" }));
     }
 
+    /** A parameter's range on the current surface (the level c has each surface's own). */
+    _parameterSpec(name) {
+        return name === "c" ? this.model.surfaces[this.scene.surface].level : this.model.parameters[name];
+    }
+
     _syncPanel() {
         if (!this.controls || !this.controls.surface) return;
         const c = this.controls, s = this.scene, model = this.model;
@@ -1378,21 +1437,34 @@ export class Explorer {
         put(c.surface, s.surface);
         c.title.textContent = fam.title;
         for (const [name, entry] of Object.entries(c.parameters)) {
+            const spec = this._parameterSpec(name);
             entry.row.hidden = !fam.parameters.includes(name);
+            entry.row.title = `${spec.meaning}, in ${describeRange(spec)}`;
+            const top = spec.allow_infinity ? spec.ui_high + spec.step : spec.ui_high;
+            entry.slider.min = String(spec.ui_low);
+            entry.slider.max = String(top);
+            entry.slider.step = String(spec.step);
+            entry.slider.setAttribute("aria-label", spec.meaning);
             const value = real(s[name]);
-            const top = entry.parameter.allow_infinity ? entry.parameter.ui_high + entry.parameter.step : entry.parameter.ui_high;
             put(entry.slider, String(value === Infinity ? top : value));
             put(entry.box, value === Infinity ? "inf" : pyRepr(value));
         }
+        c.solidRow.hidden = !fam.solids;
+        c.thicknessRow.hidden = !(fam.solids && s.thickness > 0);
+        put(c.solid, s.thickness > 0 ? "sheet" : s.solid === null ? "none" : s.solid);
+        put(c.thickness, String(s.thickness));
+        put(c.thicknessBox, pyRepr(s.thickness));
         put(c.boundsMode, s.bounds === null ? "none" : s.bounds === "cell" ? "cell" : "box");
         c.boundsBox.hidden = typeof s.bounds !== "number";
         if (typeof s.bounds === "number") put(c.boundsBox, pyRepr(s.bounds));
-        put(c.texture, s.texture === null ? "none" : s.texture);
         put(c.textureMode, s.texture_mode);
         put(c.textureKind, s.texture_kind);
         put(c.colors, String(s.colors));
-        for (const input of [c.texture, c.textureMode, c.textureKind, c.colors]) input.disabled = !fam.textured;
-        c.patternNote.textContent = fam.textured ? "" : `patterns follow the {4,6} tiling of ${Object.keys(model.surfaces).filter((n) => model.surfaces[n].textured).join(", ")}`;
+        const wearable = this._allowedTexture(s, "probe") !== null;
+        put(c.texture, this.wantedTexture === null ? "none" : this.wantedTexture);
+        c.patternNote.textContent = wearable || this.wantedTexture === null ? "" :
+            `not drawn here: patterns follow the {4,6} tiling of ${this._surfacesWhere("textured")} as bare surfaces ` +
+            "(schwarz for |c| < 1, triple-cos at s = 1 with 0 < h < 2)";
         put(c.light, s.light === null ? "camera" : "fixed");
         c.lightVector.disabled = s.light === null;
         put(c.lightVector, (s.light === null ? cameraLight(this.camera) : s.light).map((x) => x.toFixed(4)).join(","));
@@ -1558,12 +1630,14 @@ export class Explorer {
         const items = [["surface", s.surface]];
         for (const name of Object.keys(this.model.parameters)) items.push([name, num(s[name])]);
         items.push(["bounds", s.bounds === null ? "none" : typeof s.bounds === "number" ? pyRepr(s.bounds) : s.bounds],
+                   ["thickness", pyRepr(s.thickness)], ["solid", s.solid === null ? "none" : s.solid], ["color_by", s.color_by],
+                   ["color_range", s.color_range === null ? "none" : vec(s.color_range)],
                    ["eye", vec(c.eye)], ["target", vec(c.target)], ["up", vec(c.up)], ["fov", pyRepr(c.fov)], ["far", pyRepr(c.far)],
                    ["texture", s.texture === null ? "none" : s.texture], ["texture_kind", s.texture_kind], ["texture_mode", s.texture_mode],
                    ["colors", String(s.colors)], ["light", s.light === null ? "camera" : vec(s.light)], ["fog", pyRepr(s.fog)],
                    ["shadows", String(s.shadows)], ["color_positive", vec(s.color_positive)], ["color_negative", vec(s.color_negative)],
-                   ["sky_top", vec(s.sky_top)], ["sky_bottom", vec(s.sky_bottom)], ["transparent", String(s.transparent)],
-                   ["ssaa", String(this.ssaa)]);
+                   ["sky_top", vec(s.sky_top)], ["sky_bottom", vec(s.sky_bottom)], ["cap_color", vec(s.cap_color)],
+                   ["transparent", String(s.transparent)], ["ssaa", String(this.ssaa)]);
         return items.map(([k, v]) => `${k}=${encodeURIComponent(v).replace(/%2C/g, ",")}`).join("&");
     }
 
@@ -1627,6 +1701,8 @@ export function createExplorer(root, config, options = {}) {
             reproduceCommand: (scene, camera, size, ssaa, tracing) => reproduceCommand(config.model, config.defaults, scene, camera, size, ssaa, tracing),
             pngMetadata: (scene, camera, size, ssaa, tracing, renderer) => pngMetadata(config.model, config.defaults, config.version, scene, camera, size, ssaa, tracing, renderer),
             selfCheck: () => selfCheck(config),
+            // The port of raymarch's Python, with the model tables passed in (tests/test_web.py).
+            lib: { frameUniforms, variant, withDefines, prelude, period, pyRepr, pyJson, reproduceCommand, pngMetadata },
         };
     }
     return explorer;
@@ -1649,9 +1725,12 @@ export function selfCheck(config) {
 
 // ---- anywidget: raymarch.web.widget.Explorer ------------------------------------------------------
 
-function debounce(action, ms) {
+/** action at most once every ms, last with the latest state (leading calls wait ms). */
+function throttle(action, ms) {
     let timer = null;
-    return () => { clearTimeout(timer); timer = setTimeout(action, ms); };
+    return () => {
+        if (timer === null) timer = setTimeout(() => { timer = null; action(); }, ms);
+    };
 }
 
 export default {
@@ -1662,7 +1741,8 @@ export default {
                          size: model.get("size"), ssaa: model.get("ssaa") };
         const explorer = createExplorer(root, config, { standalone: false });
         let pulling = false;
-        const push = debounce(() => {
+        const push = throttle(() => {
+            if (explorer.destroyed) return;
             const state = explorer.state();
             model.set("scene", state.scene);
             model.set("camera", state.camera);

@@ -7,86 +7,50 @@ codes it reads are those of :mod:`raymarch.window.keys`, so it needs no window l
 camera moves are :mod:`raymarch.model.navigation`'s and the scene's steps
 :mod:`raymarch.window.settings`'. Every change is a new frozen Scene or Camera: the renderer
 turns it into uniforms, nothing is recompiled.
+
+The key map is :mod:`raymarch.window.bindings`' and the section plane's keys
+:class:`~raymarch.window.section_keys.SectionKeys`'. F frames the scene
+(:func:`raymarch.model.framing.frame_scene`), and B frames it again when the box grows; the
+wheel zooms towards the point under the cursor and a double-click makes it the target, through
+the ``picker`` the window hands over (:mod:`raymarch.window.pointer` has the geometry).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
 from ..io.textures import BUILTIN
 from ..model.camera import Camera
-from ..model.curves import Curve
 from ..model.errors import ParameterError
-from ..model.navigation import MIN_DISTANCE, approach, approach_distance, dolly_to, fly, look, orbit, pan, pixel_size
-from ..model.planes import Plane, matching_curve
+from ..model.framing import frame_scene, inside_box, scene_extent
+from ..model.navigation import approach, approach_distance, fly, look, orbit, pan, pixel_size
+from ..model.planes import Plane
 from ..model.scene import TEXTURED_SURFACES, Scene
 from ..model.surfaces import PARAMETERS, SURFACES
 from . import keys
-from .hud import section_lines, status_lines
+from .bindings import BINDINGS, FLY_KEYS, NUMBER_KEYS, SHIFT_KEYS, Binding, key_help
+from .hud import status_lines
+from .pointer import DOUBLE_CLICK_S, DOUBLE_CLICK_UNITS, scale_about, zoom_limit
+from .section_keys import SectionKeys
 from .settings import (
-    SECTION_ORIENTATIONS,
     describe_bounds,
-    describe_plane,
     feature_length,
     first_parameter,
     level_within,
     next_bounds,
     next_surface,
     orientation_of,
-    section_limit,
-    section_plane,
     step_parameter,
-    step_section,
 )
 
-# -- keys ----------------------------------------------------------------------------------------
-#: Number keys choose a parameter by its place in PARAMETERS: 1 c, 2 s, 3 r, 4 h, 5 p.
-NUMBER_KEYS = dict(zip(keys.DIGIT_KEYS, PARAMETERS))
+__all__ = ["BINDINGS", "Binding", "Controller", "Picker", "key_help"]
 
-
-@dataclass(frozen=True)
-class Binding:
-    """Keys that run one :class:`Controller` action (``action_<name>``); ``repeat`` also runs it
-    on key repeat. ``label`` and ``help`` make the overlay's key list."""
-
-    keys: tuple[int, ...]
-    action: str
-    label: str
-    help: str
-    repeat: bool = False
-
-
-#: The key map. A new key is one more Binding and one more ``action_`` method.
-BINDINGS: tuple[Binding, ...] = (
-    Binding((keys.KEY_UP, keys.KEY_EQUAL, keys.KEY_KP_ADD, keys.KEY_PAGE_UP), "step_up", "Up/Down", "step (shift: fine)", True),
-    Binding((keys.KEY_DOWN, keys.KEY_MINUS, keys.KEY_KP_SUBTRACT, keys.KEY_PAGE_DOWN), "step_down", "", "", True),
-    Binding((keys.KEY_RIGHT, keys.KEY_TAB), "next_parameter", "Left/Right", "parameter"),
-    Binding((keys.KEY_LEFT,), "previous_parameter", "", ""),
-    Binding(tuple(NUMBER_KEYS), "select_parameter", f"1-{len(NUMBER_KEYS)}", " ".join(NUMBER_KEYS.values())),
-    Binding((keys.KEY_N,), "cycle_surface", "N", "surface"),
-    Binding((keys.KEY_B,), "cycle_bounds", "B", "bounds"),
-    Binding((keys.KEY_T,), "cycle_texture", "T", "pattern (shift: mode)"),
-    Binding((keys.KEY_X,), "cycle_section", "X", "section plane (shift: back)"),
-    Binding((keys.KEY_RIGHT_BRACKET,), "section_forward", "[ ]", "move section (shift: fine)", True),
-    Binding((keys.KEY_LEFT_BRACKET,), "section_back", "", "", True),
-    Binding((keys.KEY_F,), "toggle_fly", "F", "fly (WASD, Q/E)"),
-    Binding((keys.KEY_R,), "reset", "R", "reset (shift: all)"),
-    Binding((keys.KEY_H,), "toggle_overlay", "H", "overlay"),
-    Binding((keys.KEY_P,), "screenshot", "P", "screenshot"),
-    Binding((keys.KEY_ESCAPE,), "quit", "Esc", "quit"),
-)
-SHIFT_KEYS = frozenset((keys.KEY_LEFT_SHIFT, keys.KEY_RIGHT_SHIFT))
-MOUSE_HELP = (("L drag", "orbit (fly: look)"), ("R drag", "pan"), ("wheel", "zoom"))
-
-#: Fly keys: (forward, right, up) unit directions while held.
-FLY_KEYS = {
-    keys.KEY_W: (1, 0, 0), keys.KEY_S: (-1, 0, 0), keys.KEY_D: (0, 1, 0), keys.KEY_A: (0, -1, 0),
-    keys.KEY_E: (0, 0, 1), keys.KEY_Q: (0, 0, -1),
-}
+#: What the window hands the controller to find the world point under the cursor: (x, y) in
+#: screen units -> the point, or None where the cursor is on the sky.
+Picker = Callable[[float, float], "np.ndarray | None"]
 
 ORBIT_RADIANS_PER_HEIGHT = math.pi  # dragging across the view's height turns half a circle
 LOOK_RADIANS_PER_HEIGHT = 0.5 * math.pi
@@ -95,24 +59,32 @@ ZOOM_TAU = 0.08      # seconds: the wheel's zoom glides to its goal
 FLY_TAU = 0.12       # seconds: fly speed follows the keys with this lag
 FLY_SPEED = 0.25     # feature lengths (periods) per second
 MESSAGE_S = 3.0      # seconds a message stays in the overlay
+HINT_S = 4.0         # seconds the "H: keys" hint stays while the overlay is hidden at the start
+HINT_FADE_S = 1.0    # of which the last are a fade
+HINT = "H: keys"
 
 
-class Controller:
+class Controller(SectionKeys):
     """The explorer's state and its input handlers (GLFW callback signatures).
 
     ``version`` counts changes to ``scene`` or ``camera``; ``idle_for`` is the time since the
-    last one, in the controller's own clock advanced by :meth:`update`.
+    last one, in the controller's own clock advanced by :meth:`update`. ``picker`` finds the
+    world point under the cursor (the window's renderer); without one the wheel zooms towards
+    the target and double-clicks do nothing.
     """
 
     def __init__(self, scene: Scene, camera: Camera, view_size: tuple[int, int] = (800, 600),
-                 section: Plane | None = None):
+                 section: Plane | None = None, picker: Picker | None = None, overlay: bool = True):
         self.initial_scene, self.initial_camera, self.initial_section = scene, camera, section
         self.scene, self.camera = scene, camera
         self.view_size = (max(int(view_size[0]), 1), max(int(view_size[1]), 1))
         self.parameter = first_parameter(scene)
         self.fly_mode = False
         self.fly_speed = FLY_SPEED * feature_length(scene)
-        self.overlay_visible = True
+        self.overlay_visible = overlay
+        self.hint = "" if overlay else HINT  # shown while the overlay is hidden, until it fades
+        self.picker = picker
+        self.fullscreen_requests = 0
         self.version = 0
         self.clock = 0.0
         self.changed_at = -math.inf
@@ -124,7 +96,9 @@ class Controller:
         self._drag: str | None = None  # "orbit", "pan" or "look"
         self._held: set[int] = set()
         self._shift = False
-        self._zoom_goal: float | None = None
+        self._zoom_left = 0.0  # log of the zoom factor still to glide through
+        self._zoom_pivot: np.ndarray | None = None
+        self._last_click: tuple[float, float, float] | None = None  # clock, x, y of a left press
         self._velocity = np.zeros(3)
         # The section plane: None (off) or a Plane; its place in the cycle of the section key.
         self.section: Plane | None = section
@@ -139,7 +113,7 @@ class Controller:
     @property
     def animating(self) -> bool:
         """Whether the picture keeps changing without further input (zoom glide, fly keys)."""
-        return self._zoom_goal is not None or bool(self._fly_keys()) or bool(np.any(self._velocity))
+        return self._zoom_pivot is not None or bool(self._fly_keys()) or bool(np.any(self._velocity))
 
     @property
     def dragging(self) -> str | None:
@@ -167,44 +141,38 @@ class Controller:
         """The message said less than MESSAGE_S seconds ago, or ''."""
         return self.message if self.clock - self.message_at < MESSAGE_S else ""
 
+    @property
+    def hint_alpha(self) -> float:
+        """Opacity of the start-up hint (:data:`HINT`): 1 for the first seconds, then fading to 0
+        at HINT_S; 0 once the overlay has been shown."""
+        if not self.hint or self.overlay_visible:
+            return 0.0
+        return float(min(max((HINT_S - self.clock) / HINT_FADE_S, 0.0), 1.0))
+
+    @property
+    def aspect(self) -> float:
+        """Width over height of the view."""
+        return self.view_size[0] / self.view_size[1]
+
     def _touch(self) -> None:
         self.version += 1
         self.changed_at = self.clock
-
-    # -- the section plane ------------------------------------------------------------------------
-    def _section_cycle(self) -> list[str | None]:
-        cycle: list[str | None] = [None, *(label for label, _ in SECTION_ORIENTATIONS)]
-        if self.initial_section is not None and orientation_of(self.initial_section) is None:
-            cycle.append("start")
-        return cycle
-
-    def _set_section_plane(self, plane: Plane | None) -> None:
-        """Show ``plane`` (None: no section), placing it in the section key's cycle."""
-        choice = None if plane is None else (orientation_of(plane) or "start")
-        if plane != self.section or choice != self.section_choice:
-            self.section, self.section_choice = plane, choice
-            self._touch()
-
-    @property
-    def section_match(self) -> Curve | None:
-        """The paper's plane curve that the section is (:func:`raymarch.model.planes.matching_curve`), or None."""
-        return None if self.section is None else matching_curve(self.scene, self.section)
-
-    def section_text(self) -> list[str]:
-        """Overlay lines about the section plane (none while it is off)."""
-        return section_lines(self.scene, self.section, self.section_match)
 
     # -- time -----------------------------------------------------------------------------------
     def update(self, dt: float) -> None:
         """Advance the clock by ``dt`` seconds and apply motion that goes on by itself."""
         dt = max(float(dt), 0.0)
         self.clock += dt
-        if self._zoom_goal is not None:
-            distance = self.camera.distance()
-            glide = math.exp(approach(math.log(distance), math.log(self._zoom_goal), dt, ZOOM_TAU))
-            if abs(math.log(glide / self._zoom_goal)) < 1e-4:
-                glide, self._zoom_goal = self._zoom_goal, None
-            self.set_camera(dolly_to(self.camera, glide))
+        if self._zoom_pivot is not None:
+            # The factor left decays exponentially; scalings about one point compose, so the
+            # glide does not depend on the frame rate.
+            left = approach(self._zoom_left, 0.0, dt, ZOOM_TAU)
+            if abs(left) < 1e-4:
+                left = 0.0
+            self._zoom_by(self._zoom_left - left)
+            self._zoom_left = left
+            if left == 0.0:
+                self._zoom_pivot = None
         goal = np.zeros(3)
         if self.fly_mode:
             for key in self._fly_keys():
@@ -239,7 +207,10 @@ class Controller:
                 return
 
     def on_mouse_button(self, window: Any, button: int, action: int, mods: int) -> None:
-        """GLFW's mouse-button callback: start (orbit, look or pan) or end a drag."""
+        """GLFW's mouse-button callback: start (orbit, look or pan) or end a drag; a left
+        double-click sets the orbit centre."""
+        if action == keys.PRESS and button == keys.MOUSE_BUTTON_LEFT and not mods & keys.MOD_SHIFT:
+            self._left_press()
         if action == keys.PRESS and self._drag is None:
             if button == keys.MOUSE_BUTTON_RIGHT or button == keys.MOUSE_BUTTON_MIDDLE or (
                 button == keys.MOUSE_BUTTON_LEFT and mods & keys.MOD_SHIFT
@@ -247,13 +218,16 @@ class Controller:
                 self._drag = "pan"
             elif button == keys.MOUSE_BUTTON_LEFT:
                 self._drag = "look" if self.fly_mode else "orbit"
-            self._zoom_goal = None
+            self._stop_zoom()
         elif action == keys.RELEASE:
             self._drag = None
 
     def on_cursor_pos(self, window: Any, x: float, y: float) -> None:
         """GLFW's cursor callback: move the camera by the drag since the last position."""
         previous, self._cursor = self._cursor, (float(x), float(y))
+        click = self._last_click
+        if click is not None and math.hypot(x - click[1], y - click[2]) > DOUBLE_CLICK_UNITS:
+            self._last_click = None  # a drag, or the cursor went elsewhere: no double-click
         if self._drag is None or previous is None:
             return
         dx, dy = x - previous[0], y - previous[1]
@@ -276,8 +250,52 @@ class Controller:
             self.fly_speed = float(np.clip(self.fly_speed * 1.25 ** yoffset, 1e-3, 1e4))
             self.say(f"fly speed {self.fly_speed:.3g} per second")
             return
-        start = self._zoom_goal if self._zoom_goal is not None else self.camera.distance()
-        self._zoom_goal = float(np.clip(start * ZOOM_PER_NOTCH ** yoffset, MIN_DISTANCE, self.camera.far))
+        pivot = self._point_under_cursor()
+        self._zoom_pivot = np.asarray(self.camera.target if pivot is None else pivot, dtype=np.float64)
+        wanted = self._zoom_left + yoffset * math.log(ZOOM_PER_NOTCH)
+        self._zoom_left = zoom_limit(self.camera, self._zoom_pivot, wanted)
+        if self._zoom_left == 0.0:
+            self._zoom_pivot = None
+
+    # -- the point under the cursor ---------------------------------------------------------------
+    def _point_under_cursor(self) -> np.ndarray | None:
+        """The surface point (or section sheet) under the cursor, or None (sky, no picker)."""
+        if self.picker is None or self._cursor is None:
+            return None
+        point = self.picker(*self._cursor)
+        return None if point is None else np.asarray(point, dtype=np.float64)
+
+    def _zoom_by(self, log_factor: float) -> None:
+        if log_factor and self._zoom_pivot is not None:
+            self.set_camera(scale_about(self.camera, self._zoom_pivot, math.exp(log_factor)))
+
+    def _stop_zoom(self) -> None:
+        self._zoom_left, self._zoom_pivot = 0.0, None
+
+    def _left_press(self) -> None:
+        """A left press: the second of two close together sets the orbit centre."""
+        x, y = self._cursor if self._cursor is not None else (0.0, 0.0)
+        last, self._last_click = self._last_click, (self.clock, x, y)
+        if last is None or self.clock - last[0] > DOUBLE_CLICK_S or math.hypot(x - last[1], y - last[2]) > DOUBLE_CLICK_UNITS:
+            return
+        self._last_click = None
+        self.set_orbit_centre()
+
+    def set_orbit_centre(self) -> None:
+        """Look at the point under the cursor from where the eye is: it becomes the target, the
+        centre that orbits turn about and that pans and zooms measure from."""
+        point = self._point_under_cursor()
+        if point is None:
+            self.say("nothing under the cursor to orbit about")
+            return
+        try:
+            camera = self.camera.replace(target=tuple(float(v) for v in point))
+        except ParameterError as error:  # the point is the eye, or straight above it
+            self.say(f"cannot orbit about that point: {error.detail}")
+            return
+        self._stop_zoom()
+        self.set_camera(camera)
+        self.say("orbit centre: " + ", ".join(f"{v:.3g}" for v in point))
 
     def on_window_focus(self, window: Any, focused: int) -> None:
         """GLFW's focus callback: losing focus lets go of every key and drag."""
@@ -293,9 +311,9 @@ class Controller:
 
     def settle(self) -> None:
         """Finish any glide at once (the zoom lands on its goal, flying stops)."""
-        if self._zoom_goal is not None:
-            self.set_camera(dolly_to(self.camera, self._zoom_goal))
-            self._zoom_goal = None
+        if self._zoom_pivot is not None:
+            self._zoom_by(self._zoom_left)
+            self._stop_zoom()
         self._velocity = np.zeros(3)
 
     # -- actions (one per Binding) --------------------------------------------------------------
@@ -365,9 +383,32 @@ class Controller:
             self.parameter = first_parameter(self.scene)
 
     def action_cycle_bounds(self, key: int, mods: int) -> None:
-        """Show the next bounds of the cycle (shift: the previous one)."""
+        """Show the next bounds of the cycle (shift: the previous one); a box that grows, or
+        that the eye would be inside, is framed again (:func:`raymarch.model.framing.frame_scene`)."""
+        before = scene_extent(self.scene)
         self.set_scene(self.scene.replace(bounds=next_bounds(self.scene, -1 if mods & keys.MOD_SHIFT else 1)))
-        self.say(f"bounds: {describe_bounds(self.scene)}")
+        after = scene_extent(self.scene)
+        grew = after is not None and before is not None and after > before
+        if grew or inside_box(self.camera.eye, after):
+            self._frame()
+            self.say(f"bounds: {describe_bounds(self.scene)} (framed)")
+        else:
+            self.say(f"bounds: {describe_bounds(self.scene)}")
+
+    def _frame(self) -> None:
+        self._stop_zoom()
+        self._velocity = np.zeros(3)
+        self.set_camera(frame_scene(self.scene, self.camera, self.aspect))
+
+    def action_frame_all(self, key: int, mods: int) -> None:
+        """Frame the whole scene: look at the box centre along the same direction, from the
+        distance that shows all of the box (:func:`raymarch.model.framing.frame_scene`)."""
+        self._frame()
+        self.say("framed the box" if scene_extent(self.scene) is not None else "framed the origin (no box)")
+
+    def action_toggle_fullscreen(self, key: int, mods: int) -> None:
+        """Ask the window to switch between fullscreen and its window."""
+        self.fullscreen_requests += 1
 
     def action_cycle_texture(self, key: int, mods: int) -> None:
         """Show the next pattern, or none (shift: switch chiral and kaleidoscope mode)."""
@@ -389,49 +430,6 @@ class Controller:
         self.set_scene(self.scene.replace(texture=texture, texture_kind=kind))
         self.say(f"pattern: {texture or 'off'}")
 
-    def action_cycle_section(self, key: int, mods: int) -> None:
-        """Show the section plane's next orientation, or none (shift: the previous one)."""
-        cycle = self._section_cycle()
-        index = cycle.index(self.section_choice) if self.section_choice in cycle else 0
-        choice = cycle[(index + (-1 if mods & keys.MOD_SHIFT else 1)) % len(cycle)]
-        if choice is None:
-            self._set_section_plane(None)
-            self.say("section off")
-            return
-        offset = self.section.offset if self.section is not None else (
-            self.initial_section.offset if self.initial_section is not None else 0.0)
-        if choice == "start":
-            normal = self.initial_section.normal  # type: ignore[union-attr]
-        else:
-            normal = dict(SECTION_ORIENTATIONS)[choice]
-            if normal is None:  # facing the camera: the normal points back at the eye
-                normal = tuple(-self.camera.basis()[0])
-        limit = section_limit(self.scene, normal)
-        plane = section_plane(normal, min(max(offset, -limit), limit))
-        self.section, self.section_choice = plane, choice
-        self._touch()
-        self.say(f"section: {describe_plane(plane)}")
-
-    def action_section_forward(self, key: int, mods: int) -> None:
-        """Move the section plane one step along its normal (shift: a fine step)."""
-        self._move_section(+1, bool(mods & keys.MOD_SHIFT))
-
-    def action_section_back(self, key: int, mods: int) -> None:
-        """Move the section plane one step back along its normal (shift: a fine step)."""
-        self._move_section(-1, bool(mods & keys.MOD_SHIFT))
-
-    def _move_section(self, direction: int, fine: bool) -> None:
-        plane = self.section
-        if plane is None:
-            self.say("no section plane: X shows one")
-            return
-        offset = step_section(self.scene, plane.offset, plane.normal, direction, fine)
-        if offset == plane.offset or math.isclose(offset, plane.offset, rel_tol=0.0, abs_tol=1e-12):
-            self.say("the section plane is at the edge of the box")
-            return
-        self.section = section_plane(plane.normal, offset)
-        self._touch()
-
     def action_toggle_fly(self, key: int, mods: int) -> None:
         """Switch between orbit and fly mode."""
         self.fly_mode = not self.fly_mode
@@ -442,7 +440,8 @@ class Controller:
 
     def action_reset(self, key: int, mods: int) -> None:
         """Back to the starting camera (shift: the starting scene and section too)."""
-        self._zoom_goal, self._velocity, self.fly_mode = None, np.zeros(3), False
+        self._stop_zoom()
+        self._velocity, self.fly_mode = np.zeros(3), False
         self.set_camera(self.initial_camera)
         if mods & keys.MOD_SHIFT:
             self.set_scene(self.initial_scene)
@@ -452,8 +451,9 @@ class Controller:
         self.say("reset camera and scene" if mods & keys.MOD_SHIFT else "reset camera")
 
     def action_toggle_overlay(self, key: int, mods: int) -> None:
-        """Show or hide the overlay."""
+        """Show or hide the overlay (the start-up hint goes for good)."""
         self.overlay_visible = not self.overlay_visible
+        self.hint = ""
 
     def action_screenshot(self, key: int, mods: int) -> None:
         """Ask the window for a screenshot of the next frame."""
@@ -467,11 +467,4 @@ class Controller:
     def status_lines(self) -> list[str]:
         """Overlay lines about the scene, the camera and the section plane."""
         return status_lines(self.scene, self.camera, self.parameter, self.fly_mode) + self.section_text()
-
-
-def key_help() -> list[tuple[str, str]]:
-    """(keys, what they do) for the overlay, from the key map."""
-    rows = [(label, text) for label, text in MOUSE_HELP]
-    rows += [(b.label, b.help) for b in BINDINGS if b.label]
-    return rows
 

@@ -79,6 +79,7 @@ class GlfwWindow(GLResource):
         self.handle: Any = None
         self.ctx: moderngl.Context | None = None
         self._errors: list[tuple[int, str]] = []
+        self._windowed: tuple[int, int, int, int] | None = None  # x, y, width, height before fullscreen
         self._previous_error_callback = glfw.set_error_callback(self._on_error)
         self._owns_glfw = not self._initialised()
         if self._owns_glfw and not self._init():
@@ -158,6 +159,34 @@ class GlfwWindow(GLResource):
         """The window's size in screen units."""
         width, height = self.glfw.get_window_size(self.handle)
         return int(width), int(height)
+
+    @property
+    def fullscreen(self) -> bool:
+        """Whether the window is on a monitor in fullscreen mode."""
+        return bool(self.glfw.get_window_monitor(self.handle))
+
+    def set_fullscreen(self, on: bool) -> bool:
+        """Put the window fullscreen on the primary monitor at its video mode, or back where and
+        as large as it was. Returns whether it is fullscreen afterwards (False where GLFW has no
+        monitor)."""
+        glfw = self.glfw
+        if on == self.fullscreen:
+            return on
+        if on:
+            monitor = glfw.get_primary_monitor()
+            mode = glfw.get_video_mode(monitor) if monitor else None
+            if not mode:
+                return False
+            self._windowed = (*glfw.get_window_pos(self.handle), *glfw.get_window_size(self.handle))
+            glfw.set_window_monitor(self.handle, monitor, 0, 0, mode.size.width, mode.size.height, mode.refresh_rate)
+        else:
+            x, y, width, height = self._windowed or (64, 64, *self.window_size)
+            glfw.set_window_monitor(self.handle, None, x, y, width, height, 0)
+        return self.fullscreen
+
+    def set_title(self, title: str) -> None:
+        """Name the window ``title``."""
+        self.glfw.set_window_title(self.handle, title)
 
     @property
     def content_scale(self) -> float:

@@ -18,6 +18,38 @@ from .scheduler import FrameStats
 from .settings import describe_bounds, describe_plane, section_step
 
 Color = tuple[float, ...]
+#: Longest formula the window's title names.
+TITLE_FORMULA = 60
+
+
+def parameter_text(scene: Scene) -> str:
+    """The surface's parameters as ``c = 0.3`` pairs (an infinite value as ``inf``)."""
+    values = []
+    for name in scene.family.parameters:
+        value = getattr(scene, name)
+        values.append(f"{name} = {value:.4g}" if math.isfinite(value) else f"{name} = inf")
+    return ", ".join(values)
+
+
+def window_title(scene: Scene) -> str:
+    """The window's title: the surface and its parameters (``raymarch: triple-cos s = 1, r = 3.142,
+    h = 2.5``), in ASCII; a formula is named (cut to TITLE_FORMULA characters)."""
+    title = f"raymarch: {scene.surface}"
+    if scene.formula is not None:
+        title += f" {fit(ascii_text(scene.formula), TITLE_FORMULA)} = c"
+    parameters = parameter_text(scene)
+    return ascii_text(f"{title} {parameters}" if parameters else title)
+
+
+def hint_lines(hint: str, alpha: float, message: str) -> list[tuple[str, Color]]:
+    """What shows while the overlay is hidden: the start-up ``hint`` at opacity ``alpha`` (none at
+    0) and the last ``message``."""
+    lines: list[tuple[str, Color]] = []
+    if hint and alpha > 0.0:
+        lines.append((hint, (*DIM_COLOR[:3], DIM_COLOR[3] * alpha)))
+    if message:
+        lines.append((ascii_text(message), MESSAGE_COLOR))
+    return lines
 
 
 def status_lines(scene: Scene, camera: Camera, parameter: str | None, fly_mode: bool) -> list[str]:

@@ -11,8 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ..model.navigation import unit
 from ..model.errors import ParameterError
+from ..model.navigation import unit
 from ..model.planes import AXES, Plane, format_angle
 from ..model.scene import CELL, Scene
 from ..model.surfaces import PARAMETERS, SURFACES
@@ -172,11 +172,8 @@ def section_plane(normal: Any, offset: float) -> Plane:
 
 
 def plane_spec(plane: Plane) -> str:
-    """``plane`` written for ``--section`` (Plane.parse reads it back)."""
-    n = plane.normal
-    if plane.axis is not None and n[AXES[plane.axis]] > 0:
-        return f"{plane.axis}={float(plane.origin[AXES[plane.axis]])!r}"
-    return ",".join(repr(float(x)) for x in n) + f"@{plane.offset!r}"
+    """``plane`` written for ``--section`` (Plane.parse reads it back): :meth:`Plane.spec`."""
+    return plane.spec()
 
 
 def describe_plane(plane: Plane) -> str:

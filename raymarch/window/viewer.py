@@ -12,6 +12,12 @@ render`` writes.
 With a section plane on (the X key, ``--section``), the same frames (previews, strips, full
 frames) are drawn by :meth:`raymarch.gl.sections.SectionRenderer.draw_cut` instead, in the same
 context: the surface cut by the plane, the section curve and the matching squircle on it.
+
+The window's title names the surface and its parameters and follows them. The wheel zooms
+towards the point under the cursor and a double-click makes it the orbit centre: the viewer
+hands the controller a picker that traces the one pixel under the cursor
+(:meth:`~raymarch.gl.renderer.Renderer.depth_at`, through the cut view's rules with a section on,
+:func:`raymarch.window.pointer.cut_depth`). F11 switches to fullscreen and back.
 """
 
 from __future__ import annotations
@@ -25,12 +31,10 @@ from typing import Any, Callable
 import moderngl
 import numpy as np
 
-from ..gl.context import release_framebuffer
 from ..gl.glpass import GLResource
 from ..gl.overlay import Overlay
 from ..gl.renderer import Renderer
 from ..gl.sections import SectionRenderer
-from ..gl.shaders import load_source
 from ..gl.uniforms import OUTPUT_COLOR
 from ..io.files import OutputError
 from ..io.metadata import reproduce_command, write_picture
@@ -38,9 +42,12 @@ from ..model.camera import Camera
 from ..model.planes import Plane, describe_curve
 from ..model.scene import Scene
 from ..model.tracing import Tracing
-from .controller import Controller, key_help
+from .bindings import key_help
+from .canvas import Blit, Canvas
+from .controller import Controller
 from .display import GlfwWindow, NoDisplayError
-from .hud import overlay_lines, text_columns
+from .hud import hint_lines, overlay_lines, text_columns, window_title
+from .pointer import cut_depth, pixel_of, pixel_ray
 from .scheduler import Frame, FrameStats, Scheduler
 from .settings import plane_spec
 
@@ -52,53 +59,14 @@ IDLE_WAIT_S = 0.1  # wait for input this long at most when there is nothing to d
 OVERLAY_PIXELS = 13  # font size at content scale 1
 
 
-class _Canvas(GLResource):
-    """An RGBA8 framebuffer the size of the window's framebuffer."""
-
-    def __init__(self, ctx: moderngl.Context, size: tuple[int, int]):
-        self.size = size
-        self.texture = ctx.texture(size, 4)
-        self.framebuffer = ctx.framebuffer(color_attachments=[self.texture])
-
-    def _release(self) -> None:
-        release_framebuffer(self.framebuffer)
-
-
-class _Blit(GLResource):
-    """Puts a canvas on the window's back buffer: texel for pixel, or stretched from its corner."""
-
-    def __init__(self, ctx: moderngl.Context):
-        self.ctx = ctx
-        self.program = ctx.program(vertex_shader=load_source("fullscreen.vert"), fragment_shader=load_source("blit.frag"))
-        self.vao = ctx.vertex_array(self.program, [])
-
-    def draw(self, canvas: _Canvas, exact: bool, extent: tuple[int, int], size: tuple[int, int], rows: int) -> None:
-        """Draw ``canvas`` over the top ``rows`` rows of a back buffer of ``size``; unless
-        ``exact``, its corner of ``extent`` texels is stretched over the whole picture."""
-        width, height = size
-        screen = self.ctx.screen
-        screen.viewport = (0, height - rows, width, rows)
-        screen.use()
-        canvas.texture.filter = (self.ctx.NEAREST, self.ctx.NEAREST) if exact else (self.ctx.LINEAR, self.ctx.LINEAR)
-        canvas.texture.use(0)
-        values: dict[str, Any] = {"u_image": 0, "u_exact": exact}
-        if not exact:
-            values.update(u_target=(float(width), float(height)), u_extent=(float(extent[0]), float(extent[1])))
-        for name, value in values.items():
-            self.program[name].value = value  # type: ignore[union-attr]
-        self.vao.render(vertices=3)
-
-    def _release(self) -> None:
-        self.vao.release()
-        self.program.release()
-
-
 class Viewer(GLResource):
     """A GLFW window showing ``scene`` through ``camera``, with its own moderngl context.
 
     ``size`` is the framebuffer size in pixels (the picture's size); on high-DPI screens the
     window is made correspondingly smaller in screen units. Use as a context manager, or call
-    :meth:`release`. ``callbacks`` are exactly the functions handed to GLFW.
+    :meth:`release`. ``callbacks`` are exactly the functions handed to GLFW. ``overlay`` starts
+    with the overlay shown; hidden (the default), a hint "H: keys" shows for a few seconds.
+    ``title`` fixes the window's title; None (the default) names the scene and follows it.
     """
 
     def __init__(
@@ -109,10 +77,10 @@ class Viewer(GLResource):
         tracing: Tracing | None = None,
         *,
         vsync: bool = True,
-        overlay: bool = True,
+        overlay: bool = False,
         preview_scale: float | None = None,
         visible: bool = True,
-        title: str = "raymarch",
+        title: str | None = None,
         screenshot_folder: Path | None = None,
         out: Callable[[str], None] | None = None,
         section: Plane | None = None,
@@ -124,12 +92,14 @@ class Viewer(GLResource):
         self.renderer: Renderer | None = None
         self.overlay: Overlay | None = None
         self._sections: SectionRenderer | None = None  # made with the first section frame
-        self._blit: _Blit | None = None
-        self._full: _Canvas | None = None
-        self._preview: _Canvas | None = None
+        self._blit: Blit | None = None
+        self._full: Canvas | None = None
+        self._preview: Canvas | None = None
         self._font_size_wanted: int | None = None
         self._interrupted = False
-        display = GlfwWindow(self.requested_size, title=title, visible=visible, vsync=vsync)
+        self._fixed_title = title
+        self._title = title or window_title(scene)
+        display = GlfwWindow(self.requested_size, title=self._title, visible=visible, vsync=vsync)
         self.display: GlfwWindow | None = display  # None once released, like window and ctx
         self.glfw = display.glfw
         self.window: Any = display.handle
@@ -139,10 +109,10 @@ class Viewer(GLResource):
             self.renderer = Renderer(ctx=ctx, tracing=tracing)
             with self.renderer.current():
                 self.renderer.check_size(self.requested_size)
-                self._blit = _Blit(ctx)
+                self._blit = Blit(ctx)
                 self.overlay = Overlay(ctx, self._font_pixels())
-            self.controller = Controller(scene, camera, display.window_size, section=section)
-            self.controller.overlay_visible = overlay
+            self.controller = Controller(scene, camera, display.window_size, section=section, picker=self.pick,
+                                         overlay=overlay)
             self.callbacks = {
                 "key": self.controller.on_key,
                 "mouse_button": self.controller.on_mouse_button,
@@ -165,6 +135,7 @@ class Viewer(GLResource):
         self._last_present: float | None = None
         self._shown_overlay = overlay
         self._shown_message = ""
+        self._shown_hint = 0.0
         self.saved: list[Path] = []
 
     def _font_pixels(self) -> int:
@@ -218,7 +189,46 @@ class Viewer(GLResource):
     def _needs_work(self) -> bool:
         c = self.controller
         return (self._dirty or c.animating or c.screenshot_requests > 0 or self.scheduler.full_key != self._key()
-                or c.overlay_visible != self._shown_overlay or c.current_message != self._shown_message)
+                or c.overlay_visible != self._shown_overlay or c.current_message != self._shown_message
+                or c.hint_alpha != self._shown_hint)
+
+    # -- the point under the cursor, the title, fullscreen ---------------------------------------
+    def pick(self, x: float, y: float) -> np.ndarray | None:
+        """The world point under the cursor at (``x``, ``y``) screen units: where the ray through
+        that framebuffer pixel meets the surface (or, with a section on, what the cut view shows
+        there first), None on the sky. Traces that one pixel."""
+        if self.renderer is None or self.fb_size[0] < 1 or self.fb_size[1] < 1:
+            return None
+        c = self.controller
+        pixel = pixel_of((x, y), c.view_size, self.fb_size)
+        with self.renderer.current():
+            depth = self.renderer.depth_at(c.scene, c.camera, self.fb_size, pixel)
+        ray = pixel_ray(c.camera, self.fb_size, pixel)
+        eye = np.asarray(c.camera.eye, dtype=np.float64)
+        if c.section is not None:
+            depth = cut_depth(c.scene, c.section, eye, ray, depth, c.camera.far)
+        return eye + depth * ray if np.isfinite(depth) else None
+
+    def _follow(self) -> None:
+        """Keep the title on the scene, and switch fullscreen when F11 asked for it."""
+        c = self.controller
+        assert self.display is not None
+        title = self._fixed_title or window_title(c.scene)
+        if title != self._title:
+            self.display.set_title(title)
+            self._title = title
+        if c.fullscreen_requests:  # each press toggles: an even number of them leaves it as it is
+            toggle, c.fullscreen_requests = c.fullscreen_requests % 2 == 1, 0
+            if toggle:
+                on = not self.display.fullscreen
+                shown = self.display.set_fullscreen(on)
+                c.say("fullscreen (F11: back)" if shown else ("window" if not on else "no monitor for fullscreen"))
+                self._dirty = True
+
+    @property
+    def title(self) -> str:
+        """The window's title."""
+        return self._title
 
     # -- the frame loop ---------------------------------------------------------------------------
     def step(self, *, full: bool = False, capture: Path | None = None, dt: float | None = None) -> bool:
@@ -242,6 +252,7 @@ class Viewer(GLResource):
             dt = 0.0 if self._last_time is None else min(now - self._last_time, MAX_DT)
         self._last_time = now
         c.update(dt)
+        self._follow()
         if c.quit_requested:
             glfw.set_window_should_close(self.window, True)
         if self.fb_size[0] < 1 or self.fb_size[1] < 1:  # minimised
@@ -318,12 +329,12 @@ class Viewer(GLResource):
         if self._full is None or self._full.size != size:
             if self._full is not None:
                 self._full.release()
-            self._full = _Canvas(self._context, size)
+            self._full = Canvas(self._context, size)
             self.scheduler.lost_full()
         if self._preview is None or self._preview.size != size:
             if self._preview is not None:
                 self._preview.release()
-            self._preview = _Canvas(self._context, size)
+            self._preview = Canvas(self._context, size)
             self.scheduler.lost_preview()
 
     @property
@@ -375,9 +386,14 @@ class Viewer(GLResource):
         if capture is not None:
             self._save(capture, option)
         c = self.controller
+        hint = c.hint_alpha
         if c.overlay_visible:
             self.ctx.screen.use()
             self.overlay.draw(self._overlay_lines(), self.fb_size)
+        elif hint > 0.0 or c.current_message:
+            self.ctx.screen.use()
+            self.overlay.draw(hint_lines(c.hint, hint, c.current_message), self.fb_size,
+                              opacity=1.0 if c.current_message else hint)
         self.glfw.swap_buffers(self.window)
         now = time.perf_counter()
         self.stats.presented(None if self._last_present is None else 1e3 * (now - self._last_present))
@@ -385,6 +401,7 @@ class Viewer(GLResource):
         self._dirty = False
         self._shown_overlay = c.overlay_visible
         self._shown_message = c.current_message
+        self._shown_hint = hint
         return True
 
     def _overlay_lines(self) -> list[tuple[str, tuple[float, ...]]]:

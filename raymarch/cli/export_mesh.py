@@ -1,0 +1,42 @@
+"""``raymarch export-mesh``: the drawn sheet, solid or surface inside the clip box as a triangle
+mesh (STL, PLY, OBJ or 3MF) for printing."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from ..model.meshing import MAX_RESOLUTION, MIN_RESOLUTION
+from ..printing.export import DEFAULT_RESOLUTION, export_mesh, report
+from .options import add_scene_options, parse_real, scene_and_camera
+
+
+def run(args: argparse.Namespace) -> int:
+    """Mesh the scene the options describe and write it; print what the mesh is and measures."""
+    scene, _ = scene_and_camera(args)
+    out = Path(args.output)
+    result = export_mesh(scene, out, args.resolution, args.cell_size, args.backend)
+    for line in report(result, out):
+        print(line)
+    return 0
+
+
+def register_command(commands: Any) -> None:
+    """Add ``raymarch export-mesh`` to the subcommands."""
+    export = commands.add_parser(
+        "export-mesh", help="write the drawn sheet or solid as a watertight mesh (STL, PLY, OBJ, 3MF) for printing",
+        description="Write what the scene draws inside its clip box as a triangle mesh. A sheet (--thickness) or a "
+                    "solid (--solid) gives a closed, consistently oriented 2-manifold with outward normals: the level "
+                    "set(s) and the caps on the box faces, with sharp box edges, every vertex on the exact surface or "
+                    "box. A bare surface gives an open mesh.")
+    export.add_argument("-o", "--output", required=True, metavar="OUT",
+                        help="the mesh file: .stl (binary), .ply (binary), .obj or .3mf (millimetres)")
+    export.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION, metavar="N",
+                        help=f"grid points per side of the clip box (default {DEFAULT_RESOLUTION}; "
+                             f"{MIN_RESOLUTION}..{MAX_RESOLUTION}: the samples take N^3 x 4 bytes)")
+    export.add_argument("--cell-size", type=parse_real, metavar="MM",
+                        help="the size of one period in millimetres: coordinates are written in mm "
+                             "(default: world units as they are)")
+    add_scene_options(export)
+    export.set_defaults(run=run)

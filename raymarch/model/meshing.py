@@ -1,0 +1,391 @@
+"""Triangle meshes of what raymarch draws inside its clip box: marching cubes of the sampled drawn
+field, caps on the box faces, and every vertex moved onto the exact geometry in float64.
+
+The solid of a sheet or a solid scene is S = {g > 0} ∩ [−B, B]³, g the drawn field
+(:mod:`raymarch.model.fields`). Its boundary has two kinds of pieces: the level set g = 0 inside
+the box, and the caps, the parts of the box faces where g > 0. The mesh is built from samples of
+g on a grid of N points per side whose outer layer lies on the box faces:
+
+1. Marching cubes (scikit-image, Lewiner) of g over the grid gives the level set inside the box,
+   an open surface whose boundary lies on the box faces, in the face planes.
+2. Each face is capped cell by cell: in a face cell the part where g > 0 is the convex polygon of
+   its positive corners and of the crossings on its sides (a saddle cell is split the way marching
+   cubes split it: its chords are read from the level-set mesh). The caps share the crossings with
+   the level set, and the grid points on the box edges and corners with each other, so the mesh is
+   closed, and the box edges and corners are exactly sharp.
+3. Every vertex is moved onto the exact geometry: level-set vertices by Newton steps on the float64
+   field with its exact gradient; those on a box face within the face plane, those on a box edge
+   along the edge; cap corners are grid points of the faces, exactly on them.
+
+Samples whose magnitude is below a small fraction of a grid step's change of g are moved off zero
+(keeping their sign), so no crossing falls on a grid point and no two vertices coincide.
+The result is a closed, consistently oriented 2-manifold with outward normals, which
+:func:`closed_and_oriented` checks edge by edge. A bare surface gives step 1 and 3 only: an open mesh.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import UsageError
+from .fields import DrawnField
+
+__all__ = ["MAX_RESOLUTION", "MIN_RESOLUTION", "MESH_EXTRA", "Grid", "Mesh", "check_resolution", "build_mesh",
+           "bodies", "closed_and_oriented", "enclosed_volume", "project"]
+
+#: Most grid points per side: the samples are N³ float32, 512 MiB at N = 512 (the budget is 1 GiB).
+MAX_RESOLUTION = 512
+#: Fewest grid points per side.
+MIN_RESOLUTION = 8
+#: How to get marching cubes.
+MESH_EXTRA = "pip install 'raymarch[mesh]'"
+#: Samples are kept at least this fraction of L·h away from zero (L: the field's Lipschitz bound).
+_OFF_ZERO = 1e-3
+_NEWTON_STEPS = 12
+
+
+def check_resolution(value: object) -> int:
+    """``value`` as a grid resolution (points per side of the box), or a UsageError."""
+    if isinstance(value, bool) or not isinstance(value, int) or not MIN_RESOLUTION <= value <= MAX_RESOLUTION:
+        raise UsageError(f"--resolution: {value!r} is outside {MIN_RESOLUTION}..{MAX_RESOLUTION} grid points per side "
+                         f"(the samples take N^3 x 4 bytes: {MAX_RESOLUTION ** 3 * 4 // 2**20} MiB at N = {MAX_RESOLUTION})")
+    return value
+
+
+@dataclass(frozen=True)
+class Grid:
+    """N points per side on the box [−half, half]³; the first and last lie on the faces."""
+
+    half: float
+    n: int
+
+    @property
+    def step(self) -> float:
+        """Distance between neighbouring grid points."""
+        return 2.0 * self.half / (self.n - 1)
+
+    def axis(self) -> np.ndarray:
+        """The coordinates of the grid points along one axis, float64, the ends exactly ±half."""
+        axis = -self.half + self.step * np.arange(self.n, dtype=np.float64)
+        axis[0], axis[-1] = -self.half, self.half
+        return axis
+
+    def positions(self, index: np.ndarray) -> np.ndarray:
+        """World positions of (fractional) grid indices, float64; whole end indices are exactly ±half."""
+        index = np.asarray(index, dtype=np.float64)
+        points = -self.half + self.step * index
+        points[index == 0] = -self.half
+        points[index == self.n - 1] = self.half
+        return points
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Triangles (``faces``, indices into ``vertices``, float64) with what each vertex lies on:
+    ``on_level`` the level set g = 0, ``on_box`` (V, 3) which box face planes (per axis)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    on_level: np.ndarray
+    on_box: np.ndarray
+    closed: bool
+
+    def distances(self, field: DrawnField, half: float) -> np.ndarray:
+        """Per vertex, the first-order distance from the exact geometry: for a closed mesh from
+        the boundary of the solid {g > 0} ∩ [−half, half]³, |min(g/|∇g|, half − max|x_i|)|
+        (0 on a cap, where g ≥ 0 on a box face); for an open one from the surface, |g|/|∇g|,
+        plus how far a vertex lies outside the box."""
+        if len(self.vertices) == 0:
+            return np.zeros(0)
+        value, grad = field.evaluate(self.vertices)
+        level = value / np.maximum(np.linalg.norm(grad, axis=-1), 1e-300)
+        inside = half - np.abs(self.vertices).max(axis=-1)
+        if self.closed:
+            return np.abs(np.minimum(level, inside))
+        return np.abs(level) + np.maximum(-inside, 0.0)
+
+
+def bodies(faces: np.ndarray, vertex_count: int) -> int:
+    """How many connected pieces the triangles make (sharing vertices)."""
+    if len(faces) == 0:
+        return 0
+    from scipy.sparse import coo_matrix  # installed with scikit-image, the mesh extra
+    from scipy.sparse.csgraph import connected_components
+
+    rows = np.concatenate([faces[:, 0], faces[:, 1]])
+    cols = np.concatenate([faces[:, 1], faces[:, 2]])
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(vertex_count, vertex_count))
+    used = np.zeros(vertex_count, dtype=bool)
+    used[faces.ravel()] = True
+    _, labels = connected_components(graph, directed=False)
+    return int(len(np.unique(labels[used])))
+
+
+def closed_and_oriented(faces: np.ndarray) -> bool:
+    """Whether every edge is shared by exactly two triangles that run along it in opposite
+    directions: a closed surface, consistently oriented (no check of vertex links)."""
+    if len(faces) == 0:
+        return False
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
+    if np.any(directed[:, 0] == directed[:, 1]):
+        return False
+    count = int(directed.max()) + 1
+    keys = np.sort(directed[:, 0] * count + directed[:, 1])
+    if np.any(keys[1:] == keys[:-1]):
+        return False  # an edge run twice the same way: non-manifold or misoriented
+    # Then every edge has its reverse exactly when the reversed edges are the same set.
+    return bool(np.array_equal(keys, np.sort(directed[:, 1] * count + directed[:, 0])))
+
+
+def enclosed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """The signed volume a closed mesh encloses (positive for outward normals)."""
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def _off_zero(values: np.ndarray, field: DrawnField, step: float) -> None:
+    """Move samples within a small margin of zero to the margin, keeping the sign (in place)."""
+    margin = np.float32(_OFF_ZERO * step * max(field.lipschitz, 1e-6))
+    for slab in values:  # slab by slab: no full-size temporaries
+        near = np.abs(slab) < margin
+        slab[near] = np.where(slab[near] < 0, -margin, margin)
+
+
+def _marching_cubes(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        from skimage.measure import marching_cubes  # the mesh extra: pip install 'raymarch[mesh]'
+    except ImportError:
+        raise UsageError(f"meshing needs scikit-image: {MESH_EXTRA}") from None
+    vertices, faces, _, _ = marching_cubes(values, level=0.0, method="lewiner")
+    return np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
+
+
+def _outward(vertices: np.ndarray, faces: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """``faces`` turned so that their normals point out of g > 0. Marching cubes orients all
+    triangles alike; a vote decides, with the grid's own signs: a vertex on a grid edge lies
+    between a positive and a negative sample, and out is towards the negative one."""
+    whole = vertices == np.round(vertices)
+    on_edge = np.nonzero(whole.sum(axis=1) == 2)[0]
+    if len(on_edge) == 0 or len(faces) == 0:
+        return faces
+    axis = np.argmin(whole[on_edge], axis=1)
+    lower = np.floor(vertices[on_edge]).astype(np.int64)
+    out = np.zeros((len(vertices), 3))
+    out[on_edge, axis] = np.where(values[lower[:, 0], lower[:, 1], lower[:, 2]] > 0, 1.0, -1.0)
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    normal = np.cross(b - a, c - a)
+    towards = out[faces[:, 0]] + out[faces[:, 1]] + out[faces[:, 2]]
+    agree = np.einsum("ij,ij->i", normal, towards)
+    if np.sum(agree < 0.0) > np.sum(agree > 0.0):
+        return faces[:, ::-1].copy()
+    return faces
+
+
+# -- caps ---------------------------------------------------------------------------------------------
+# A face cell's boundary, counter-clockwise about the face's +axis normal: corners at even positions
+# (0: (u, v), 2: (u+1, v), 4: (u+1, v+1), 6: (u, v+1)), crossings on the sides between at odd ones.
+def _fan(polygon: list[int]) -> list[tuple[int, int, int]]:
+    return [(polygon[0], polygon[i], polygon[i + 1]) for i in range(1, len(polygon) - 1)]
+
+
+def _cell_triangles() -> dict[tuple[int, bool], np.ndarray]:
+    """(corner signs as 4 bits, saddle separated) -> triangles in boundary positions."""
+    table: dict[tuple[int, bool], np.ndarray] = {}
+    for case in range(16):
+        inside = [(case >> i) & 1 for i in range(4)]
+        polygon = []
+        for corner in range(4):
+            if inside[corner]:
+                polygon.append(2 * corner)
+            if inside[corner] != inside[(corner + 1) % 4]:
+                polygon.append(2 * corner + 1)
+        for separated in (False, True):
+            if separated and case in (5, 10):
+                corners = [2 * i for i in range(4) if inside[i]]
+                triangles = [((p - 1) % 8, p, p + 1) for p in corners]
+            else:
+                triangles = _fan(polygon) if len(polygon) >= 3 else []
+            table[(case, separated)] = np.array(triangles, dtype=np.int64).reshape(-1, 3)
+    return table
+
+
+_CELL_TRIANGLES = _cell_triangles()
+
+
+def _sorted_unique(keys: np.ndarray) -> np.ndarray:
+    """The distinct values of an integer array, sorted (by sorting: numpy's hashed unique is slow here)."""
+    keys = np.sort(keys)
+    return keys[np.concatenate([[True], keys[1:] != keys[:-1]])] if len(keys) else keys
+
+
+def _lookup(sorted_keys: np.ndarray, ids: np.ndarray, wanted: np.ndarray) -> np.ndarray:
+    """``ids`` of ``wanted`` in ``sorted_keys``, −1 where absent."""
+    if len(sorted_keys) == 0:
+        return np.full(len(wanted), -1, dtype=np.int64)
+    at = np.minimum(np.searchsorted(sorted_keys, wanted), len(sorted_keys) - 1)
+    return np.where(sorted_keys[at] == wanted, ids[at], -1)
+
+
+def _face(values: np.ndarray, axis: int, side: int) -> np.ndarray:
+    """The samples of one box face, indexed [u, v] along the axes (axis + 1) % 3 and (axis + 2) % 3."""
+    face = np.take(values, side, axis=axis)
+    return face.T if axis == 1 else face
+
+
+def _keys(axis: int, side: int, u: np.ndarray, v: np.ndarray, n: int, along: int = 0) -> np.ndarray:
+    """Linear keys of the grid points (or, with ``along``, of the grid edges along that axis from
+    them) at (u, v) of the face ``side`` of ``axis``."""
+    index = np.empty((len(u), 3), dtype=np.int64)
+    index[:, axis], index[:, (axis + 1) % 3], index[:, (axis + 2) % 3] = side, u, v
+    return ((along * n + index[:, 0]) * n + index[:, 1]) * n + index[:, 2]
+
+
+@dataclass(frozen=True)
+class _Surface:
+    """What the caps are made of: the positive grid points of the box surface (keys sorted, ids),
+    the marching-cubes vertices on its grid edges (edge keys sorted, ids), and the
+    marching-cubes edges (sorted keys a·V + b, a < b)."""
+
+    corner_keys: np.ndarray
+    corner_ids: np.ndarray
+    edge_keys: np.ndarray
+    edge_ids: np.ndarray
+    mc_edges: np.ndarray
+    vertex_count: int
+
+
+def _surface(values: np.ndarray, mc_vertices: np.ndarray, mc_faces: np.ndarray, first_id: int) -> _Surface:
+    n = values.shape[0]
+    last = n - 1
+    keys = []
+    for axis in range(3):
+        for side in (0, last):
+            u, v = np.nonzero(_face(values, axis, side) > 0)
+            keys.append(_keys(axis, side, u, v, n))
+    corner_keys = _sorted_unique(np.concatenate(keys))  # box edges and corners are on two or three faces
+    whole = mc_vertices == np.round(mc_vertices)
+    on_surface = (whole.sum(axis=1) == 2) & np.any(whole & ((mc_vertices == 0) | (mc_vertices == last)), axis=1)
+    ids = np.nonzero(on_surface)[0]
+    along = np.argmin(whole[ids], axis=1)
+    lower = np.floor(mc_vertices[ids]).astype(np.int64)
+    edge_keys = ((along * n + lower[:, 0]) * n + lower[:, 1]) * n + lower[:, 2]
+    order = np.argsort(edge_keys)
+    count = int(mc_vertices.shape[0])
+    edges = np.sort(np.concatenate([mc_faces[:, [0, 1]], mc_faces[:, [1, 2]], mc_faces[:, [2, 0]]]), axis=1)
+    return _Surface(corner_keys, np.arange(len(corner_keys), dtype=np.int64) + first_id, edge_keys[order], ids[order],
+                    _sorted_unique(edges[:, 0] * count + edges[:, 1]), count)
+
+
+def _face_caps(values: np.ndarray, axis: int, side: int, surface: _Surface) -> list[np.ndarray]:
+    """The cap triangles of one face, outward."""
+    n = values.shape[0]
+    ua, va = (axis + 1) % 3, (axis + 2) % 3
+    face = _face(values, axis, side) > 0
+    corners = face[:-1, :-1] * 1 + face[1:, :-1] * 2 + face[1:, 1:] * 4 + face[:-1, 1:] * 8
+    cu, cv = np.nonzero(corners > 0)
+    if len(cu) == 0:
+        return []
+    case = corners[cu, cv]
+
+    def point(du: int, dv: int) -> np.ndarray:
+        return _lookup(surface.corner_keys, surface.corner_ids, _keys(axis, side, cu + du, cv + dv, n))
+
+    def crossing(du: int, dv: int, along: int) -> np.ndarray:
+        return _lookup(surface.edge_keys, surface.edge_ids, _keys(axis, side, cu + du, cv + dv, n, along))
+
+    ring = np.stack([point(0, 0), crossing(0, 0, ua), point(1, 0), crossing(1, 0, va),
+                     point(1, 1), crossing(0, 1, ua), point(0, 1), crossing(0, 0, va)], axis=1)
+    # Saddles are separated where marching cubes cut off the positive corners: a chord 7-1 (case 5) or 1-3 (case 10).
+    chord = np.where(case == 5, 0, 2)
+    rows = np.arange(len(cu))
+    pair = np.sort(np.stack([ring[rows, (chord - 1) % 8], ring[rows, chord + 1]], axis=1), axis=1)
+    found = _lookup(surface.mc_edges, surface.mc_edges, pair[:, 0] * surface.vertex_count + pair[:, 1]) >= 0
+    separated = ((case == 5) | (case == 10)) & found
+    triangles = []
+    for (code, split), table in _CELL_TRIANGLES.items():
+        chosen = np.nonzero((case == code) & (separated == split))[0]
+        if len(table) == 0 or len(chosen) == 0:
+            continue
+        tri = ring[chosen[:, None, None], table[None, :, :]].reshape(-1, 3)
+        triangles.append(tri if side == n - 1 else tri[:, ::-1])
+    return triangles
+
+
+def _caps(values: np.ndarray, mc_vertices: np.ndarray, mc_faces: np.ndarray,
+          first_id: int) -> tuple[np.ndarray, np.ndarray]:
+    """Cap triangles of the six box faces and the grid indices of the new vertices they use (the
+    positive grid points of the faces, ids from ``first_id``); the crossings are the
+    marching-cubes vertices on the faces."""
+    n = values.shape[0]
+    surface = _surface(values, mc_vertices, mc_faces, first_id)
+    triangles = [tri for axis in range(3) for side in (0, n - 1) for tri in _face_caps(values, axis, side, surface)]
+    faces = np.concatenate(triangles) if triangles else np.zeros((0, 3), dtype=np.int64)
+    if np.any(faces < 0):
+        raise RuntimeError("a cap crossing has no marching-cubes vertex; the mesh would not close")
+    keys = surface.corner_keys
+    return faces, np.stack([keys // (n * n), (keys // n) % n, keys % n], axis=-1)
+
+
+# -- projection ---------------------------------------------------------------------------------------
+def project(points: np.ndarray, fixed: np.ndarray, field: DrawnField, half: float, step: float) -> np.ndarray:
+    """``points`` moved onto g = 0 by Newton steps along ∇g with the ``fixed`` coordinates (V, 3)
+    held; a point that leaves the box is put back on the face it crossed and that coordinate held
+    too. Steps are at most half a grid step."""
+    p = np.array(points, dtype=np.float64)
+    held = np.array(fixed, dtype=bool)
+    for _ in range(3):
+        active = np.logical_not(np.all(held, axis=1))
+        for _ in range(_NEWTON_STEPS):
+            if not active.any():
+                break
+            value, grad = field.evaluate(p[active])
+            grad = np.where(held[active], 0.0, grad)
+            norm2 = np.sum(grad * grad, axis=-1)
+            move = -(value / np.maximum(norm2, 1e-300))[:, None] * grad
+            length = np.linalg.norm(move, axis=-1)
+            move *= np.minimum(1.0, 0.5 * step / np.maximum(length, 1e-300))[:, None]
+            p[active] += move
+            done = length < 1e-13 * max(half, 1.0)
+            rows = np.nonzero(active)[0]
+            active[rows[done]] = False
+        outside = np.abs(p) > half
+        if not outside.any():
+            break
+        p = np.clip(p, -half, half)
+        held |= outside
+    return p
+
+
+def build_mesh(values: np.ndarray, grid: Grid, field: DrawnField, closed: bool) -> Mesh:
+    """The mesh of the drawn geometry from ``values``, g sampled at the grid points (float32,
+    (N, N, N), indexed x, y, z; moved off zero in place). ``closed``: a sheet or solid, capped on
+    the box; otherwise the open level set. A UsageError when there is nothing to mesh."""
+    if values.shape != (grid.n,) * 3:
+        raise ValueError(f"values must have shape {(grid.n,) * 3}, not {values.shape}")
+    if not np.all(np.isfinite(values)):
+        raise UsageError("the field is not finite everywhere in the box; nothing can be meshed")
+    _off_zero(values, field, grid.step)
+    low, high = float(values.min()), float(values.max())
+    if high < 0.0 or (not closed and low > 0.0):
+        what = "the solid has no point" if closed else "the surface does not pass"
+        raise UsageError(f"{what} inside the clip box at this resolution; nothing to mesh")
+    if low < 0.0 < high:
+        mc_vertices, mc_faces = _marching_cubes(values)
+        mc_faces = _outward(mc_vertices, mc_faces, values)
+    else:  # the whole box is inside: only caps
+        mc_vertices, mc_faces = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+    last = grid.n - 1
+    on_box = (mc_vertices == 0) | (mc_vertices == last)
+    level_points = project(grid.positions(mc_vertices), on_box, field, grid.half, grid.step)
+    on_box = on_box | (np.abs(level_points) == grid.half)
+    if not closed:
+        return Mesh(level_points, mc_faces, np.ones(len(level_points), bool), on_box, False)
+    cap_faces, corner_index = _caps(values, mc_vertices, mc_faces, len(mc_vertices))
+    corner_points = grid.positions(corner_index)
+    vertices = np.concatenate([level_points, corner_points])
+    faces = np.concatenate([mc_faces, cap_faces])
+    on_level = np.concatenate([np.ones(len(level_points), bool), np.zeros(len(corner_points), bool)])
+    on_box = np.concatenate([on_box, (corner_index == 0) | (corner_index == last)])
+    return Mesh(vertices, faces, on_level, on_box, closed_and_oriented(faces))

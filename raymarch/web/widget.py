@@ -1,0 +1,181 @@
+"""The explorer in a notebook: an anywidget widget running the page's own script, with the scene
+and camera as traits synced both ways, and a headless rendering of what it shows.
+
+Needs the ``notebook`` extra (``pip install 'raymarch[notebook]'``, which brings anywidget)::
+
+    from raymarch import Scene, Camera
+    from raymarch.web.widget import Explorer, show
+    explorer = Explorer(Scene(surface="gyroid"), Camera())
+    explorer                      # drag, zoom, fly; explorer.scene and explorer.camera follow
+    explorer.camera = Camera(eye=(6, 5, 4))
+    picture = explorer.render((1200, 900))   # numpy array from raymarch.Renderer
+    show(Scene(), Camera())       # a PNG (with raymarch's metadata) shown inline
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import anywidget
+import numpy as np
+import traitlets
+
+from ..gl.renderer import Renderer, check_ssaa
+from ..io.metadata import png_metadata, reproduce_command, write_picture
+from ..io.png import encode_png
+from ..model.camera import Camera
+from ..model.errors import ParameterError
+from ..model.scene import Scene
+from ..model.tracing import Tracing
+from ..version import __version__
+from .page import page_config, page_scene
+
+__all__ = ["Explorer", "Picture", "show"]
+
+_HERE = Path(__file__).resolve().parent
+
+
+class _Record(traitlets.TraitType):  # type: ignore[type-arg]
+    """A Scene or Camera kept as its ``to_dict()``: assign the dataclass or a dict of its fields;
+    a value the model refuses is a TraitError that says why."""
+
+    def __init__(self, kind: type, **kwargs: Any) -> None:
+        self._kind = kind
+        super().__init__(default_value=_plain(kind().to_dict()), **kwargs)
+        self.info_text = f"a raymarch.{kind.__name__} or a dict of its fields"
+
+    def validate(self, obj: Any, value: Any) -> Any:
+        """The value as ``to_dict()`` of a checked Scene or Camera."""
+        if isinstance(value, self._kind):
+            return _plain(value.to_dict())  # type: ignore[attr-defined]
+        if isinstance(value, dict):
+            try:
+                return _plain(self._kind.from_dict(dict(value)).to_dict())  # type: ignore[attr-defined]
+            except ParameterError as error:
+                raise traitlets.TraitError(f"{self.name}: --{error.option}: {error.detail}") from None
+            except (TypeError, ValueError) as error:
+                raise traitlets.TraitError(f"{self.name}: {error}") from None
+        self.error(obj, value)
+
+
+def _plain(value: Any) -> Any:
+    """Tuples as lists, as JSON (and so the front end) gives them back."""
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    return value
+
+
+class Picture:
+    """A rendered picture that a notebook shows inline (``_repr_png_``); its PNG carries raymarch's
+    metadata, so ``raymarch render --from-png`` draws it again."""
+
+    def __init__(self, array: np.ndarray, scene: Scene, camera: Camera, ssaa: int, tracing: Tracing, renderer_name: str):
+        self.array = array
+        self.scene = scene
+        self.camera = camera
+        self.ssaa = ssaa
+        self.tracing = tracing
+        self.renderer_name = renderer_name
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """(width, height) in pixels."""
+        return int(self.array.shape[1]), int(self.array.shape[0])
+
+    def png(self) -> bytes:
+        """The PNG bytes, with the scene, camera and settings as text chunks."""
+        settings = {"size": list(self.size), "aov": "color", "ssaa": self.ssaa, "tracer": self.tracing.tracer,
+                    "max_steps": self.tracing.max_steps, "tolerance": self.tracing.tolerance, "renderer": self.renderer_name}
+        command = reproduce_command(self.scene, self.camera, self.size, "color", self.ssaa, self.tracing)
+        return encode_png(self.array, png_metadata(self.scene, self.camera, settings, __version__, command))
+
+    def _repr_png_(self) -> bytes:
+        return self.png()
+
+    def save(self, path: str | Path) -> Path:
+        """Write the PNG (atomically), as ``raymarch render`` would."""
+        return write_picture(Path(path), self.array, self.scene, self.camera, ssaa=self.ssaa, tracing=self.tracing,
+                             renderer_name=self.renderer_name)
+
+    def __repr__(self) -> str:
+        return f"<raymarch picture {self.size[0]}x{self.size[1]} of {self.scene.surface}>"
+
+
+_RENDERERS: dict[Tracing, Renderer] = {}
+
+
+def _renderer(tracing: Tracing) -> Renderer:
+    """One headless renderer per tracing setting, kept for the session (programs compile once)."""
+    renderer = _RENDERERS.get(tracing)
+    if renderer is None or renderer.released:
+        while len(_RENDERERS) >= 2:
+            _RENDERERS.pop(next(iter(_RENDERERS))).release()
+        renderer = _RENDERERS[tracing] = Renderer(tracing=tracing)
+    return renderer
+
+
+def _picture(scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int, tracing: Tracing) -> Picture:
+    renderer = _renderer(tracing)
+    array = renderer.render(scene, camera, size, "color", check_ssaa(ssaa))
+    return Picture(array, scene, camera, ssaa, tracing, renderer.renderer_name)
+
+
+class Explorer(anywidget.AnyWidget):  # type: ignore[misc]
+    """The surface explorer of ``raymarch export-html`` as a notebook widget.
+
+    ``scene`` and ``camera`` are traits synced both ways: dragging in the view updates them, and
+    assigning them (a Scene, a Camera, or dicts of their fields) redraws the view. ``size`` is the
+    canvas in pixels and ``ssaa`` the supersampling it refines to when still.
+    """
+
+    _esm = _HERE / "explorer.js"
+    _css = _HERE / "explorer.css"
+    _config = traitlets.Dict().tag(sync=True)
+    scene = _Record(Scene).tag(sync=True)
+    camera = _Record(Camera).tag(sync=True)
+    size = traitlets.List(traitlets.Int(min=1, max=8192), default_value=[640, 480], minlen=2, maxlen=2).tag(sync=True)
+    ssaa = traitlets.Int(2, min=1, max=8).tag(sync=True)
+
+    def __init__(self, scene: Scene | None = None, camera: Camera | None = None, size: tuple[int, int] = (640, 480),
+                 ssaa: int = 2, tracing: Tracing | None = None, **kwargs: Any) -> None:
+        scene = page_scene(Scene() if scene is None else scene)
+        camera = Camera() if camera is None else camera
+        self.tracing = Tracing() if tracing is None else tracing
+        config = page_config(scene, camera, size, ssaa, self.tracing)
+        for key in ("scene", "camera", "size", "ssaa"):  # traits of their own
+            config.pop(key)
+        super().__init__(_config=config, scene=scene, camera=camera, size=list(size), ssaa=ssaa, **kwargs)
+
+    def current(self) -> tuple[Scene, Camera]:
+        """The scene and camera the view shows now."""
+        return Scene.from_dict(dict(self.scene)), Camera.from_dict(dict(self.camera))
+
+    def picture(self, size: tuple[int, int] | None = None, ssaa: int | None = None) -> Picture:
+        """The current view drawn by the headless :class:`raymarch.Renderer`, as a :class:`Picture`."""
+        scene, camera = self.current()
+        width, height = size if size is not None else self.size
+        return _picture(scene, camera, (int(width), int(height)), self.ssaa if ssaa is None else ssaa, self.tracing)
+
+    def render(self, size: tuple[int, int] | None = None, ssaa: int | None = None) -> np.ndarray:
+        """The current view drawn by the headless :class:`raymarch.Renderer`: (H, W, 3) uint8 sRGB
+        (RGBA for a transparent background), ``size`` defaulting to the widget's."""
+        return self.picture(size, ssaa).array
+
+
+def show(scene: Scene | None = None, camera: Camera | None = None, size: tuple[int, int] = (640, 480), ssaa: int = 3,
+         tracing: Tracing | None = None, interactive: bool = False) -> Picture | Explorer:
+    """A notebook's picture of ``scene`` from ``camera`` (the last expression of a cell shows it):
+    a :class:`Picture` drawn headless, or with ``interactive`` an :class:`Explorer`."""
+    scene = Scene() if scene is None else scene
+    camera = Camera() if camera is None else camera
+    if not isinstance(scene, Scene):
+        raise ParameterError("scene", f"{type(scene).__name__} is not a raymarch.Scene")
+    if not isinstance(camera, Camera):
+        raise ParameterError("camera", f"{type(camera).__name__} is not a raymarch.Camera")
+    tracing = Tracing() if tracing is None else tracing
+    if interactive:
+        return Explorer(scene, camera, size, ssaa, tracing)
+    return _picture(scene, camera, size, ssaa, tracing)

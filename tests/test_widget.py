@@ -1,0 +1,185 @@
+"""raymarch.web.widget: the explorer as an anywidget widget. The Python side through traits and a
+notebook run by nbclient on ipykernel; the front end in Chromium against a stub model."""
+
+from __future__ import annotations
+
+import io
+import json
+import textwrap
+
+import numpy as np
+import pytest
+from raymarch import Camera, Scene
+from raymarch.io.metadata import read_png_metadata
+from raymarch.io.png import read_text_chunks
+
+from test_web import IN_CI, launch, wait_ready
+
+try:
+    import traitlets
+    from raymarch.web.widget import Explorer, Picture, show
+except ImportError as error:  # the notebook extra is missing
+    if IN_CI:
+        raise
+    pytest.skip(f"the notebook extra is not installed ({error}): pip install -e '.[notebook]'", allow_module_level=True)
+
+SIZE = (64, 48)
+
+
+def test_scene_and_camera_are_checked_traits():
+    explorer = Explorer(Scene(surface="gyroid", c=0.2), Camera(fov=50.0), size=SIZE, ssaa=1)
+    assert explorer.scene["surface"] == "gyroid" and explorer.camera["fov"] == 50.0
+    explorer.camera = Camera(eye=(6.0, 5.0, 4.0))
+    explorer.scene = {**explorer.scene, "surface": "lame", "p": "inf"}
+    scene, camera = explorer.current()
+    assert scene.surface == "lame" and scene.p == float("inf") and camera.eye == (6.0, 5.0, 4.0)
+    with pytest.raises(traitlets.TraitError, match="--c"):
+        explorer.scene = {"c": 99.0}
+    with pytest.raises(traitlets.TraitError):
+        explorer.camera = "far away"
+    assert explorer.current()[0].surface == "lame"
+    state = explorer.get_state()
+    assert {"scene", "camera", "size", "ssaa", "_config", "_esm", "_css"} <= set(state)
+    assert "export default" in state["_esm"] and state["_config"]["model"]["surfaces"]["gyroid"]["prelude"]["bare"]
+    explorer.close()
+
+
+def test_render_draws_the_current_view_headless(renderer):
+    explorer = Explorer(Scene(surface="triple-cos", h=1.5), Camera(eye=(7.0, 6.0, 5.0)), size=SIZE, ssaa=1)
+    picture = explorer.render()
+    assert picture.shape == (48, 64, 3)
+    assert np.array_equal(picture, renderer.render(*explorer.current(), SIZE, "color", 1))
+    assert explorer.render((32, 24), ssaa=2).shape == (24, 32, 3)
+    explorer.close()
+
+
+def test_show_is_a_picture_with_metadata(tmp_path):
+    picture = show(Scene(c=0.5), Camera(eye=(5.0, 6.0, 7.0)), size=(40, 30), ssaa=1)
+    assert isinstance(picture, Picture) and picture.size == (40, 30)
+    text = read_text_chunks(io.BytesIO(picture._repr_png_()), lambda key: key.startswith("raymarch:"))
+    assert json.loads(text["raymarch:scene"])["c"] == 0.5
+    scene, camera, _ = read_png_metadata(picture.save(tmp_path / "shown.png"))
+    assert scene == Scene(c=0.5) and camera == Camera(eye=(5.0, 6.0, 7.0))
+    assert isinstance(show(interactive=True), Explorer)
+
+
+# -- the front end, in a browser, against a stub of anywidget's model --------------------------------
+
+STUB = """
+<!DOCTYPE html><meta charset="utf-8"><div id="el"></div>
+<script type="application/json" id="state">@@STATE@@</script>
+<script type="application/json" id="esm">@@ESM@@</script>
+<script type="module">
+class Model {
+    constructor(state) { this.state = state; this.handlers = {}; this.saved = []; }
+    get(key) { return this.state[key]; }
+    set(key, value) { this.state[key] = value; }
+    on(event, handler) { (this.handlers[event] = this.handlers[event] || []).push(handler); }
+    off(event, handler) { this.handlers[event] = (this.handlers[event] || []).filter((h) => h !== handler); }
+    save_changes() { this.saved.push(JSON.parse(JSON.stringify({ scene: this.state.scene, camera: this.state.camera }))); }
+    emit(key, value) { this.state[key] = value; for (const h of this.handlers[`change:${key}`] || []) h(); }
+}
+// anywidget imports the widget's _esm from a blob: URL and calls its default export's render().
+const code = JSON.parse(document.getElementById("esm").textContent);
+const widget = (await import(URL.createObjectURL(new Blob([code], { type: "text/javascript" })))).default;
+window.model = new Model(JSON.parse(document.getElementById("state").textContent));
+window.el = document.getElementById("el");
+window.cleanup = widget.render({ model: window.model, el: window.el });
+</script>
+"""
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    manager, context = launch(tmp_path_factory)
+    yield context
+    context.close()
+    manager.stop()
+
+
+def test_the_front_end_syncs_the_model_both_ways(browser, tmp_path):
+    explorer = Explorer(Scene(), Camera(), size=SIZE, ssaa=1)
+    state = {key: explorer.get_state()[key] for key in ("_config", "scene", "camera", "size", "ssaa")}
+    escape = lambda value: json.dumps(value).replace("<", "\\u003c")  # noqa: E731
+    path = tmp_path / "stub.html"
+    esm = explorer.get_state()["_esm"]
+    path.write_text(STUB.replace("@@ESM@@", escape(esm)).replace("@@STATE@@", escape(state)), encoding="utf-8")
+    page = browser.new_page()
+    problems = []
+    page.on("pageerror", lambda error: problems.append(str(error)))
+    page.on("console", lambda message: problems.append(message.text) if message.type == "error" else None)
+    page.goto(path.as_uri())
+    page.wait_for_function("Boolean(window.cleanup)", timeout=60_000)
+    assert not problems, problems
+    wait_ready(page)
+    # The view to the model: a drag changes the camera, and the model is saved.
+    box = page.locator("#el canvas").bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 20, y, steps=3)
+    page.mouse.up()
+    page.wait_for_function("window.model.saved.length > 0")
+    wait_ready(page)
+    page.wait_for_timeout(300)  # the last moves' save, sent 100 ms after them
+    saved = page.evaluate("window.model.saved.at(-1)")
+    assert Camera.from_dict(saved["camera"]) != Camera() and Scene.from_dict(saved["scene"]) == Scene()
+    assert Camera.from_dict(saved["camera"]) == Camera.from_dict(page.evaluate("window.el.raymarch.state().camera"))
+    # What Python validates, the front end takes: the model to the view.
+    explorer.scene = Scene(surface="gyroid", c=0.3)
+    explorer.camera = Camera(eye=(5.0, 5.0, 5.0))
+    count = page.evaluate("window.model.saved.length")
+    page.evaluate("([scene, camera]) => { window.model.emit('scene', scene); window.model.emit('camera', camera); }",
+                  [explorer.scene, explorer.camera])
+    wait_ready(page)
+    shown = page.evaluate("window.el.raymarch.state()")
+    assert Scene.from_dict(shown["scene"]) == Scene(surface="gyroid", c=0.3)
+    assert Camera.from_dict(shown["camera"]) == Camera(eye=(5.0, 5.0, 5.0))
+    page.wait_for_timeout(250)
+    assert page.evaluate("window.model.saved.length") == count, "a change from the model is not sent back"
+    page.evaluate("window.cleanup()")
+    assert page.evaluate("window.el.querySelector('canvas')") is None
+    assert not problems, problems
+    page.close()
+    explorer.close()
+
+
+# -- the kernel side, in a notebook run by nbclient ------------------------------------------------
+
+def test_a_notebook_syncs_the_traits_through_the_comm():
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    pytest.importorskip("ipykernel")
+    cells = [
+        """
+        from raymarch import Camera, Scene
+        from raymarch.web.widget import Explorer
+        explorer = Explorer(Scene(surface="gyroid"), Camera(), size=(64, 48), ssaa=1)
+        print(explorer.model_id)
+        explorer
+        """,
+        """
+        print(explorer.camera["eye"], explorer.current()[1].fov)
+        explorer.scene = Scene(surface="lame", p=3.0)
+        print(explorer.render((16, 12)).shape)
+        """,
+    ]
+    notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(textwrap.dedent(c).strip()) for c in cells])
+    client = nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3", store_widget_state=True)
+    with client.setup_kernel():
+        client.execute_cell(notebook.cells[0], 0)
+        outputs = notebook.cells[0].outputs
+        model_id = next(o["text"] for o in outputs if o.get("name") == "stdout").strip()
+        assert any("application/vnd.jupyter.widget-view+json" in o.get("data", {}) for o in outputs)
+        # What a front end sends when the view moves: an update of the camera trait.
+        camera = Camera(eye=(4.0, 3.0, 2.0), fov=60.0).to_dict()
+        message = client.kc.session.msg("comm_msg", {"comm_id": model_id, "data": {
+            "method": "update", "state": {"camera": json.loads(json.dumps(camera))}, "buffer_paths": []}})
+        client.kc.shell_channel.send(message)
+        client.execute_cell(notebook.cells[1], 1)
+        text = "".join(o.get("text", "") for o in notebook.cells[1].outputs)
+        assert "[4.0, 3.0, 2.0] 60.0" in text and "(12, 16, 3)" in text, notebook.cells[1].outputs
+        client.set_widgets_metadata()
+    states = notebook.metadata["widgets"]["application/vnd.jupyter.widget-state+json"]["state"]
+    kept = states[model_id]["state"]  # what the kernel sent the front end: the new scene
+    assert kept["scene"]["surface"] == "lame" and kept["scene"]["p"] == 3.0
