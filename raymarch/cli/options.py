@@ -241,6 +241,7 @@ def restore_settings(args: argparse.Namespace, stored: dict[str, Any]) -> None:
         "tracer": stored.get("tracer") or tracing.get("tracer"),
         "max_steps": stored.get("max_steps") or tracing.get("max_steps"),
         "tolerance": stored.get("tolerance") if "tolerance" in stored else tracing.get("tolerance"),
+        "section": stored.get("section"),
     }
     for name, value in values.items():
         if value is not None and hasattr(args, name) and getattr(args, name) is None:

@@ -8,12 +8,14 @@ from pathlib import Path
 from typing import Any
 
 from ..gl.renderer import AOVS, MAX_SSAA, Renderer, check_ssaa
+from ..gl.sections import SectionRenderer
 from ..io import textures
 from ..io.exr import EXR_EXTRA, check_exr_support, write_exr
 from ..io.files import OutputError, check_writable
-from ..io.metadata import write_npy, write_picture
+from ..io.metadata import reproduce_command, write_npy, write_picture
 from ..model.budget import MAX_SAMPLES, check_budget
 from ..model.errors import UsageError
+from ..model.planes import Plane, describe_curve, matching_curve
 from .cluster import add_device_option
 from .options import add_scene_options, check_parameters_read, scene_and_camera, tracing_from
 
@@ -67,7 +69,14 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     with Renderer(backend=args.backend, tracing=tracing, device=args.egl_device) as renderer:
         size = renderer.check_size(args.size)
-        if exr:
+        if args.section is not None:
+            if aovs != ["color"]:
+                raise UsageError("--section draws the cut view's colour picture; AOVs are of the whole surface")
+            plane = Plane.parse(args.section)
+            match = matching_curve(scene, plane)
+            with SectionRenderer(renderer.ctx) as sections:
+                image = sections.cut(scene, camera, plane, size, match, ssaa=args.ssaa, tracing=tracing)
+        elif exr:
             layers = {aov: (renderer.linear_color(scene, camera, size, args.ssaa)[..., : 4 if scene.transparent else 3]
                             if aov == "color" else renderer.render(scene, camera, size, aov)) for aov in aovs}
         else:
@@ -75,6 +84,11 @@ def run(args: argparse.Namespace) -> int:
         gl_name = renderer.renderer_name
     if exr:
         write_exr(out, layers)
+    elif args.section is not None:
+        spec = plane.spec()
+        command = reproduce_command(scene, camera, size, "color", args.ssaa, tracing) + f" --section={spec}"
+        write_picture(out, image, scene, camera, ssaa=args.ssaa, tracing=tracing, renderer_name=gl_name, command=command,
+                      extra={"section": spec, "section_curve": describe_curve(match) if match is not None else None})
     elif aovs == ["color"]:
         write_picture(out, image, scene, camera, ssaa=args.ssaa, tracing=tracing, renderer_name=gl_name)
     else:
@@ -101,5 +115,8 @@ def register_command(commands: Any) -> None:
                         help=f"N x N samples per pixel of the colour picture, 1..{MAX_SSAA} (default {DEFAULT_SSAA}: "
                              "clean clip rims; AOVs take one sample at each pixel centre); width x height x N^2 may be "
                              f"at most {MAX_SAMPLES:,} (2^28), and the picture must fit in the free memory")
+    render.add_argument("--section", metavar="PLANE",
+                        help="the cut view: the surface beyond the plane removed, the section drawn on the plane with "
+                             "its matching squircle where there is one (PLANE as for view: z=pi/2, 1,1,1@0.5)")
     render.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     render.set_defaults(run=run)

@@ -13,7 +13,8 @@ from ..model.camera import Camera
 from ..model.color import srgb_to_linear
 from ..model.curves import KINDS, Curve, View2D
 from ..model.planes import Plane, SectionStyle
-from ..model.scene import Scene
+from ..model.framing import scene_extent
+from ..model.scene import CELL, Scene
 from ..model.tracing import Tracing
 from .glpass import GLPass
 from .ids import MODE_CUT, MODE_DATA, MODE_PLANE, OUTPUT_COLOR
@@ -97,6 +98,12 @@ class SectionRenderer(GLPass):
         uniforms = frame_uniforms(scene, camera, size, tracing or Tracing(), OUTPUT_COLOR, ssaa)
         uniforms.update(self._uniforms(scene, plane, match, style or SectionStyle(), ssaa))
         uniforms["u_mode"] = MODE_CUT
+        if uniforms["u_bounds"] < 0.0 and scene.bounds == CELL:
+            # A surface that does not repeat (Lame) has no cell; the sheet ends at the box it
+            # lies in, not at the far plane (which tinted the whole sky).
+            extent = scene_extent(scene)
+            if extent is not None:
+                uniforms["u_bounds"] = 1.001 * extent
         # The renderer folds the eye into the period cell on the unbounded lattice; do the same to
         # the plane so that the two stay together.
         shift = np.asarray(uniforms["u_eye"]) - np.asarray(camera.eye, dtype=np.float64)
