@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from PIL import Image
 from raymarch import Camera, Scene, cli
-from raymarch.figures.base import FigureContext, FigureOptions
+from raymarch.figures.base import FigureContext, FigureOptions, figure_name
 from raymarch.figures.paper import FIGURES, build
 from raymarch.gl.context import ContextError
 from raymarch.model.curves import View2D
@@ -112,13 +112,14 @@ def saturated(rgb) -> bool:
 @pytest.mark.parametrize("number", sorted(FIGURES))
 def test_every_figure_is_made_headless(tmp_path: Path, number: int):
     out = tmp_path / f"f{number}.png"
-    assert cli.main(["figure", str(number), "-q", "-o", str(out), *TINY]) == 0
+    name = figure_name(number)  # the paper's figures by number, the others by name
+    assert cli.main(["figure", name, "-q", "-o", str(out), *TINY]) == 0
     with Image.open(out) as image:
         assert image.mode == "RGB" and image.width >= 40 and image.height >= 40
         text = dict(image.text)
         pixels = np.asarray(image)
     assert text["raymarch:figure"] == str(number)
-    assert text["raymarch:command"] == f"raymarch figure {number} --panel-size 40 --ssaa 1"
+    assert text["raymarch:command"] == f"raymarch figure {name} --panel-size 40 --ssaa 1"
     assert text["raymarch:caption"]
     assert pixels.std() > 10  # not blank
     assert [p.name for p in tmp_path.iterdir()] == [out.name]

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any, Callable
 
-from ..figures.base import FigureOptions, format_number
+from ..figures.base import FigureOptions, figure_name, format_number
 from ..figures.gallery import write_figure, write_gallery
 from ..figures.paper import FIGURES, get_figure
 from ..gl.context import BACKENDS
@@ -111,7 +111,7 @@ def cmd_figure(args: argparse.Namespace) -> int:
         size = (args.panel_size, args.panel_size) if args.panel_size else None
         return animate.run_default_sweep(args.output or "figure_9.gif", backend=args.backend,
                                          ssaa=1 if args.ssaa is None else args.ssaa, size=size, quiet=args.quiet)
-    out = Path(args.output) if args.output else Path(f"figure_{spec.number}.png")
+    out = Path(args.output) if args.output else Path(f"figure_{figure_name(spec.number)}.png")
     write_figure(spec.number, out, options_from(args), args.backend, args.quiet)
     return 0
 

@@ -191,6 +191,15 @@ class Figure:
 FIGURES: dict[int, Figure] = {}
 
 
+#: Figures beyond the paper's ten go by a name, not a number.
+NAMED_FIGURES = {11: "sham"}
+
+
+def figure_name(number: int) -> str:
+    """How the command line names figure ``number``: its number, or its name."""
+    return NAMED_FIGURES.get(number, str(number))
+
+
 class FigureSet(dict[int, Figure]):
     """Figures by number; :meth:`figure` is the decorator that adds one."""
 
@@ -203,16 +212,20 @@ class FigureSet(dict[int, Figure]):
         return register
 
     def known(self) -> str:
-        """The numbers of the figures, as a list for messages: ``1, 2, 3``."""
-        return ", ".join(str(n) for n in sorted(self))
+        """The numbers (then names) of the figures, as a list for messages: ``1, 2, 3, sham``."""
+        numbered = [str(n) for n in sorted(self) if n not in NAMED_FIGURES]
+        return ", ".join(numbered + [NAMED_FIGURES[n] for n in sorted(self) if n in NAMED_FIGURES])
 
     def get_figure(self, number: int | str) -> Figure:
         """Figure ``number`` (an int, or text such as ``"9"``); a UsageError names the known ones."""
+        by_name = {name: n for n, name in NAMED_FIGURES.items()}
+        text = str(number).strip().lower()
         try:
-            n = int(str(number).strip())
+            n = by_name[text] if text in by_name else int(text)
         except ValueError:
             raise UsageError(f"unknown figure {number!s}; known figures: {self.known()}") from None
-        if n not in self:
+        # A named figure is reached by its name on the command line (its number is internal).
+        if n not in self or (isinstance(number, str) and text not in by_name and n in NAMED_FIGURES):
             raise UsageError(f"unknown figure {number!s}; known figures: {self.known()}")
         return self[n]
 
@@ -344,7 +357,7 @@ def draw(fc: FigureContext, spec: Figure, options: FigureOptions | None = None) 
     caption = spec.caption + (f" ({note})" if note else "")
     width = max(p.image.shape[1] for p in panels)
     image, placements = compose(panels, columns, spec.title, caption, min_width=int(spec.min_width * width))
-    command = " ".join(["raymarch", "figure", str(spec.number), *options.command_arguments()])
+    command = " ".join(["raymarch", "figure", figure_name(spec.number), *options.command_arguments()])
     return FigureResult(spec.number, spec.title, caption, image, placements, command, time.perf_counter() - started)
 
 

@@ -27,9 +27,12 @@ from typing import Any
 import numpy as np
 
 from ..model.camera import Camera
+from ..model.color import viridis
 from ..model.curves import MAX_CURVES, OVERSHOOT_2D, Curve, View2D, family_color, format_value
 from ..model.errors import ParameterError
+from ..model.minimal import sham_table
 from ..model.planes import Plane, SectionStyle, describe_curve, format_angle, matching_curve
+from ..model.polys import default_color_range
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 from .base import (
@@ -48,7 +51,7 @@ from .base import (
     surface_panel,
     tick_labels,
 )
-from .layout import Panel
+from .layout import Label, Panel
 
 PI = math.pi
 TAU = 2.0 * math.pi
@@ -356,3 +359,35 @@ def figure_10(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], i
         bottom.append(Panel(face, "section " + plane.describe(), subtitle, legend, labels,
                             info={"view": view, "plane": plane, "match": match, "size": (size, size)}))
     return top + bottom, len(planes), ""
+
+
+def colour_bar(size: int, low: float, high: float, what: str) -> Panel:
+    """A vertical viridis bar from ``low`` (bottom) to ``high`` (top), labelled at both ends and 0."""
+    image = np.full((size, size, 3), 255, np.uint8)
+    top, bottom, left, right = size // 10, size - size // 10, size // 3, size // 3 + size // 8
+    t = np.linspace(1.0, 0.0, bottom - top)
+    image[top:bottom, left:right] = np.round(viridis(t)[:, None, :] * 255.0).astype(np.uint8)
+    row = lambda value: top + (high - value) / (high - low) * (bottom - top)  # noqa: E731
+    labels = [Label(f"{value:+.2g}", right + 6, row(value), "lm") for value in (high, 0.0, low) if low <= value <= high]
+    return Panel(image, what, labels=labels)
+
+
+@FIGURES.figure(11, "Figure sham: the sham Schwarz surface beside the true Schwarz P surface",
+        "Left: cos x + cos y + cos z = 0. Centre: the true Schwarz P minimal surface, a Fourier nodal form fitted "
+        "to its Weierstrass–Enneper points. Right: the sham coloured by its signed distance to the true surface "
+        "(docs/minimal.md), with the colour bar; `raymarch sham p` prints the table.", panel_size=240)
+def figure_sham(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], int, str]:
+    """The panels of the sham figure: sham, true, the distance colouring and its colour bar."""
+    size = panel_size(options, 240)
+    camera = Camera()
+    coloured = Scene(color_by="true-distance")
+    low, high = default_color_range(coloured)
+    panels = [
+        surface_panel(fc, Scene(), camera, size, options, "sham", "cos x + cos y + cos z = 0"),
+        surface_panel(fc, Scene(surface="minimal-p"), camera, size, options, "true", "Schwarz P"),
+        surface_panel(fc, coloured.replace(color_range=(low, high)), camera, size, options, "distance", "sham to true"),
+        colour_bar(size, low, high, "signed distance"),
+    ]
+    table = sham_table("minimal-p")
+    words = "; ".join(f"{quantity}: sham {sham}, true {true}" for quantity, sham, true in table.rows())
+    return panels, 4, words

@@ -17,3 +17,24 @@ def srgb_to_linear(color: tuple[float, float, float]) -> tuple[float, float, flo
     c = np.asarray(color, dtype=np.float64)
     linear = np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
     return tuple(float(x) for x in linear)  # type: ignore[return-value]
+
+
+#: The polynomial fit of matplotlib's viridis in sRGB that shaders/lib/shade.glsl uses too.
+VIRIDIS = np.array([
+    [0.2777273272234177, 0.005407344544966578, 0.3340998053353061],
+    [0.1050930431085774, 1.404613529898575, 1.384590162594685],
+    [-0.3308618287255563, 0.214847559468213, 0.09509516302823659],
+    [-4.634230498983486, -5.799100973351585, -19.33244095627987],
+    [6.228269936347081, 14.17993336680509, 56.69055260068105],
+    [4.776384997670288, -13.74514537774601, -65.35303263337234],
+    [-5.435455855934631, 4.645852612178535, 26.3124352495832],
+])
+
+
+def viridis(t: np.ndarray) -> np.ndarray:
+    """The viridis colormap at ``t`` in [0, 1] (clamped), as sRGB in [0, 1], shape t.shape + (3,)."""
+    t = np.clip(np.asarray(t, dtype=np.float64), 0.0, 1.0)[..., None]
+    srgb = np.zeros(t.shape[:-1] + (3,))
+    for coefficients in VIRIDIS[::-1]:
+        srgb = srgb * t + coefficients
+    return np.clip(srgb, 0.0, 1.0)
