@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-
 from raymarch.cli.main import main as raymarch
 from raymarch.io.exr import read_exr
 

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image
-
 from raymarch.animate.runner import animation_key, folder_lock
 from raymarch.cli.animate import build_animation
 from raymarch.cli.main import build_parser

@@ -8,9 +8,9 @@ import math
 
 import numpy as np
 import pytest
+from raymarch import Camera, Renderer, Scene, Tracing
 
 import reference_minimal as exact
-from raymarch import Camera, Renderer, Scene, Tracing
 
 PERIOD = 2.0 * math.pi
 STAND_OFF = 0.4

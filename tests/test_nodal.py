@@ -9,11 +9,11 @@ import random
 
 import numpy as np
 import pytest
+from raymarch import Camera, ParameterError, Renderer, Scene
+from raymarch.cli.main import main as raymarch
 
 import reference as ref
 import reference_nodal as nodal_ref
-from raymarch import Camera, ParameterError, Renderer, Scene
-from raymarch.cli.main import main as raymarch
 
 SIZE = (40, 30)
 STEP = 0.004  # reference sampling along each ray, in world units

@@ -9,7 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-
 from raymarch.cli.main import main as raymarch
 
 MATRIX = [

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 from PIL import Image
-
 from raymarch import Camera, Scene
 from raymarch.cli.main import main as raymarch
 from raymarch.gl.context import create_context

@@ -493,3 +493,18 @@ def test_an_opaque_scene_fills_the_canvas(page):
         const data = new Uint8Array(4 * 64 * 48); gl.readPixels(0, 0, 64, 48, gl.RGBA, gl.UNSIGNED_BYTE, data);
         return Math.min(...data.filter((_, i) => i % 4 === 3)); })()""")
     assert alpha == 255
+
+
+def test_a_blend_is_drawn_as_the_page_was_written(browser, tmp_path, renderer):
+    scene = Scene(surface="minimal-g", blend=0.6, c=0.1)
+    camera = Camera(eye=(6.0, 5.0, 7.0))
+    page = open_page(browser, write_page(tmp_path, scene=scene, camera=camera))
+    assert (mean_difference(canvas_pixels(page), renderer.render(scene, camera, SIZE, "color", 1)) <= 2.0).all()
+    with pytest.raises(Exception, match="--blend"):
+        page.evaluate("raymarch.set({blend: 0.2})")
+    assert page.locator("input[name=blend]").is_disabled()
+    other = Scene(surface="minimal-d", blend=0.6)
+    set_view(page, scene=scene_dict(other))
+    assert (mean_difference(canvas_pixels(page), renderer.render(other, camera, SIZE, "color", 1)) <= 2.0).all()
+    assert not page.problems, page.problems
+    page.close()

@@ -18,8 +18,8 @@ from ..gl.context import BACKENDS
 from ..io.metadata import read_png_metadata
 from ..io.textures import BUILTIN, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from ..model.camera import Camera
-from ..model.framing import frame_scene
 from ..model.errors import UsageError
+from ..model.framing import frame_scene
 from ..model.nodal import COLOR_BY
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS, SURFACES

@@ -63,6 +63,7 @@ def get_font(size: int, bold: bool = False) -> Font:
 
 
 def to_rgb8(color: Color) -> tuple[int, int, int]:
+    """An sRGB colour in [0, 1] as 8-bit components."""
     return tuple(int(round(255 * min(max(c, 0.0), 1.0))) for c in color)  # type: ignore[return-value]
 
 
@@ -105,6 +106,7 @@ class Placement:
 
 
 def wrap(font: Font, text: str, width: float) -> list[str]:
+    """``text`` broken into lines no wider than ``width`` in ``font`` (paragraphs kept)."""
     lines: list[str] = []
     for paragraph in text.split("\n"):
         words = paragraph.split()

@@ -12,8 +12,8 @@ import numpy as np
 from ..model.camera import Camera
 from ..model.color import srgb_to_linear
 from ..model.curves import KINDS, Curve, View2D
-from ..model.planes import Plane, SectionStyle
 from ..model.framing import scene_extent
+from ..model.planes import Plane, SectionStyle
 from ..model.scene import CELL, Scene
 from ..model.tracing import Tracing
 from .glpass import GLPass

@@ -49,6 +49,7 @@ def feature_scale(scene: Scene) -> float:
 
 
 def scene_uniforms(scene: Scene) -> dict[str, Any]:
+    """The uniforms that describe the scene: surface, parameters, clip box, colours, light and pattern."""
     bounds = scene.clip_half_size()
     return {
         "u_surface": shader_surface(scene),
@@ -101,6 +102,7 @@ def camera_uniforms(scene: Scene, camera: Camera, size: tuple[int, int]) -> dict
 
 
 def tracing_uniforms(tracing: Tracing, camera: Camera, size: tuple[int, int]) -> dict[str, Any]:
+    """The uniforms of the step rule, the step cap and the hit tolerance at this picture's size."""
     return {
         "u_tracer": tracing.shader_id,
         "u_max_steps": int(tracing.max_steps),

@@ -41,6 +41,7 @@ OUTPUT_COLOR, OUTPUT_DATA = 0, 1
 
 
 def family_color(index: int) -> tuple[float, float, float]:
+    """The sRGB colour of the ``index``-th member of a family."""
     return PALETTE[index % len(PALETTE)]
 
 

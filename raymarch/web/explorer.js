@@ -845,7 +845,10 @@ class WebRenderer {
 /** How long after the last drag, wheel turn or key the view counts as moving (previews). */
 const MOVING_MS = 180;
 /** What one band of a full-resolution pass, and a preview frame, should take. */
-const BAND_SECONDS = 0.06;
+const BAND_SECONDS = 0.1;
+const MAX_BANDS = 12;
+/** Bands in flight at once: the GPU has the next while the page hears of the last. */
+const IN_FLIGHT = 3;
 const PREVIEW_SECONDS = 0.04;
 
 const nextFrame = () => new Promise((resolve) => requestAnimationFrame(() => resolve()));
@@ -913,7 +916,8 @@ export class Explorer {
     /** Size, supersampling, tracing and the GL renderer's name. */
     settings() {
         return { size: this.size.slice(), ssaa: this.ssaa, tracing: { ...this.tracing },
-                 renderer: this.renderer ? this.renderer.name : null, accumulation: this.renderer ? this.renderer.accumulation : null };
+                 renderer: this.renderer ? this.renderer.name : null, accumulation: this.renderer ? this.renderer.accumulation : null,
+                 last_frame: this.lastFrame || null };
     }
 
     /** Change options (render's names, - or _), redraw, and return the new state. */
@@ -933,6 +937,11 @@ export class Explorer {
                 scene.surface = value;
             } else if (key in this.model.parameters) {
                 scene[key] = key === "c" ? toNumber("c", value) : checkParameter(this.model.parameters[key], value);
+                const fixed = (this.model.fixed || {})[key];
+                if (fixed !== undefined && scene[key] !== fixed) {
+                    throw new OptionError(key, `this page draws ${key} = ${fixed} only: the surfaces' GLSL is written with it ` +
+                                               `(raymarch export-html --${key} ...)`);
+                }
             } else if (key === "bounds") {
                 scene.bounds = checkBounds(value);
             } else if (key === "fog" || key === "thickness") {
@@ -1222,9 +1231,12 @@ export class Explorer {
         this._showProgress();
     }
 
+    /** Rows of one band: about BAND_SECONDS of work, and at most MAX_BANDS bands a pass (each
+     * costs a round trip to the GPU process). */
     _bandRows(width, height) {
-        if (this.secondsPerPixel === null) return clamp(Math.floor(16384 / width), 1, height);
-        return clamp(Math.floor(BAND_SECONDS / (this.secondsPerPixel * width)), 1, height);
+        const fewest = Math.max(1, Math.ceil(height / MAX_BANDS));
+        if (this.secondsPerPixel === null) return clamp(Math.ceil(height / 4), fewest, height);
+        return clamp(Math.floor(BAND_SECONDS / (this.secondsPerPixel * width)), fewest, height);
     }
 
     /** The full frame: N x N passes in bands (top first), each band waited for; false when a change cut it short. */
@@ -1237,12 +1249,13 @@ export class Explorer {
         r.ensureTargets(width, height);
         r.prepare(scene, this.tracing, ssaa);
         const samples = ssaa * ssaa;
-        // Bands (top first) keep each draw short; two are in flight at a time, so the GPU never
-        // waits for the page, and a change is noticed within a band or two.
+        // Bands (top first) keep each draw short; a few are in flight at a time, so the GPU does not
+        // wait for the page, and a change is noticed within a few bands.
         const queue = [];
+        let bands = 0;
         const submit = async () => {
             queue.push(r.sync());
-            if (queue.length > 1) await r.wait(queue.shift());
+            if (queue.length >= IN_FLIGHT) await r.wait(queue.shift());
             if (version === this.version) return true;
             r.drop(queue);
             return false;
@@ -1252,6 +1265,7 @@ export class Explorer {
                 const rows = Math.min(this._bandRows(width, height), top);
                 r.draw({ scene, camera, tracing: this.tracing, size, output, subpixel, framebuffer,
                          viewport: [0, top - rows, width, rows], pattern, blend });
+                bands += 1;
                 if (!(await submit())) return false;
                 top -= rows;
             }
@@ -1261,6 +1275,7 @@ export class Explorer {
         const finish = async () => {
             while (queue.length) await r.wait(queue.shift());
             if (version !== this.version) return false;
+            this.lastFrame = { ms: performance.now() - start, bands, samples, size };
             this._measure(width * height * samples, (performance.now() - start) / 1000);
             return true;
         };
@@ -1445,6 +1460,9 @@ export class Explorer {
             entry.slider.max = String(top);
             entry.slider.step = String(spec.step);
             entry.slider.setAttribute("aria-label", spec.meaning);
+            const fixed = (model.fixed || {})[name] !== undefined;
+            entry.slider.disabled = entry.box.disabled = fixed;
+            if (fixed) entry.row.title += "; fixed when the page was written";
             const value = real(s[name]);
             put(entry.slider, String(value === Infinity ? top : value));
             put(entry.box, value === Infinity ? "inf" : pyRepr(value));

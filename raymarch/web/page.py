@@ -36,7 +36,7 @@ from ..io.png import encode_png
 from ..model.camera import Camera
 from ..model.errors import ParameterError
 from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES
-from ..model.polys import default_color_range, scene_poly
+from ..model.polys import default_color_range
 from ..model.scene import CELL, TEXTURE_KINDS, TEXTURE_MODES, TEXTURED_SURFACES, Scene
 from ..model.surfaces import PARAMETERS, SURFACES, Parameter
 from ..model.tracing import FLOOR_TRACER, TRACERS, Tracing
@@ -171,6 +171,31 @@ def _rewrite_ternary(line: str, returns_struct: bool, structs: set[str]) -> str:
     return line
 
 
+def _like(name: str, scene: Scene, as_solid: bool = False, **changes: Any) -> Scene:
+    """A scene of surface ``name`` with ``scene``'s formula (for the formula surface) and
+    parameters, its level moved into the surface's range, as a sheet-less solid if asked."""
+    level = SURFACES[name].level()
+    fields: dict[str, Any] = {key: getattr(scene, key) for key in PARAMETERS}
+    fields.update(surface=name, formula=scene.formula if name == "formula" else None,
+                  c=min(max(scene.c, level.low), level.high), solid="positive" if as_solid else None)
+    fields.update(changes)
+    return Scene(**fields)
+
+
+def _baked(name: str, scene: Scene) -> list[str]:
+    """The parameters of a surface that its generated GLSL is written with (not uniforms): the
+    page draws them at the scene's values only."""
+    baked = []
+    for key in SURFACES[name].parameters:
+        parameter = SURFACES[name].level() if key == "c" else PARAMETERS[key]
+        high = parameter.high if math.isfinite(parameter.high) else parameter.low + 2.0
+        values: list[dict[str, Any]] = [{key: parameter.low + f * (high - parameter.low)} for f in (0.3, 0.7)]
+        probes = [_like(name, scene, False, **value).poly() for value in values]
+        if probes[0] is not None and probes[1] is not None and nodal_prelude(probes[0]) != nodal_prelude(probes[1]):
+            baked.append(key)
+    return baked
+
+
 def _surface(name: str, scene: Scene, structs: Iterable[str]) -> dict[str, Any]:
     """What the page needs of one surface: ids, parameters and level, period, generated GLSL."""
     surface = SURFACES[name]
@@ -179,9 +204,9 @@ def _surface(name: str, scene: Scene, structs: Iterable[str]) -> dict[str, Any]:
                              "textured": name in TEXTURED_SURFACES, "solids": name in SOLID_SURFACES,
                              "curvatures": name in SOLID_SURFACES, "formula": formula,
                              "level": _parameter(surface.level(), 0.0), "period": _period(name, formula),
-                             "shader": {}, "prelude": {}}
+                             "baked": _baked(name, scene), "shader": {}, "prelude": {}}
     for kind, as_solid in (("bare", False), ("solid", True)):
-        poly = scene_poly(name, formula, as_solid)
+        poly = _like(name, scene, as_solid and name in SOLID_SURFACES).poly()
         facts["shader"][kind] = NODAL_SHADER_ID if poly is not None else surface.shader_id
         facts["prelude"][kind] = "" if poly is None else webgl_source(nodal_prelude(poly), structs)
     return facts
@@ -202,8 +227,10 @@ def model_tables(scene: Scene | None = None) -> dict[str, Any]:
         except _Unported:  # left out of the selector (tests/test_web.py names it)
             if name == scene.surface:
                 raise
+    baked = sorted({key for facts in surfaces.values() for key in facts["baked"]})
     return {
         "surfaces": surfaces,
+        "fixed": {key: _plain(scene.to_dict()[key]) for key in baked},
         "parameters": {name: _parameter(p, getattr(defaults, name)) for name, p in PARAMETERS.items()},
         "tracers": {**TRACERS, "floor": FLOOR_TRACER},
         "texture_kinds": list(TEXTURE_KINDS),
