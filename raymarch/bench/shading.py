@@ -39,7 +39,7 @@ def random_formula(terms: int = 20, seed: int = 20261215) -> str:
     """A reproducible formula of ``terms`` cosines of small integer frequencies with phases."""
     rng = random.Random(seed)
     parts: list[str] = []
-    seen = {(1, 0, 0), (0, 1, 0), (0, 0, 1)}  # the cos x + cos y + cos z tail's
+    seen: set[tuple[int, ...]] = {(1, 0, 0), (0, 1, 0), (0, 0, 1)}  # the cos x + cos y + cos z tail's
     while len(parts) < terms:
         w = [rng.randint(-2, 2) for _ in range(3)]
         canonical = tuple(w) if next((k for k in w if k), 0) > 0 else tuple(-k for k in w)

@@ -193,7 +193,8 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
                              "--texture names it, or it lies beside the PNG under the stored relative name)")
     tracing = parser.add_argument_group("tracing")
     tracing.add_argument("--tracer", choices=list(TRACERS), default=None, help=f"step rule (default {Tracing.tracer})")
-    tracing.add_argument("--max-steps", type=int, default=None, help=f"cap on field evaluations per ray (default {Tracing.max_steps})")
+    tracing.add_argument("--max-steps", type=int, default=None,
+                         help=f"cap on field evaluations per ray (default {Tracing.max_steps})")
     tracing.add_argument("--tolerance", type=parse_real, default=None,
                          help="hit tolerance relative to distance (default: a quarter of a pixel's footprint)")
     parser.add_argument("--backend", choices=list(BACKENDS), default="auto",

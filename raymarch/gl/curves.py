@@ -26,6 +26,7 @@ class CurveRenderer(GLPass):
     fragment = "curves.frag"
 
     def uniforms(self, curves: Sequence[Curve], view: View2D, size: tuple[int, int], style: Style, ssaa: int) -> dict[str, Any]:
+        """The uniforms that draw ``curves`` in ``view`` at ``size`` with ``style``."""
         curves = list(curves)
         if len(curves) > MAX_CURVES:
             raise ParameterError("curves", f"{len(curves)} curves in one panel; at most {MAX_CURVES}")

@@ -20,7 +20,8 @@ from ..model.tracing import TRACERS, Tracing
 from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
 
 __all__ = ["TRACERS", "Tracing", "OUTPUT_COLOR", "OUTPUT_DEPTH", "OUTPUT_NORMAL", "OUTPUT_UV", "OUTPUT_LINEAR",
-           "shader_surface", "shader_eye", "feature_scale", "scene_uniforms", "camera_uniforms", "tracing_uniforms", "frame_uniforms"]
+           "shader_surface", "shader_eye", "feature_scale", "scene_uniforms", "camera_uniforms", "tracing_uniforms",
+           "frame_uniforms"]
 
 
 

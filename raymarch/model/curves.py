@@ -85,22 +85,27 @@ class Curve:
 
     @classmethod
     def lame(cls, p: float, r: float = 1.0, **kw: Any) -> "Curve":
+        """The Lamé curve |x|^p + |y|^p = r^p."""
         return cls("lame", p=p, r=r, **kw)
 
     @classmethod
     def oblique(cls, s: float, r: float = 1.0, h: float = 0.0, **kw: Any) -> "Curve":
+        """The oblique squircle of squareness s, size r and overshoot h."""
         return cls("oblique", s=s, r=r, h=h, **kw)
 
     def default_label(self) -> str:
+        """The legend's text when none is given: the curve's parameter."""
         if self.kind == "lame":
             return f"p = {format_value(self.p)}"
         text = f"s = {format_value(self.s)}"
         return text + (f", h = {format_value(self.h)}" if self.s >= 1.0 and self.h else "")
 
     def replace(self, **changes: Any) -> "Curve":
+        """A copy with ``changes``."""
         return replace(self, **changes)
 
     def uniform_params(self) -> tuple[float, float, float, float]:
+        """The curve's parameters as the shader's vec4 (p or s, r, h, clip)."""
         if self.kind == "lame":
             return (-1.0 if math.isinf(self.p) else self.p, self.r, 0.0, self.clip)
         return (self.s, self.r, self.h, self.clip)
@@ -129,9 +134,11 @@ class View2D:
 
     @classmethod
     def square(cls, half_width: float, center: tuple[float, float] = (0.0, 0.0)) -> "View2D":
+        """The square view of half-width ``half_width`` around ``center``."""
         return cls(center=center, half_width=half_width)
 
     def pixel_size(self, size: tuple[int, int]) -> float:
+        """World units per pixel in a picture of ``size``."""
         return 2.0 * self.half_width / size[0]
 
     def to_pixel(self, x: float | np.ndarray, y: float | np.ndarray, size: tuple[int, int]):

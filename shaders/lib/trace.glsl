@@ -137,7 +137,9 @@ float safe_step(vec3 p, vec3 rd, Sample here) {
 }
 
 Sample sample_for_tracer(vec3 q) {
-    return u_tracer == TRACER_HART ? Sample(field(q), vec3(0.0), vec3(0.0)) : sample_field(q);
+    // No ?: between structures: WebGL refuses it, though GLSL ES 3.00 allows it.
+    if (u_tracer == TRACER_HART) return Sample(field(q), vec3(0.0), vec3(0.0));
+    return sample_field(q);
 }
 
 struct Hit {
