@@ -183,3 +183,21 @@ def test_a_notebook_syncs_the_traits_through_the_comm():
     states = notebook.metadata["widgets"]["application/vnd.jupyter.widget-state+json"]["state"]
     kept = states[model_id]["state"]  # what the kernel sent the front end: the new scene
     assert kept["scene"]["surface"] == "lame" and kept["scene"]["p"] == 3.0
+
+
+def test_a_scene_or_camera_at_the_end_of_a_cell_shows_its_picture():
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    pytest.importorskip("ipykernel")
+    cells = ["import raymarch\nraymarch.Scene(surface='gyroid')", "raymarch.Camera(eye=(5.0, 4.0, 3.0))"]
+    notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(c) for c in cells])
+    nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3").execute()
+    import base64
+    import io
+
+    from PIL import Image
+
+    for cell in notebook.cells:
+        data = next(o["data"] for o in cell.outputs if o.get("output_type") == "execute_result")
+        picture = Image.open(io.BytesIO(base64.b64decode(data["image/png"])))
+        assert picture.size == (320, 240) and np.asarray(picture).std() > 10
