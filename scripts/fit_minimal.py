@@ -59,6 +59,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from raymarch.model.measures import level_set_area  # noqa: E402
 from raymarch.model.nodal import BUILTINS  # noqa: E402
 from raymarch.model.trigpoly import Term, TrigPoly  # noqa: E402
 
@@ -539,49 +540,6 @@ def mean_curvature(field: TrigPoly, p: np.ndarray) -> np.ndarray:
     hs = field.hessian(p)
     g2 = np.sum(g * g, -1)
     return (g2 * np.trace(hs, axis1=-2, axis2=-1) - np.einsum("...i,...ij,...j->...", g, hs, g)) / (2 * g2**1.5)
-
-
-def set_period(poly: TrigPoly) -> float:
-    """The edge L of the smallest cube (2π, π or π/2) whose edges translate the zero set onto itself.
-
-    A translation may map f to −f (it swaps the sides and keeps the set): Schwarz D's set repeats
-    every π in its 2π cell, P's and G's only every 2π.
-    """
-    p = np.random.default_rng(3).uniform(0, TAU, (12, 3))
-    f0 = poly.value(p)
-    best = TAU
-    for length in (math.pi, math.pi / 2):
-        ok = True
-        for axis in np.eye(3):
-            f1 = poly.value(p + length * axis)
-            ok &= bool(np.allclose(f1, f0, atol=1e-9) or np.allclose(f1, -f0, atol=1e-9))
-        if ok:
-            best = length
-    return best
-
-
-def level_set_area(poly: TrigPoly, scale: float, n: int = 96) -> float:
-    """Area of f = 0 per cubic cell of edge 1 (the 2π cell scaled to 1), by A = ∫ δ(f)|∇f| dV.
-
-    f is divided by ``scale`` (≈ its mean |∇f| on the surface, so that ε is a length); δ is a
-    Gaussian of width ε; the integral is the periodic trapezoid rule on an n³ grid over the cube
-    of edge L = :func:`set_period`, for seven widths ε from 0.08·L/2π to 0.2·L/2π, and a cubic
-    fit in ε² extrapolated to ε = 0. The same method as raymarch.model.minimal.level_set_area.
-    """
-    length = set_period(poly)
-    g = (np.arange(n) + 0.5) * length / n
-    x, y = np.meshgrid(g, g, indexing="ij")
-    f = np.empty((n, n * n))
-    gn = np.empty((n, n * n))
-    for i, z in enumerate(g):
-        p = np.stack([x.ravel(), y.ravel(), np.full(n * n, z)], -1)
-        f[i] = poly.value(p) / scale
-        gn[i] = np.linalg.norm(poly.gradient(p), axis=1) / scale
-    eps = np.linspace(0.08, 0.2, 7) * length / TAU
-    vals = [float(np.mean(np.exp(-0.5 * (f / e) ** 2) / (e * math.sqrt(TAU)) * gn)) for e in eps]
-    coef = np.linalg.lstsq(np.vander(eps**2, 4, increasing=True), np.array(vals), rcond=None)[0]
-    # mean density × volume of the 2π cell / (2π)²
-    return float(coef[0]) * TAU
 
 
 @dataclass

@@ -35,11 +35,10 @@ from ..model.animation import (
 from ..model.camera import Camera
 from ..model.errors import ParameterError, UsageError
 from ..model.keyframes import EASINGS, ORBIT, Keyframes
-from ..model.planes import Plane
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 from .cluster import add_chunk_options, add_device_option, chunk_from
-from .options import Parser, add_scene_options, join_negative_vectors, parse_real, scene_and_camera, tracing_from
+from .options import Parser, add_scene_options, join_negative_vectors, parse_real, parse_section, scene_and_camera, tracing_from
 
 DEFAULT_OUTPUT = "raymarch.gif"
 
@@ -226,21 +225,12 @@ def build_animation(args: argparse.Namespace, default_frames: int = DEFAULT_FRAM
     if not (math.isfinite(fps) and 0 < fps <= MAX_FPS):
         raise ParameterError("fps", f"{fps:g} is outside (0, {MAX_FPS:g}]")
     easing = args.ease or (keyframes.ease if keyframes else None) or "linear"
-    section = section_plane(args.section)
+    section = parse_section(args.section)
     if section is None and any(sweep.name == SECTION for sweep in sweeps):
         raise UsageError("--param section: give the plane to move with --section PLANE (e.g. z=0 or 1,1,1@0)")
     animation = Animation(scene, camera, frames, sweeps, orbit, tracks, easing, args.pingpong, section)
     return animation, fps
 
-
-def section_plane(text: str | None) -> Plane | None:
-    """``--section``'s plane (None without the option)."""
-    if text is None:
-        return None
-    try:
-        return Plane.parse(text)
-    except ParameterError as error:
-        raise ParameterError("section", error.detail) from None
 
 
 def check_frames(animation: Animation, span: tuple[int, int]) -> None:

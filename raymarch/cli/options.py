@@ -18,9 +18,10 @@ from ..gl.context import BACKENDS
 from ..io.metadata import read_png_metadata
 from ..io.textures import BUILTIN, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from ..model.camera import Camera
-from ..model.errors import UsageError
+from ..model.errors import ParameterError, UsageError
 from ..model.framing import frame_scene
 from ..model.nodal import COLOR_BY
+from ..model.planes import Plane
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS, SURFACES
 from ..model.tracing import TRACERS, Tracing
@@ -218,6 +219,16 @@ def stored_texture(png: Path, texture: str) -> str:
     quoted = shlex.quote(texture) if len(texture) <= 200 else shlex.quote(texture[:197] + "...")
     raise UsageError(f"--from-png: {png} was drawn with the texture {quoted}, which raymarch does not open on a "
                      f"picture's word; pass --texture {quoted} to use it, or --texture none")
+
+
+def parse_section(text: str | None) -> Plane | None:
+    """``--section``'s plane (None without the option); a bad plane is a ParameterError of --section."""
+    if text is None:
+        return None
+    try:
+        return Plane.parse(text)
+    except ParameterError as error:
+        raise ParameterError("section", error.detail) from None
 
 
 def check_parameters_read(args: argparse.Namespace, scene: Scene) -> None:

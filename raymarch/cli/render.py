@@ -15,9 +15,9 @@ from ..io.files import OutputError, check_writable
 from ..io.metadata import reproduce_command, write_npy, write_picture
 from ..model.budget import MAX_SAMPLES, check_budget
 from ..model.errors import UsageError
-from ..model.planes import Plane, describe_curve, matching_curve
+from ..model.planes import describe_curve, matching_curve
 from .cluster import add_device_option
-from .options import add_scene_options, check_parameters_read, scene_and_camera, tracing_from
+from .options import add_scene_options, check_parameters_read, parse_section, scene_and_camera, tracing_from
 
 #: Supersampling of stills: at 3 x 3 the clip box's rims show no staircase.
 DEFAULT_SSAA = 3
@@ -66,13 +66,13 @@ def run(args: argparse.Namespace) -> int:
         textures.resolve(scene.texture, scene.texture_kind)  # a bad image fails before any work
     if args.egl_device is not None and args.backend == "osmesa":
         raise UsageError(f"--egl-device {args.egl_device} picks an EGL device; it does not go with --backend osmesa")
+    plane = parse_section(args.section)  # a bad plane fails before any work
+    if plane is not None and aovs != ["color"]:
+        raise UsageError("--section draws the cut view's colour picture; AOVs are of the whole surface")
     started = time.perf_counter()
     with Renderer(backend=args.backend, tracing=tracing, device=args.egl_device) as renderer:
         size = renderer.check_size(args.size)
-        if args.section is not None:
-            if aovs != ["color"]:
-                raise UsageError("--section draws the cut view's colour picture; AOVs are of the whole surface")
-            plane = Plane.parse(args.section)
+        if plane is not None:
             match = matching_curve(scene, plane)
             with SectionRenderer(renderer.ctx) as sections:
                 image = sections.cut(scene, camera, plane, size, match, ssaa=args.ssaa, tracing=tracing)
@@ -84,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
         gl_name = renderer.renderer_name
     if exr:
         write_exr(out, layers)
-    elif args.section is not None:
+    elif plane is not None:
         spec = plane.spec()
         command = reproduce_command(scene, camera, size, "color", args.ssaa, tracing) + f" --section={spec}"
         write_picture(out, image, scene, camera, ssaa=args.ssaa, tracing=tracing, renderer_name=gl_name, command=command,

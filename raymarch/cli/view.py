@@ -10,11 +10,10 @@ from typing import Any
 
 from ..io.files import OutputError, check_writable
 from ..model.errors import ParameterError, UsageError
-from ..model.planes import Plane
 from ..window.display import NoDisplayError
 from ..window.scheduler import MIN_PREVIEW_SCALE, PREVIEW_BUDGET_S
 from ..window.viewer import Viewer
-from .options import add_scene_options, scene_and_camera, tracing_from
+from .options import add_scene_options, parse_section, scene_and_camera, tracing_from
 
 
 def _preview_scale(text: str) -> float | None:
@@ -60,15 +59,6 @@ def register_command(commands: Any) -> None:
     parser.set_defaults(run=cmd_view)
 
 
-def _section(text: str | None) -> Plane | None:
-    """``--section``'s plane (None without the option)."""
-    if text is None:
-        return None
-    try:
-        return Plane.parse(text)
-    except ParameterError as error:
-        raise ParameterError("section", error.detail) from None
-
 
 def cmd_view(args: argparse.Namespace) -> int:
     """Open the window the options describe and run it until it is closed (or for ``--frames``)."""
@@ -76,7 +66,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     tracing = tracing_from(args)
     if args.frames is not None and args.frames < 1:
         raise ParameterError("frames", f"{args.frames} is outside 1..inf")
-    section = _section(args.section)
+    section = parse_section(args.section)
     if args.screenshot is not None:
         if args.screenshot.suffix.lower() != ".png":
             raise OutputError("--screenshot", f"{args.screenshot}: screenshots are written as .png files")
