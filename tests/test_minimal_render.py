@@ -52,3 +52,20 @@ def test_true_distance_colouring_needs_a_known_true_surface() -> None:
         Scene(surface="neovius", color_by="true-distance")
     with pytest.raises(ParameterError, match="blend"):
         Scene(surface="minimal-p", blend=1.5)
+
+
+def test_a_blend_sweep_is_one_program_and_each_frame_is_its_blend(renderer) -> None:
+    camera = Camera()
+    size = (32, 24)
+    renderer.render(Scene(surface="minimal-g", blend=0.0), camera, size, "depth")
+    programs = len(renderer._programs)
+    directions = camera.ray_directions(size)
+    for b in (0.25, 0.6, 1.0):
+        scene = Scene(surface="minimal-g", blend=b)
+        depth = renderer.render(scene, camera, size, "depth").astype(np.float64)
+        hit = np.isfinite(depth)
+        points = np.asarray(camera.eye) + depth[hit][:, None] * directions[hit]
+        poly = scene.poly()
+        distance = np.abs(poly.value(points)) / np.linalg.norm(poly.gradient(points), axis=-1)
+        assert hit.sum() > 100 and np.median(distance / depth[hit]) < 1e-5
+    assert len(renderer._programs) == programs  # the blend is a uniform: nothing recompiled

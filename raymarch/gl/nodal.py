@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+from functools import lru_cache
 
 from ..model.trigpoly import TrigPoly
 
@@ -133,12 +134,41 @@ def glsl_sample(poly: TrigPoly, prefix: str) -> str:
                    f"        along += vec2(-c, s * wd) * (wd * wd);\n    }}\n}}\n")
 
 
+@lru_cache(maxsize=32)
 def nodal_prelude(poly: TrigPoly, true_surface: TrigPoly | None = None) -> str:
     """The GLSL a program for a trigonometric-polynomial surface is compiled with: ``NODAL_SURFACE``
     defined and the ``nodal_*`` functions that shaders/lib/surfaces.glsl calls; with
     ``true_surface``, also ``TRUE_DISTANCE`` and its ``truemin_*`` functions, for colouring by the
     distance to it."""
     text = "#define NODAL_SURFACE 1\n" + glsl_functions(poly, "nodal") + glsl_sample(poly, "nodal")
-    if true_surface is not None:
-        text += "#define TRUE_DISTANCE 1\n" + glsl_functions(true_surface, "truemin")
-    return text
+    return text + _true_distance(true_surface)
+
+
+def _true_distance(true_surface: TrigPoly | None) -> str:
+    if true_surface is None:
+        return ""
+    return "#define TRUE_DISTANCE 1\n" + glsl_functions(true_surface, "truemin")
+
+
+@lru_cache(maxsize=8)
+def blend_prelude(first: TrigPoly, second: TrigPoly, true_surface: TrigPoly | None = None) -> str:
+    """The GLSL of ``u_blend_weights.x * first + u_blend_weights.y * second`` as the ``nodal_*``
+    functions: one program for every blend of a sham with its true surface, the blend a uniform
+    (a sweep of it never recompiles). The bounds add as |w1| M(first) + |w2| M(second)."""
+    w = "u_blend_weights"
+    parts = ["#define NODAL_SURFACE 1", f"uniform vec2 {w};  // factors of the two fields",
+             glsl_functions(first, "blend_a"), glsl_sample(first, "blend_a"),
+             glsl_functions(second, "blend_b"), glsl_sample(second, "blend_b")]
+    for kind, signature, call in (("float", "nodal_field(vec3 p)", "field(p)"), ("vec3", "nodal_gradient(vec3 p)", "gradient(p)"),
+                                  ("mat3", "nodal_hessian(vec3 p)", "hessian(p)"),
+                                  ("float", "nodal_third(vec3 p, vec3 d)", "third(p, d)")):
+        parts.append(f"{kind} {signature} {{\n    return {w}.x * blend_a_{call} + {w}.y * blend_b_{call};\n}}")
+    parts.append(f"vec4 nodal_bounds(vec3 d) {{\n    return abs({w}.x) * blend_a_bounds(d) + abs({w}.y) * blend_b_bounds(d);\n}}")
+    parts.append(f"float nodal_lipschitz() {{\n    return abs({w}.x) * blend_a_lipschitz()"
+                 f" + abs({w}.y) * blend_b_lipschitz();\n}}")
+    parts.append("void nodal_sample(vec3 p, vec3 d, out float value, out vec3 grad, out vec2 along) {\n"
+                 "    float va, vb;\n    vec3 ga, gb;\n    vec2 aa, ab;\n"
+                 "    blend_a_sample(p, d, va, ga, aa);\n    blend_b_sample(p, d, vb, gb, ab);\n"
+                 f"    value = {w}.x * va + {w}.y * vb;\n    grad = {w}.x * ga + {w}.y * gb;\n"
+                 f"    along = {w}.x * aa + {w}.y * ab;\n}}")
+    return "\n".join(parts) + "\n" + _true_distance(true_surface)

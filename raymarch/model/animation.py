@@ -38,7 +38,7 @@ MIN_FPS = 0.01
 SECTION = "section"
 #: Names ``--param`` can sweep: the surface parameters, the fog, the camera's fov and far, and
 #: the section plane's offset.
-SWEEPABLE = (*PARAMETERS, "fog", "fov", "far", SECTION)
+SWEEPABLE = (*PARAMETERS, "fog", "thickness", "fov", "far", SECTION)
 
 
 @dataclass(frozen=True)

@@ -52,7 +52,7 @@ def _smooth(t: float) -> float:
 #: Easing curves, each mapping [0, 1] onto [0, 1] with both ends fixed.
 EASINGS: Mapping[str, Callable[[float], float]] = {"linear": _linear, "smooth": _smooth}
 
-SCENE_NUMBERS = (*PARAMETERS, "fog")
+SCENE_NUMBERS = (*PARAMETERS, "fog", "thickness")
 CAMERA_NUMBERS = ("fov", "far")
 VECTORS = ("eye", "target", "up")
 HELD = ("surface", "bounds", "shadows")

@@ -234,6 +234,14 @@ def _surface(name: str) -> MinimalSurface:
 # Blending
 
 
+def blend_weights(name: str, b: float) -> tuple[float, float]:
+    """The factors of the sham's field and of the true field in :func:`blend` at ``b``."""
+    s = _surface(name)
+    if isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b) or not 0.0 <= b <= 1.0:
+        raise ParameterError("blend", f"must be a number in [0, 1], not {b!r}")
+    return (1.0 - float(b)) / s.sham_gradient_scale, float(b) / s.gradient_scale
+
+
 def blend(name: str, b: float) -> TrigPoly:
     """The field (1 − b)·sham/ḡ_sham + b·true/ḡ_true for b in [0, 1].
 
@@ -244,11 +252,7 @@ def blend(name: str, b: float) -> TrigPoly:
     (a ``ValueError``).
     """
     s = _surface(name)
-    if isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b) or not 0.0 <= b <= 1.0:
-        raise ParameterError("blend", f"must be a number in [0, 1], not {b!r}")
-    b = float(b)
-    a_sham = (1.0 - b) / s.sham_gradient_scale
-    a_true = b / s.gradient_scale
+    a_sham, a_true = blend_weights(name, b)
     terms = [Term(t.amplitude * a_sham, t.frequency, t.phase) for t in s.sham_poly().terms]
     terms += [Term(t.amplitude * a_true, t.frequency, t.phase) for t in s.poly.terms]
     return TrigPoly(tuple(terms), s.sham_poly().constant * a_sham + s.poly.constant * a_true)
