@@ -59,7 +59,11 @@ Light light_at(vec3 p, vec3 rd, vec3 n, float scale, float shadow_reach) {
     vec3 nf = dot(n, rd) > 0.0 ? -n : n;
     vec3 lift = lift_off(p, nf, scale);
     Light light = Light(1.0, occlusion(lift, nf, scale));
-    if (u_shadows) light.visibility = light_visibility(lift, u_light_dir, shadow_reach, SHADOW_SOFTNESS);
+    if (!u_shadows) return light;
+    // Facing clearly away from the light, the ray towards it enters the surface within about
+    // 20 lifts (it drops 0.1 lift per lift travelled, the surface bends away by far less over
+    // that reach): the point is in its own shadow, and tracing the ray would only confirm it.
+    light.visibility = dot(nf, u_light_dir) < -0.1 ? 0.0 : light_visibility(lift, u_light_dir, shadow_reach, SHADOW_SOFTNESS);
     return light;
 }
 
