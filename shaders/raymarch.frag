@@ -72,7 +72,7 @@ vec4 radiance(vec3 rd) {
     vec3 n = hit_normal(p, hit);
     vec3 base = hit.side == CAP_SIDE ? u_cap_color : (hit.side > 0.0 ? u_color_positive : u_color_negative);
     if (u_color_by != COLOR_BY_SIDE && hit.side != CAP_SIDE)
-        base = viridis((scalar_at(p) - u_color_range.x) / (u_color_range.y - u_color_range.x));
+        base = colormap((scalar_at(p) - u_color_range.x) / (u_color_range.y - u_color_range.x));
     if (u_texture_on) {
         float footprint = hit.t * u_pixel_angle / max(abs(dot(n, rd)), 0.2);
         vec4 tile = pattern(p, footprint);

@@ -18,6 +18,7 @@ from ..gl.context import BACKENDS
 from ..io.metadata import read_png_metadata
 from ..io.textures import BUILTIN, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from ..model.camera import Camera
+from ..model.color import COLORMAPS
 from ..model.errors import ParameterError, UsageError
 from ..model.framing import frame_scene
 from ..model.nodal import COLOR_BY
@@ -151,6 +152,8 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
                        help="the solid f > c (positive) or f < c (negative), capped on the clip box")
     scene.add_argument("--color-by", choices=list(COLOR_BY),
                        help="colour hits by a scalar through the viridis colormap instead of by their side")
+    scene.add_argument("--colormap", choices=list(COLORMAPS),
+                       help="the colormap of --color-by: viridis (default) or magma, both perceptually uniform, or gray")
     scene.add_argument("--color-range", type=parse_range_pair, metavar="LOW,HIGH",
                        help="the scalar's values at the colormap's ends (default: found from the picture)")
     for name, parameter in PARAMETERS.items():
@@ -274,7 +277,7 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
         if scene.texture is not None and args.texture is None:
             scene = scene.replace(texture=stored_texture(args.from_png, scene.texture))
     names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "texture_kind", "texture_mode", "colors", "light",
-             "color_positive", "color_negative", "formula", "thickness", "solid", "color_by", "color_range")
+             "color_positive", "color_negative", "formula", "thickness", "solid", "color_by", "color_range", "colormap")
     scene_changes: dict[str, Any] = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
     if "formula" in scene_changes:
         scene_changes.setdefault("surface", "formula")

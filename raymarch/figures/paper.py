@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ..model.camera import Camera
-from ..model.color import viridis
+from ..model.color import colormap
 from ..model.curves import MAX_CURVES, OVERSHOOT_2D, Curve, View2D, family_color, format_value
 from ..model.errors import ParameterError
 from ..model.minimal import sham_table
@@ -361,12 +361,12 @@ def figure_10(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], i
     return top + bottom, len(planes), ""
 
 
-def colour_bar(size: int, low: float, high: float, what: str) -> Panel:
-    """A vertical viridis bar from ``low`` (bottom) to ``high`` (top), labelled at both ends and 0."""
+def colour_bar(size: int, low: float, high: float, what: str, name: str = "viridis") -> Panel:
+    """A vertical bar of colormap ``name`` from ``low`` (bottom) to ``high`` (top), labelled at both ends and 0."""
     image = np.full((size, size, 3), 255, np.uint8)
     top, bottom, left, right = size // 10, size - size // 10, size // 3, size // 3 + size // 8
     t = np.linspace(1.0, 0.0, bottom - top)
-    image[top:bottom, left:right] = np.round(viridis(t)[:, None, :] * 255.0).astype(np.uint8)
+    image[top:bottom, left:right] = np.round(colormap(name, t)[:, None, :] * 255.0).astype(np.uint8)
     row = lambda value: top + (high - value) / (high - low) * (bottom - top)  # noqa: E731
     labels = [Label(f"{value:+.2g}", right + 6, row(value), "lm") for value in (high, 0.0, low) if low <= value <= high]
     return Panel(image, what, labels=labels)

@@ -7,6 +7,7 @@ every program, so no shader defines an id of its own.
 
 from __future__ import annotations
 
+from ..model.color import COLORMAPS
 from ..model.curves import KINDS, MAX_CURVES
 from ..model.nodal import COLOR_BY, NODAL_SHADER_ID
 from ..model.scene import TEXTURE_KINDS, TEXTURE_MODES
@@ -40,6 +41,7 @@ def glsl_ids() -> dict[str, int]:
                OUTPUT_CURVATURE=OUTPUT_CURVATURE)
     ids["SURFACE_NODAL"] = NODAL_SHADER_ID
     ids.update({f"COLOR_BY_{_name(name)}": index for index, name in enumerate(COLOR_BY)})
+    ids.update({f"COLORMAP_{_name(name)}": index for index, name in enumerate(COLORMAPS)})
     ids.update(CURVES_OUTPUT_COLOR=CURVES_OUTPUT_COLOR, CURVES_OUTPUT_DATA=CURVES_OUTPUT_DATA)
     ids.update(MODE_PLANE=MODE_PLANE, MODE_CUT=MODE_CUT, MODE_DATA=MODE_DATA)
     return ids

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from ..model.camera import Camera
-from ..model.color import srgb_to_linear
+from ..model.color import COLORMAPS, srgb_to_linear
 from ..model.lighting import camera_light
 from ..model.minimal import MINIMAL, blend_weights
 from ..model.nodal import COLOR_BY, NODAL_SHADER_ID
@@ -60,6 +60,7 @@ def scene_uniforms(scene: Scene) -> dict[str, Any]:
         "u_caps": scene.thickness > 0.0 or scene.solid is not None,
         "u_cap_color": srgb_to_linear(scene.cap_color),
         "u_color_by": COLOR_BY.index(scene.color_by),
+        "u_colormap": COLORMAPS.index(scene.colormap),
         "u_color_range": scene.color_range or (0.0, 1.0),
         "u_blend_weights": blend_weights(scene.surface, scene.blend) if scene.surface in MINIMAL else (0.0, 0.0),
         "u_level": scene.c,

@@ -78,6 +78,8 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
         parts.append(f"--color-by {scene.color_by}")
         if scene.color_range is not None:
             parts.append(f"--color-range={vec(scene.color_range)}")
+        if scene.colormap != default.colormap:
+            parts.append(f"--colormap {scene.colormap}")
     if scene.texture is not None:
         parts += [f"--texture {q(scene.texture)}", f"--texture-kind {scene.texture_kind}",
                   f"--texture-mode {scene.texture_mode}"]
@@ -115,6 +117,9 @@ def write_picture(
     size = (int(rgb.shape[1]), int(rgb.shape[0]))
     settings = {"size": list(size), "aov": "color", "ssaa": ssaa, "tracer": tracing.tracer,
                 "max_steps": tracing.max_steps, "tolerance": tracing.tolerance, "renderer": renderer_name, **(extra or {})}
+    poly = scene.poly() if scene.formula is not None else None
+    if poly is not None:  # the normal form the formula expands to, as it was drawn
+        settings["formula_expanded"] = poly.describe()
     command = command or reproduce_command(scene, camera, size, "color", ssaa, tracing)
     text = png_metadata(scene, camera, settings, __version__, command)
     return write_png(path, rgb, text, compress_level=compress_level)
@@ -159,6 +164,7 @@ RENDER_FIELDS: Mapping[str, schema.Spec] = {
         "tracing": schema.Optional(schema.TRACING),
     }),
     "section": schema.Optional(schema.Text(256)),
+    "formula_expanded": schema.Optional(schema.Text(60_000)),
     "section_curve": schema.Optional(schema.Text(256)),
 }
 RENDER = schema.Record(RENDER_FIELDS)

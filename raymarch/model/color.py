@@ -31,10 +31,31 @@ VIRIDIS = np.array([
 ])
 
 
-def viridis(t: np.ndarray) -> np.ndarray:
-    """The viridis colormap at ``t`` in [0, 1] (clamped), as sRGB in [0, 1], shape t.shape + (3,)."""
+#: The same fit of matplotlib's magma (perceptually uniform, dark to light through red).
+MAGMA = np.array([
+    [-0.002136485053939582, -0.000749655052795221, -0.005386127855323933],
+    [0.2516605407371642, 0.6775232436837668, 2.494026599312351],
+    [8.353717279216625, -3.577719514958484, 0.3144679030132573],
+    [-27.66873308576866, 14.26473078096533, -13.64921318813922],
+    [52.17613981234068, -27.94360607168351, 12.94416944238394],
+    [-50.76852536473588, 29.04658282127291, 4.23415299384598],
+    [18.65570506591883, -11.48977351997711, -5.601961508734096],
+])
+#: The colormaps of --colormap, in the shader's order (their ids are injected as COLORMAP_*).
+COLORMAPS = ("viridis", "magma", "gray")
+
+
+def colormap(name: str, t: np.ndarray) -> np.ndarray:
+    """Colormap ``name`` at ``t`` in [0, 1] (clamped), as sRGB in [0, 1], shape t.shape + (3,)."""
     t = np.clip(np.asarray(t, dtype=np.float64), 0.0, 1.0)[..., None]
+    if name == "gray":
+        return np.repeat(t, 3, axis=-1)
     srgb = np.zeros(t.shape[:-1] + (3,))
-    for coefficients in VIRIDIS[::-1]:
+    for coefficients in (MAGMA if name == "magma" else VIRIDIS)[::-1]:
         srgb = srgb * t + coefficients
     return np.clip(srgb, 0.0, 1.0)
+
+
+def viridis(t: np.ndarray) -> np.ndarray:
+    """The viridis colormap at ``t`` in [0, 1] (clamped), as sRGB in [0, 1], shape t.shape + (3,)."""
+    return colormap("viridis", t)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Any, Union
 
 from ..model.surfaces import PARAMETERS, ParameterError, Surface, get_surface
+from .color import COLORMAPS
 from .nodal import check_nodal, check_tiling, common_period
 from .polys import scene_poly, true_poly
 from .trigpoly import TrigPoly
@@ -84,6 +85,7 @@ class Scene:
     solid: str | None = None            # "positive" (f > c) or "negative" (f < c): a solid with caps
     color_by: str = "side"              # side, mean-curvature, gaussian-curvature, x, y or z
     color_range: tuple[float, float] | None = None  # the scalar at the colormap's ends (None: found)
+    colormap: str = "viridis"           # viridis, magma (perceptually uniform) or gray
     cap_color: Color = (0.86, 0.84, 0.78)  # the caps of solids and sheets on the clip box
 
     def __post_init__(self) -> None:
@@ -92,6 +94,8 @@ class Scene:
             checked = self.family.level() if name == "c" else parameter
             object.__setattr__(self, name, checked.check(getattr(self, name)))
         check_nodal(self)
+        if not isinstance(self.colormap, str) or self.colormap not in COLORMAPS:
+            raise ParameterError("colormap", f"{shown(self.colormap)} is not one of {', '.join(COLORMAPS)}")
         object.__setattr__(self, "bounds", _check_bounds(self.bounds))
         for name in ("color_positive", "color_negative", "sky_top", "sky_bottom", "cap_color"):
             object.__setattr__(self, name, _check_color(name.replace("_", "-"), getattr(self, name)))

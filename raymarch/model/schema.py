@@ -13,6 +13,7 @@ import json
 import math
 from typing import Any, Iterable, Mapping
 
+from .color import COLORMAPS
 from .nodal import COLOR_BY
 from .scene import CELL, TEXTURE_KINDS, TEXTURE_MODES
 from .surfaces import PARAMETERS, SURFACES, Parameter
@@ -278,6 +279,7 @@ SCENE_FIELDS: Mapping[str, Spec] = {
     "solid": Optional(Choice(("positive", "negative"))),
     "color_by": Choice(COLOR_BY),
     "color_range": Optional(Vector(2, Number(), "two numbers [low, high]")),
+    "colormap": Choice(COLORMAPS),
     "cap_color": _color(),
 }
 

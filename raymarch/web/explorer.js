@@ -115,6 +115,12 @@ export function featureScale(model, scene) {
     return p !== null ? p / 4.0 : scene.r;
 }
 
+/** raymarch.model.minimal.blend_weights for the true minimal surfaces, else (0, 0). */
+export function blendWeights(model, scene) {
+    const scales = model.blend_scales[scene.surface];
+    return scales ? [(1.0 - scene.blend) / scales[0], scene.blend / scales[1]] : [0.0, 0.0];
+}
+
 /** raymarch.gl.uniforms.scene_uniforms. */
 export function sceneUniforms(model, scene) {
     const bounds = clipHalfSize(model, scene);
@@ -127,6 +133,8 @@ export function sceneUniforms(model, scene) {
         u_cap_color: srgbToLinear(scene.cap_color),
         u_color_by: model.color_by.indexOf(scene.color_by),
         u_color_range: scene.color_range || [0.0, 1.0],
+        u_colormap: model.colormaps.indexOf(scene.colormap),
+        u_blend_weights: blendWeights(model, scene),
         u_level: scene.c,
         u_squareness: scene.s,
         u_radius: scene.r,
@@ -307,6 +315,7 @@ export function reproduceCommand(model, defaults, scene, camera, size, ssaa = 1,
     if (scene.color_by !== "side") {
         parts.push(`--color-by ${scene.color_by}`);
         if (scene.color_range !== null) parts.push(`--color-range=${vec(scene.color_range)}`);
+        if (scene.colormap !== defaults.scene.colormap) parts.push(`--colormap ${scene.colormap}`);
     }
     if (scene.texture !== null) {
         parts.push(`--texture ${shellQuote(scene.texture)}`, `--texture-kind ${scene.texture_kind}`,
@@ -864,7 +873,7 @@ function element(tag, attributes = {}, children = []) {
     return node;
 }
 
-const SCENE_OPTIONS = ["surface", "formula", "bounds", "thickness", "solid", "color_by", "color_range", "fog", "shadows", "texture",
+const SCENE_OPTIONS = ["surface", "formula", "bounds", "thickness", "solid", "color_by", "color_range", "colormap", "fog", "shadows", "texture",
                        "texture_kind", "texture_mode", "colors", "light", "color_positive", "color_negative", "sky_top",
                        "sky_bottom", "cap_color", "transparent"];
 const CAMERA_OPTIONS = ["eye", "target", "up", "fov", "far"];
@@ -955,8 +964,9 @@ export class Explorer {
                 if (text.toLowerCase() === "none" || text === "") wanted = null;
                 else if (text in this.config.patterns) wanted = text;
                 else throw new OptionError("texture", `${JSON.stringify(text)} is not one of this page's patterns (${Object.keys(this.config.patterns).join(", ")})`);
-            } else if (key === "texture_kind" || key === "texture_mode" || key === "color_by") {
-                const choices = { texture_kind: this.model.texture_kinds, texture_mode: this.model.texture_modes, color_by: this.model.color_by }[key];
+            } else if (key === "texture_kind" || key === "texture_mode" || key === "color_by" || key === "colormap") {
+                const choices = { texture_kind: this.model.texture_kinds, texture_mode: this.model.texture_modes, color_by: this.model.color_by,
+                                  colormap: this.model.colormaps }[key];
                 if (!choices.includes(value)) throw new OptionError(key, `${JSON.stringify(value)} is not one of ${choices.join(", ")}`);
                 scene[key] = value;
             } else if (key === "solid") {

@@ -34,7 +34,9 @@ from ..io import textures
 from ..io.files import atomic_path
 from ..io.png import encode_png
 from ..model.camera import Camera
+from ..model.color import COLORMAPS
 from ..model.errors import ParameterError
+from ..model.minimal import MINIMAL
 from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES
 from ..model.polys import default_color_range
 from ..model.scene import CELL, TEXTURE_KINDS, TEXTURE_MODES, TEXTURED_SURFACES, Scene
@@ -236,6 +238,8 @@ def model_tables(scene: Scene | None = None) -> dict[str, Any]:
         "texture_kinds": list(TEXTURE_KINDS),
         "texture_modes": list(TEXTURE_MODES),
         "color_by": list(COLOR_BY),
+        "colormaps": list(COLORMAPS),
+        "blend_scales": {name: [m.sham_gradient_scale, m.gradient_scale] for name, m in MINIMAL.items()},
         "curvature_colors": list(CURVATURE_COLORS),
         "outputs": {"color": OUTPUT_COLOR, "linear": OUTPUT_LINEAR},
         "max_ssaa": MAX_SSAA,

@@ -106,6 +106,32 @@ vec2 curvatures(vec3 g, mat3 h) {
     return vec2(mean, gaussian);
 }
 
+uniform int u_colormap;  // COLORMAP_*: viridis, magma, gray
+
+// A polynomial in t of degree six with the coefficients c0..c6.
+vec3 poly6(float t, vec3 c0, vec3 c1, vec3 c2, vec3 c3, vec3 c4, vec3 c5, vec3 c6) {
+    return c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * c6)))));
+}
+
+// sRGB in [0, 1] to linear light.
+vec3 srgb_to_linear(vec3 srgb) {
+    srgb = clamp(srgb, 0.0, 1.0);
+    return mix(srgb / 12.92, pow((srgb + 0.055) / 1.055, vec3(2.4)), step(0.04045, srgb));
+}
+
+// Magma (perceptually uniform), the same kind of fit as viridis below, linear light.
+vec3 magma(float t) {
+    t = clamp(t, 0.0, 1.0);
+    return srgb_to_linear(poly6(t,
+        vec3(-0.002136485053939582, -0.000749655052795221, -0.005386127855323933),
+        vec3(0.2516605407371642, 0.6775232436837668, 2.494026599312351),
+        vec3(8.353717279216625, -3.577719514958484, 0.3144679030132573),
+        vec3(-27.66873308576866, 14.26473078096533, -13.64921318813922),
+        vec3(52.17613981234068, -27.94360607168351, 12.94416944238394),
+        vec3(-50.76852536473588, 29.04658282127291, 4.23415299384598),
+        vec3(18.65570506591883, -11.48977351997711, -5.601961508734096)));
+}
+
 // Viridis (perceptually uniform), as a polynomial fit of the matplotlib table, linear light.
 vec3 viridis(float t) {
     t = clamp(t, 0.0, 1.0);
@@ -119,4 +145,11 @@ vec3 viridis(float t) {
     vec3 srgb = c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * c6)))));
     srgb = clamp(srgb, 0.0, 1.0);
     return mix(srgb / 12.92, pow((srgb + 0.055) / 1.055, vec3(2.4)), step(0.04045, srgb));
+}
+
+// The colormap --colormap names, at t in [0, 1], in linear light.
+vec3 colormap(float t) {
+    if (u_colormap == COLORMAP_MAGMA) return magma(t);
+    if (u_colormap == COLORMAP_GRAY) return srgb_to_linear(vec3(clamp(t, 0.0, 1.0)));
+    return viridis(t);
 }
