@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from raymarch import Camera, Renderer, Scene
 from raymarch.model.color import colormap
 
