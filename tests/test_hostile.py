@@ -857,3 +857,11 @@ def test_copies_of_limits_agree():
 
     for cls, fields in ((Scene, schema.SCENE_FIELDS), (Camera, schema.CAMERA_FIELDS), (Tracing, schema.TRACING_FIELDS)):
         assert [f.name for f in dataclasses.fields(cls)] == list(fields)
+
+
+def test_a_window_too_big_for_any_display_is_refused_before_it_opens(capsys) -> None:
+    from raymarch.cli.main import main as run_cli
+
+    assert run_cli(["view", "--size", "100000x100000", "--frames", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "8192" in err[0] and "Traceback" not in err[0]

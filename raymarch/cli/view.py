@@ -60,6 +60,10 @@ def register_command(commands: Any) -> None:
 
 
 
+#: Largest window side: beyond any display, and beyond what X servers take for one image.
+MAX_WINDOW_SIDE = 8192
+
+
 def cmd_view(args: argparse.Namespace) -> int:
     """Open the window the options describe and run it until it is closed (or for ``--frames``)."""
     scene, camera = scene_and_camera(args)
@@ -67,13 +71,17 @@ def cmd_view(args: argparse.Namespace) -> int:
     if args.frames is not None and args.frames < 1:
         raise ParameterError("frames", f"{args.frames} is outside 1..inf")
     section = parse_section(args.section)
+    size = args.size or (800, 600)
+    if not all(1 <= side <= MAX_WINDOW_SIDE for side in size):
+        raise ParameterError("size", f"{size[0]}x{size[1]} is outside 1..{MAX_WINDOW_SIDE} pixels per side for a window "
+                                     "(raymarch render draws bigger pictures, in tiles)")
     if args.screenshot is not None:
         if args.screenshot.suffix.lower() != ".png":
             raise OutputError("--screenshot", f"{args.screenshot}: screenshots are written as .png files")
         check_writable(args.screenshot, "--screenshot")
     # --backend picks a headless context for `raymarch render`; the window draws with its own.
     try:
-        viewer = Viewer(scene, camera, args.size or (800, 600), tracing, vsync=args.vsync, overlay=args.overlay,
+        viewer = Viewer(scene, camera, size, tracing, vsync=args.vsync, overlay=args.overlay,
                         preview_scale=args.preview_scale, section=section)
     except NoDisplayError as error:
         raise UsageError(f"no display to open a window on ({error}); `raymarch render` draws pictures without one") from None
