@@ -38,14 +38,9 @@ class NodalSurface:
     reference: str
 
     def poly(self) -> TrigPoly:
-        """The parsed field (cached)."""
-        cached = _BUILTIN_POLYS.get(self.formula)
-        if cached is None:
-            cached = _BUILTIN_POLYS[self.formula] = parse(self.formula)
-        return cached
+        """The parsed field (parsed once: :func:`parsed` caches by formula)."""
+        return parsed(self.formula)
 
-
-_BUILTIN_POLYS: dict[str, TrigPoly] = {}
 
 _NESPER = "von Schnering & Nesper 1991, Z. Phys. B 83, 407-412 (nodal surfaces)"
 
