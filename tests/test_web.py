@@ -495,14 +495,15 @@ def test_an_opaque_scene_fills_the_canvas(page):
     assert alpha == 255
 
 
-def test_a_blend_is_drawn_as_the_page_was_written(browser, tmp_path, renderer):
+def test_the_blend_slider_morphs_the_sham_into_the_true_surface(browser, tmp_path, renderer):
     scene = Scene(surface="minimal-g", blend=0.6, c=0.1)
     camera = Camera(eye=(6.0, 5.0, 7.0))
     page = open_page(browser, write_page(tmp_path, scene=scene, camera=camera))
     assert (mean_difference(canvas_pixels(page), renderer.render(scene, camera, SIZE, "color", 1)) <= 2.0).all()
-    with pytest.raises(Exception, match="--blend"):
-        page.evaluate("raymarch.set({blend: 0.2})")
-    assert page.locator("input[name=blend]").is_disabled()
+    assert not page.locator("input[name=blend]").is_disabled()  # the blend is a uniform: any value draws
+    set_view(page, scene={"blend": 0.2})
+    assert (mean_difference(canvas_pixels(page), renderer.render(scene.replace(blend=0.2), camera, SIZE, "color", 1))
+            <= 2.0).all()
     other = Scene(surface="minimal-d", blend=0.6)
     set_view(page, scene=scene_dict(other))
     assert (mean_difference(canvas_pixels(page), renderer.render(other, camera, SIZE, "color", 1)) <= 2.0).all()

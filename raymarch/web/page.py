@@ -26,7 +26,7 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from ..gl.ids import OUTPUT_COLOR, OUTPUT_LINEAR
-from ..gl.nodal import nodal_prelude
+from ..gl.nodal import blend_prelude, nodal_prelude
 from ..gl.renderer import MAX_SSAA, check_ssaa
 from ..gl.shaders import DIALECTS, expand, load_source, shader_dir
 from ..gl.uniforms import frame_uniforms
@@ -192,10 +192,20 @@ def _baked(name: str, scene: Scene) -> list[str]:
         parameter = SURFACES[name].level() if key == "c" else PARAMETERS[key]
         high = parameter.high if math.isfinite(parameter.high) else parameter.low + 2.0
         values: list[dict[str, Any]] = [{key: parameter.low + f * (high - parameter.low)} for f in (0.3, 0.7)]
-        probes = [_like(name, scene, False, **value).poly() for value in values]
-        if probes[0] is not None and probes[1] is not None and nodal_prelude(probes[0]) != nodal_prelude(probes[1]):
+        probes = [_prelude_of(_like(name, scene, False, **value)) for value in values]
+        if probes[0] != probes[1]:
             baked.append(key)
     return baked
+
+
+def _prelude_of(scene: Scene) -> str:
+    """The generated GLSL the desktop renderer compiles for ``scene`` (Renderer._prelude): a true
+    minimal surface's is the same for every blend (the blend is a uniform)."""
+    if scene.surface in MINIMAL:
+        minimal = MINIMAL[scene.surface]
+        return blend_prelude(minimal.sham_poly(), minimal.poly)
+    poly = scene.poly()
+    return "" if poly is None else nodal_prelude(poly)
 
 
 def _surface(name: str, scene: Scene, structs: Iterable[str]) -> dict[str, Any]:
@@ -208,9 +218,9 @@ def _surface(name: str, scene: Scene, structs: Iterable[str]) -> dict[str, Any]:
                              "level": _parameter(surface.level(), 0.0), "period": _period(name, formula),
                              "baked": _baked(name, scene), "shader": {}, "prelude": {}}
     for kind, as_solid in (("bare", False), ("solid", True)):
-        poly = _like(name, scene, as_solid and name in SOLID_SURFACES).poly()
-        facts["shader"][kind] = NODAL_SHADER_ID if poly is not None else surface.shader_id
-        facts["prelude"][kind] = "" if poly is None else webgl_source(nodal_prelude(poly), structs)
+        prelude = _prelude_of(_like(name, scene, as_solid and name in SOLID_SURFACES))
+        facts["shader"][kind] = NODAL_SHADER_ID if prelude else surface.shader_id
+        facts["prelude"][kind] = webgl_source(prelude, structs) if prelude else ""
     return facts
 
 
