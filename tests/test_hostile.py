@@ -21,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tracemalloc
 import warnings
 import zlib
 from contextlib import contextmanager
@@ -548,9 +549,11 @@ def test_image_pixels_are_bounded_before_decoding(tmp_path, capsys):
     for path in (header_only("a.png", 9000, 9000), header_only("b.png", 10000, 9500), header_only("c.png", 16000, 16000)):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            started = time.perf_counter()
+            tracemalloc.start()
             assert cli.main(["render", *SMALL, "--texture", str(path), "-o", str(tmp_path / "out.png")]) == 2
-            assert time.perf_counter() - started < 10
+            peak = tracemalloc.get_traced_memory()[1]
+            tracemalloc.stop()
+            assert peak < 64 << 20, f"{peak} bytes: the header should be refused before any pixel is decoded"
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and "--texture:" in err and "Warning" not in err, err
         assert not [w for w in caught if issubclass(w.category, Image.DecompressionBombWarning)]
@@ -773,10 +776,12 @@ def test_stored_textures_need_the_user(tmp_path, capsys, monkeypatch):
 
 
 # -- rule 5: bounded work -----------------------------------------------------------------------------
-def test_pixel_budget(tmp_path, capsys):
-    started = time.perf_counter()
+def test_pixel_budget(tmp_path, capsys, monkeypatch):
+    def no_gl(*args, **kwargs):
+        raise AssertionError("the budget must refuse before any GL work")
+
+    monkeypatch.setattr("raymarch.cli.render.Renderer", no_gl)
     assert cli.main(["render", "--size", "16384x16384", "--ssaa", "8", "-o", str(tmp_path / "x.png")]) == 2
-    assert time.perf_counter() - started < 5
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--size:" in err and "samples" in err and "2^28" in err, err
     with pytest.raises(ParameterError, match="samples"):
