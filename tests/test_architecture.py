@@ -12,7 +12,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parent.parent / "raymarch"
 #: The layers, lowest first; a module may import its own layer and those below it. The
 #: applications sit side by side and never import each other.
-LAYERS = {"model": 0, "io": 1, "gl": 2, "window": 3, "animate": 3, "figures": 3, "bench": 3, "web": 3, "mesh": 3,
+LAYERS = {"model": 0, "io": 1, "gl": 2, "window": 3, "animate": 3, "figures": 3, "bench": 3, "web": 3, "printing": 3,
           "cli": 4}
 #: Lines a module may have; the issue asks for "about 500".
 MAX_LINES = 520
@@ -126,5 +126,7 @@ def test_modules_are_of_a_readable_size(name: str) -> None:
 
 
 def test_every_layer_is_a_folder_and_the_command_line_starts_in_cli_main() -> None:
-    assert {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()} >= {"model", "io", "gl", "cli"}
+    packages = {p.name for p in PACKAGE.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert packages >= {"model", "io", "gl", "cli"}
+    assert packages <= set(LAYERS), f"{packages - set(LAYERS)} has no place in the layers"
     assert "raymarch.cli.main" in MODULES and "raymarch.gl.renderer" in MODULES
