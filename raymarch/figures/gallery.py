@@ -9,7 +9,7 @@ from typing import Sequence
 
 from ..io.files import OutputError, atomic_path, check_writable
 from ..version import __version__
-from .base import FigureContext, FigureOptions, FigureResult, check_options, draw, write
+from .base import FigureContext, FigureOptions, FigureResult, check_options, draw, figure_name, write
 from .paper import FIGURES, get_figure
 
 
@@ -51,7 +51,7 @@ def write_gallery(folder: Path, numbers: Sequence[int] | None, options: FigureOp
         name = fc.renderer_name
         for number in numbers:
             result = draw(fc, FIGURES[number], options)
-            path = folder / f"figure_{number}.png"
+            path = folder / f"figure_{figure_name(number)}.png"
             write(result, path, name)
             entries.append((result, path.name))
             if not quiet:
@@ -70,12 +70,12 @@ def gallery_html(entries: Sequence[tuple[FigureResult, str]], renderer_name: str
     for result, filename in entries:
         height, width = result.image.shape[:2]
         items.append(
-            f'<figure id="figure-{result.number}">\n'
+            f'<figure id="figure-{figure_name(result.number)}">\n'
             f'  <img src="{html.escape(filename)}" width="{width}" height="{height}" alt="{html.escape(result.title)}">\n'
             f'  <figcaption><strong>{html.escape(result.title)}</strong> {html.escape(result.caption)}\n'
             f'  <pre><code>{html.escape(result.command)}</code></pre>'
             f'<small>{result.seconds:.2f} s</small></figcaption>\n</figure>')
-    contents = "\n".join(f'<li><a href="#figure-{r.number}">{html.escape(r.title)}</a></li>' for r, _ in entries)
+    contents = "\n".join(f'<li><a href="#figure-{figure_name(r.number)}">{html.escape(r.title)}</a></li>' for r, _ in entries)
     return f"""<!DOCTYPE html>
 <html lang="en">
 <head>
