@@ -15,11 +15,11 @@ from ..model.errors import ParameterError
 from ..model.navigation import unit
 from ..model.planes import AXES, Plane, format_angle
 from ..model.scene import CELL, Scene
-from ..model.surfaces import PARAMETERS, SURFACES
+from ..model.surfaces import PARAMETERS, SURFACES, Parameter
 
 # -- parameters ----------------------------------------------------------------------------------
 #: Additive steps (coarse) for the bounded parameters; r is stepped by a factor.
-STEPS = {"c": 0.1, "s": 0.05, "h": 0.1, "p": 0.25}
+STEPS = {"c": 0.1, "s": 0.05, "h": 0.1, "p": 0.25, "blend": 0.05}
 R_FACTOR = 1.1
 P_LADDER = (8.0, 16.0, 32.0, 64.0, math.inf)  # above 8 the Lame power doubles, then is the cube
 FINE = 0.1  # shift steps a tenth as far
@@ -32,10 +32,12 @@ def _grid_step(value: float, step: float, direction: int) -> float:
     return round(k * step, 10)
 
 
-def step_parameter(name: str, value: float, direction: int, fine: bool = False) -> float:
+def step_parameter(name: str, value: float, direction: int, fine: bool = False,
+                   parameter: Parameter | None = None) -> float:
     """The next value of parameter ``name`` up (``direction`` > 0) or down from ``value``,
-    kept inside the parameter's range."""
-    parameter = PARAMETERS[name]
+    kept inside the parameter's range (``parameter``'s, for a surface with a range of its own,
+    such as the level c of a nodal surface)."""
+    parameter = parameter or PARAMETERS[name]
     direction = 1 if direction > 0 else -1
     if name == "r":
         factor = R_FACTOR ** (FINE if fine else 1.0)
