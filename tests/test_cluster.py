@@ -16,7 +16,7 @@ import pytest
 from PIL import Image, ImageSequence
 from raymarch import cli
 from raymarch.cli.cluster import chunk_from
-from raymarch.gl.context import ContextError, create_context
+from raymarch.gl.context import create_context
 from raymarch.model.animation import chunk_span
 from raymarch.model.errors import ParameterError, UsageError
 
@@ -87,7 +87,7 @@ def test_bad_chunks_and_devices_are_one_line(tmp_path, capsys):
              (["--egl-device", "-1"], 2, "--egl-device"),
              (["--egl-device", "x"], 2, "--egl-device"),
              (["--egl-device", "0", "--backend", "osmesa"], 2, "--egl-device"),
-             (["--egl-device", "99"], 1, "EGL device 99 is not there")]
+             (["--egl-device", "99"], 2, "EGL device 99 is not there")]  # bad input: exit 2
     for extra, status, text in cases:
         assert cli.main(["animate", *TINY, "-o", str(tmp_path / "out"), "-q", *extra]) == status, extra
         err = capsys.readouterr().err
@@ -104,7 +104,7 @@ def test_egl_device_zero_is_the_default_device(renderer):
         ctx.release()
     with pytest.raises(ParameterError):
         create_context("egl", device=-1)
-    with pytest.raises(ContextError, match="not there"):
+    with pytest.raises(ParameterError, match="not there"):  # a device the machine lacks is bad input
         create_context("auto", device=1000)
 
 

@@ -9,8 +9,13 @@ from typing import Any
 from ..gl.renderer import MAX_SSAA, check_ssaa
 from ..io import textures
 from ..io.files import OutputError, check_writable
+from ..model.budget import check_budget
+from ..model.errors import ParameterError
 from ..web.page import DEFAULT_SSAA, render_html, write_html
 from .options import add_scene_options, scene_and_camera, tracing_from
+
+#: Largest canvas side: what WebGL2 implementations (SwiftShader among them) take at least.
+MAX_PAGE_SIDE = 8192
 
 
 def run(args: argparse.Namespace) -> int:
@@ -19,6 +24,10 @@ def run(args: argparse.Namespace) -> int:
     tracing = tracing_from(args)
     args.size = args.size or (800, 600)
     check_ssaa(args.ssaa)
+    check_budget(args.size, args.ssaa)
+    if not all(1 <= side <= MAX_PAGE_SIDE for side in args.size):
+        raise ParameterError("size", f"{args.size[0]}x{args.size[1]} is outside 1..{MAX_PAGE_SIDE} pixels per side "
+                                     "(WebGL2 on SwiftShader draws at most 8192)")
     out = Path(args.output)
     if out.suffix.lower() not in (".html", ".htm"):
         raise OutputError("-o", f"{out}: the page is written as an .html file")

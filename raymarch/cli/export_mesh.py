@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from ..io import textures
 from ..model.meshing import MAX_RESOLUTION, MIN_RESOLUTION
 from ..printing.export import DEFAULT_RESOLUTION, export_mesh, report
 from .options import add_scene_options, parse_real, scene_and_camera
@@ -16,7 +17,10 @@ def run(args: argparse.Namespace) -> int:
     """Mesh the scene the options describe and write it; print what the mesh is and measures."""
     scene, _ = scene_and_camera(args)
     out = Path(args.output)
-    result = export_mesh(scene, out, args.resolution, args.cell_size, args.backend)
+    inputs: list[tuple[str, Any]] = [("--from-png", args.from_png)] if args.from_png is not None else []
+    if scene.texture is not None and scene.texture not in textures.BUILTIN:
+        inputs.append(("--texture", scene.texture))
+    result = export_mesh(scene, out, args.resolution, args.cell_size, args.backend, inputs=inputs)
     for line in report(result, out):
         print(line)
     return 0

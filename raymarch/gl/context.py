@@ -116,7 +116,8 @@ def _create_egl(device: int | None = None) -> moderngl.Context:
     except Exception as error:  # glcontext raises plain Exceptions with C messages
         message = " ".join(str(error).split()) or type(error).__name__
         if device is not None and "device" in message:  # "requested device index 3, but found 1 devices"
-            raise ContextError(f"EGL device {device} is not there ({message}); devices count from 0") from error
+            # A device index the machine does not have is bad input (exit 2), not a broken GL stack.
+            raise ParameterError("egl-device", f"EGL device {device} is not there ({message}); devices count from 0") from None
         raise ContextError(
             f"EGL context failed ({message}); "
             "install the Debian packages libegl1 and libgl1"

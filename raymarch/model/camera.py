@@ -15,6 +15,11 @@ from .values import is_real, shown, to_float
 Vector = tuple[float, float, float]
 
 
+#: Largest coordinate of an eye, target or up vector: far beyond any scene, and small enough that
+#: float64 products of two of them cannot overflow.
+MAX_COORDINATE = 1e9
+
+
 def _check_vector(option: str, value: Sequence[float]) -> Vector:
     is_sequence = isinstance(value, (list, tuple)) or (hasattr(value, "shape") and getattr(value, "ndim", 0) == 1)
     items = list(value) if is_sequence else []
@@ -25,6 +30,8 @@ def _check_vector(option: str, value: Sequence[float]) -> Vector:
     vector = tuple(to_float(x) for x in items)
     if not all(math.isfinite(x) for x in vector):
         raise ParameterError(option, f"{shown(value)} must be finite numbers")
+    if not all(abs(x) <= MAX_COORDINATE for x in vector):
+        raise ParameterError(option, f"{shown(value)}: each component must be within ±{MAX_COORDINATE:g}")
     return vector  # type: ignore[return-value]
 
 

@@ -74,6 +74,8 @@ class Plane:
         """The plane through ``point`` with ``normal`` (any length); u, v chosen orthonormal."""
         n = np.asarray(normal, dtype=np.float64)
         p = np.asarray(point, dtype=np.float64)
+        if n.shape == (3,) and np.all(np.isfinite(n)) and np.any(n):
+            n = n / np.max(np.abs(n))  # any length: scaled first, so its norm cannot overflow
         if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0.0:
             raise ParameterError("plane", f"normal {tuple(n)} must be three finite numbers, not all zero")
         if p.shape != (3,) or not np.all(np.isfinite(p)):
@@ -105,8 +107,9 @@ class Plane:
             if len(normal) != 3:
                 raise ParameterError("plane", f"{text!r}: the normal must be NX,NY,NZ")
             n = np.asarray(normal, dtype=np.float64)
-            if not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0.0:
+            if not np.all(np.isfinite(n)) or not np.any(n):
                 raise ParameterError("plane", f"{text!r}: the normal must be finite and not zero")
+            n = n / np.max(np.abs(n))  # any length: scaled first, so its norm cannot overflow
             d = parse_angle(offset_text, "plane")
             return cls.through(_unit(n) * d, n)
         raise ParameterError("plane", f"{text!r} is not AXIS=VALUE (e.g. z=pi/2) or NX,NY,NZ@D (e.g. 1,1,1@0.5)")

@@ -26,6 +26,8 @@ MAX_TEXTURE_PATH = 4096
 
 #: ``bounds`` may be this word (one period cell), a half-size B (the box [-B, B]^3) or None.
 CELL = "cell"
+#: Largest half-size of the clip box: far beyond any ray's reach (rays end at --far).
+MAX_BOUNDS = 1e9
 Bounds = Union[float, str, None]
 
 
@@ -235,6 +237,6 @@ def _check_bounds(value: Bounds) -> Bounds:
         except ValueError:
             raise ParameterError("bounds", f"{shown(value)} is not a number (2pi, 6.2832), 'cell' or 'none'") from None
     half = to_float(value)
-    if not math.isfinite(half) or half <= 0.0:
-        raise ParameterError("bounds", f"{half:g} is outside (0, inf); use 'none' for the unbounded lattice")
+    if not math.isfinite(half) or not 0.0 < half <= MAX_BOUNDS:
+        raise ParameterError("bounds", f"{half:g} is outside (0, {MAX_BOUNDS:g}]; use 'none' for the unbounded lattice")
     return half

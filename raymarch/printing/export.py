@@ -11,6 +11,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, Iterable
 
 from ..gl.grid import GridSampler
 from ..io.files import check_writable
@@ -68,13 +69,20 @@ def mesh_box(scene: Scene) -> float:
     return half
 
 
+#: The sizes of one period a printer can hold, in millimetres (1 µm to 100 m): float32 coordinates
+#: of the mesh files stay exact to far better than a printer's step across that range.
+MIN_CELL_MM, MAX_CELL_MM = 1e-3, 1e5
+
+
 def mesh_scale(scene: Scene, cell_size: float | None) -> tuple[float, str]:
     """The factor from world units to the file's, and the unit's name: with ``cell_size`` (mm per
     period), millimetres; without, world units written as they are."""
     if cell_size is None:
         return 1.0, "units"
-    if not is_real(cell_size) or not math.isfinite(to_float(cell_size)) or not to_float(cell_size) > 0.0:
-        raise UsageError(f"--cell-size: {cell_size!r} is not a length in millimetres above 0")
+    if (not is_real(cell_size) or not math.isfinite(to_float(cell_size))
+            or not MIN_CELL_MM <= to_float(cell_size) <= MAX_CELL_MM):
+        raise UsageError(f"--cell-size: {cell_size!r} is outside [{MIN_CELL_MM:g}, {MAX_CELL_MM:g}] millimetres "
+                         "(a printable period)")
     period = scene.period()
     if period is None:
         raise UsageError(f"--cell-size: {scene.surface} does not repeat, so it has no cell to size; scale it yourself")
@@ -97,16 +105,17 @@ def mesh_scene(scene: Scene, resolution: int, sampler: GridSampler) -> tuple[Mes
 
 
 def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, cell_size: float | None = None,
-                backend: str = "auto") -> MeshExport:
+                backend: str = "auto", inputs: Iterable[Any] = ()) -> MeshExport:
     """Mesh ``scene`` and write it to ``out`` (.stl, .ply, .obj or .3mf). Every check that can
-    fail on the input runs before any work; nothing is written when one fails."""
+    fail on the input runs before any work; nothing is written when one fails, and ``out`` is
+    never one of ``inputs`` (paths, or (option, path) pairs, the command read)."""
     check_mesh_path(out)
     check_resolution(resolution)
     mesh_box(scene)
     scale, unit = mesh_scale(scene, cell_size)
     drawn_field(scene)
     check_mesh_support()
-    check_writable(out)
+    check_writable(out, inputs=inputs)
     with GridSampler(backend=backend) as sampler:
         mesh, grid, field, sample_seconds, mesh_seconds = mesh_scene(scene, resolution, sampler)
         renderer_name = sampler.renderer_name
