@@ -97,7 +97,7 @@ BAD_INPUT = [
     (["--eye", "1,nan,2"], "--eye", "finite"),
     (["--eye", "1,1,1", "--target", "1,1,1"], "--eye", "equals target"),
     (["--up", "1,1,1", "--eye", "2,2,2"], "--up", "parallel"),
-    (["--bounds", "-1"], "--bounds", "(0, inf)"),
+    (["--bounds", "-1"], "--bounds", "(0, 1e+09]"),
     (["--bounds", "wide"], "--bounds", "'none'"),
     (["--ssaa", "0"], "--ssaa", "1..8"),
     (["--ssaa", "9"], "--ssaa", "1..8"),
