@@ -39,3 +39,26 @@ def test_a_compact_surface_cut_does_not_tint_the_sky(tmp_path: Path) -> None:
     assert raymarch(["render", *common, "-o", str(plain)]) == 0
     top = np.asarray(Image.open(cut))[:4].astype(float)
     assert np.abs(top - np.asarray(Image.open(plain))[:4].astype(float)).max() <= 2.0
+
+
+def test_sections_of_every_kind_of_surface_are_of_that_surface() -> None:
+    """The section passes are compiled for the scene's surface, nodal ones included: f on the
+    plane z = 0.5 is the hand-written gyroid's (and a blend's is its polynomial's)."""
+    from raymarch.model.curves import View2D
+
+    import reference_nodal as nodal_ref
+
+    view, size, plane = View2D.square(3.0), (24, 24), Plane.parse("z=0.5")
+    columns, rows = np.meshgrid(np.arange(size[0]), np.arange(size[1]))
+    x, y = view.to_world(columns, rows, size)
+    points = np.stack([x, y, np.full_like(x, 0.5)], axis=-1)
+    ctx = create_context()
+    try:
+        with SectionRenderer(ctx) as sections:
+            gyroid = sections.data(Scene(surface="gyroid", c=0.2), plane, view, size)[..., 0]
+            blend = Scene(surface="minimal-p", blend=0.5)
+            blended = sections.data(blend, plane, view, size)[..., 0]
+    finally:
+        ctx.release()
+    assert np.allclose(gyroid, nodal_ref.evaluate(nodal_ref.BUILTINS["gyroid"], points) - 0.2, atol=2e-5)
+    assert np.allclose(blended, blend.poly().value(points), atol=2e-4)

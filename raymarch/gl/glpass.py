@@ -190,12 +190,12 @@ class GLPass(GLResource):
         return np.frombuffer(raw, np.float32 if data else np.uint8).reshape(size[1], size[0], 4)
 
     def run(self, uniforms: Mapping[str, Any], size: tuple[int, int], data: bool = False,
-            defines: Mapping[str, Any] | None = None) -> np.ndarray:
+            defines: Mapping[str, Any] | None = None, prelude: str = "") -> np.ndarray:
         """Draw once over a picture of ``size``; (H, W, 4) uint8 or float32, row 0 at the top."""
         width, height = self.check_size(size)
         with self.current():
             framebuffer = self.target(width, height, "data" if data else "color")
-            self.draw_program(defines, uniforms, framebuffer)
+            self.draw_program(defines, uniforms, framebuffer, prelude)
             image = self.read(framebuffer, (width, height), data)
         return np.ascontiguousarray(image[::-1])
 

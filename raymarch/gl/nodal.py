@@ -6,7 +6,9 @@ from __future__ import annotations
 import math
 import re
 from functools import lru_cache
+from typing import Any
 
+from ..model.minimal import MINIMAL
 from ..model.trigpoly import TrigPoly
 
 #: Up to this many terms :func:`glsl_functions` emits straight-line code; above, arrays and loops.
@@ -172,3 +174,14 @@ def blend_prelude(first: TrigPoly, second: TrigPoly, true_surface: TrigPoly | No
                  f"    value = {w}.x * va + {w}.y * vb;\n    grad = {w}.x * ga + {w}.y * gb;\n"
                  f"    along = {w}.x * aa + {w}.y * ab;\n}}")
     return "\n".join(parts) + "\n" + _true_distance(true_surface)
+
+
+def scene_prelude(scene: Any) -> str:
+    """The generated GLSL a program for ``scene`` is compiled with ("" for the surfaces with
+    fields of their own): a true minimal surface's covers every blend (the blend is a uniform)."""
+    true_surface = scene.true_poly() if scene.color_by == "true-distance" else None
+    if scene.surface in MINIMAL:
+        minimal = MINIMAL[scene.surface]
+        return blend_prelude(minimal.sham_poly(), minimal.poly, true_surface)
+    poly = scene.poly()
+    return "" if poly is None else nodal_prelude(poly, true_surface)

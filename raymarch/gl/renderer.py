@@ -17,7 +17,6 @@ from ..model.budget import check_budget
 from ..model.camera import Camera
 from ..model.color import linear_to_srgb8
 from ..model.errors import ParameterError
-from ..model.minimal import MINIMAL
 from ..model.nodal import SOLID_SURFACES
 from ..model.polys import default_color_range
 from ..model.scene import TEXTURED_SURFACES, Scene
@@ -25,7 +24,7 @@ from ..model.tracing import Tracing
 from ..model.values import shown
 from .glpass import GLPass
 from .ids import OUTPUT_COLOR, OUTPUT_CURVATURE, OUTPUT_DEPTH, OUTPUT_LIGHT, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
-from .nodal import blend_prelude, nodal_prelude
+from .nodal import scene_prelude
 from .uniforms import frame_uniforms, shader_surface
 
 #: What ``render`` can return, and the array each gives.
@@ -100,12 +99,7 @@ class Renderer(GLPass):
     @staticmethod
     def _prelude(scene: Scene) -> str:
         """The generated GLSL of the scene's polynomial, for surfaces drawn by the nodal engine."""
-        true_surface = scene.true_poly() if scene.color_by == "true-distance" else None
-        if scene.surface in MINIMAL:  # every blend in one program; the blend is a uniform
-            minimal = MINIMAL[scene.surface]
-            return blend_prelude(minimal.sham_poly(), minimal.poly, true_surface)
-        poly = scene.poly()
-        return "" if poly is None else nodal_prelude(poly, true_surface)
+        return scene_prelude(scene)
 
     @property
     def program(self) -> moderngl.Program:

@@ -18,13 +18,25 @@ from ..model.scene import CELL, Scene
 from ..model.tracing import Tracing
 from .glpass import GLPass
 from .ids import MODE_CUT, MODE_DATA, MODE_PLANE, OUTPUT_COLOR
-from .uniforms import frame_uniforms
+from .nodal import scene_prelude
+from .uniforms import frame_uniforms, shader_surface
+
+
+def tracing_of(uniforms: dict[str, Any]) -> int:
+    """The tracer id a pass's uniforms carry."""
+    return int(uniforms["u_tracer"])
 
 
 class SectionRenderer(GLPass):
     """Draws sections (shaders/section.frag) on a borrowed moderngl context."""
 
     fragment = "section.frag"
+
+    @staticmethod
+    def _variant(scene: Scene, tracer: int) -> dict[str, int]:
+        """What a section program is specialised for, as the renderer's: the surface family and
+        the tracer (llvmpipe runs both sides of a branch on a uniform)."""
+        return {"SURFACE_FIXED": shader_surface(scene), "TRACER_FIXED": tracer}
 
     def _uniforms(self, scene: Scene, plane: Plane, match: Curve | None, style: SectionStyle, ssaa: int) -> dict[str, Any]:
         # The scene's own uniforms (the same names as in raymarch.frag), with a camera that is
@@ -56,7 +68,8 @@ class SectionRenderer(GLPass):
         coordinates (for z = z0: world x to the right, y up)."""
         size = self.check_size(size)
         uniforms = self._plane_uniforms(scene, plane, view, size, match, style or SectionStyle(), ssaa)
-        return np.ascontiguousarray(self.run(uniforms, size)[..., :3])
+        return np.ascontiguousarray(self.run(uniforms, size, defines=self._variant(scene, tracing_of(uniforms)),
+                                             prelude=scene_prelude(scene))[..., :3])
 
     def data(self, scene: Scene, plane: Plane, view: View2D, size: tuple[int, int]) -> np.ndarray:
         """(H, W, 4) float32 at pixel centres of the plane view: f, |∇f| in the plane, distance
@@ -64,7 +77,8 @@ class SectionRenderer(GLPass):
         size = self.check_size(size)
         uniforms = self._plane_uniforms(scene, plane, view, size, None, SectionStyle(), 1)
         uniforms["u_mode"] = MODE_DATA
-        return self.run(uniforms, size, data=True)
+        return self.run(uniforms, size, data=True, defines=self._variant(scene, tracing_of(uniforms)),
+                        prelude=scene_prelude(scene))
 
     def _plane_uniforms(self, scene, plane, view, size, match, style, ssaa) -> dict[str, Any]:
         dummy = Camera()
@@ -81,7 +95,8 @@ class SectionRenderer(GLPass):
         curve (and ``match``): (H, W, 3) uint8, row 0 at the top."""
         size = self.check_size(size)
         uniforms = self._cut_uniforms(scene, camera, plane, size, match, style, ssaa, tracing)
-        return np.ascontiguousarray(self.run(uniforms, size)[..., :3])
+        return np.ascontiguousarray(self.run(uniforms, size, defines=self._variant(scene, tracing_of(uniforms)),
+                                             prelude=scene_prelude(scene))[..., :3])
 
     def draw_cut(self, framebuffer: Any, scene: Scene, camera: Camera, plane: Plane, size: tuple[int, int],
                  match: Curve | None = None, style: SectionStyle | None = None, ssaa: int = 2,
@@ -92,7 +107,7 @@ class SectionRenderer(GLPass):
         ``size`` draws those rows of the picture. Only uniforms change from one call to the next."""
         size = self.check_size(size)
         uniforms = self._cut_uniforms(scene, camera, plane, size, match, style, ssaa, tracing)
-        self.draw_program(None, uniforms, framebuffer)
+        self.draw_program(self._variant(scene, tracing_of(uniforms)), uniforms, framebuffer, scene_prelude(scene))
 
     def _cut_uniforms(self, scene, camera, plane, size, match, style, ssaa, tracing) -> dict[str, Any]:
         uniforms = frame_uniforms(scene, camera, size, tracing or Tracing(), OUTPUT_COLOR, ssaa)
