@@ -105,6 +105,7 @@ class GLPass(GLResource):
         self._programs: dict[tuple[tuple[str, Any], ...], tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._targets: dict[tuple[int, int, str], moderngl.Framebuffer] = {}
         self._entered = 0
+        self._last_drawn: tuple[dict[str, Any] | None, str] = (None, "")
         try:
             with self.current():
                 # Read while current: queries outside the context read zeros (and moderngl caches them).
@@ -162,8 +163,9 @@ class GLPass(GLResource):
 
     @property
     def program(self) -> moderngl.Program:
-        """The pass's program without specialisation (compiled on first use)."""
-        return self.program_for(None)[0]
+        """The program drawn with last (before any draw, the one without specialisation)."""
+        defines, prelude = self._last_drawn
+        return self.program_for(defines, prelude)[0]
 
     def target(self, width: int, height: int, kind: str = "color") -> moderngl.Framebuffer:
         """A framebuffer of ``width`` x ``height``: 8-bit ``color`` or float32 ``data``; kept for reuse."""
@@ -180,6 +182,7 @@ class GLPass(GLResource):
         """One fullscreen triangle of the program for ``defines`` into ``framebuffer``'s viewport."""
         with self.current():
             program, vao = self.program_for(defines, prelude)
+            self._last_drawn = (dict(defines) if defines else None, prelude)
             set_uniforms(program, uniforms)
             framebuffer.use()
             vao.render(moderngl.TRIANGLES, vertices=3)
