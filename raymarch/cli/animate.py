@@ -38,7 +38,16 @@ from ..model.keyframes import EASINGS, ORBIT, Keyframes
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 from .cluster import add_chunk_options, add_device_option, chunk_from
-from .options import Parser, add_scene_options, join_negative_vectors, parse_real, parse_section, scene_and_camera, tracing_from
+from .options import (
+    Parser,
+    add_scene_options,
+    inputs_of,
+    join_negative_vectors,
+    parse_real,
+    parse_section,
+    scene_and_camera,
+    tracing_from,
+)
 
 DEFAULT_OUTPUT = "raymarch.gif"
 
@@ -263,7 +272,7 @@ def run(args: argparse.Namespace) -> int:
     return render_animation(animation, fps, args.output or DEFAULT_OUTPUT, tuple(args.size or DEFAULT_SIZE),
                             tracing=tracing, backend=args.backend, ssaa=args.ssaa, span=span,
                             overwrite=args.overwrite, encoding=encoding_from(args), quiet=args.quiet,
-                            inputs=[("--keyframes", args.keyframes), ("--from-png", args.from_png)],
+                            inputs=inputs_of(args, animation.scene),
                             device=args.egl_device)
 
 

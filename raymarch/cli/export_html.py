@@ -7,12 +7,11 @@ from pathlib import Path
 from typing import Any
 
 from ..gl.renderer import MAX_SSAA, check_ssaa
-from ..io import textures
 from ..io.files import OutputError, check_writable
 from ..model.budget import check_budget
 from ..model.errors import ParameterError
 from ..web.page import DEFAULT_SSAA, render_html, write_html
-from .options import add_scene_options, scene_and_camera, tracing_from
+from .options import add_scene_options, inputs_of, scene_and_camera, tracing_from
 
 #: Largest canvas side: what WebGL2 implementations (SwiftShader among them) take at least.
 MAX_PAGE_SIDE = 8192
@@ -31,9 +30,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in (".html", ".htm"):
         raise OutputError("-o", f"{out}: the page is written as an .html file")
-    inputs: list[tuple[str, Any]] = [("--from-png", args.from_png)] if args.from_png is not None else []
-    if scene.texture is not None and scene.texture not in textures.BUILTIN:
-        inputs.append(("--texture", scene.texture))
+    inputs = inputs_of(args, scene)
     check_writable(out, inputs=inputs)
     text = render_html(scene, camera, args.size, args.ssaa, tracing)
     write_html(out, text)

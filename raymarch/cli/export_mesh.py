@@ -7,19 +7,16 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from ..io import textures
 from ..model.meshing import MAX_RESOLUTION, MIN_RESOLUTION
 from ..printing.export import DEFAULT_RESOLUTION, export_mesh, report
-from .options import add_scene_options, parse_real, scene_and_camera
+from .options import add_scene_options, inputs_of, parse_real, scene_and_camera
 
 
 def run(args: argparse.Namespace) -> int:
     """Mesh the scene the options describe and write it; print what the mesh is and measures."""
     scene, _ = scene_and_camera(args)
     out = Path(args.output)
-    inputs: list[tuple[str, Any]] = [("--from-png", args.from_png)] if args.from_png is not None else []
-    if scene.texture is not None and scene.texture not in textures.BUILTIN:
-        inputs.append(("--texture", scene.texture))
+    inputs = inputs_of(args, scene)
     result = export_mesh(scene, out, args.resolution, args.cell_size, args.backend, inputs=inputs)
     for line in report(result, out):
         print(line)

@@ -30,7 +30,8 @@ from ..model.trigpoly import MAX_TERMS
 from ..model.values import parse_number
 
 __all__ = ["UsageError", "Parser", "EXIT_USAGE", "EXIT_ENVIRONMENT", "parse_vector", "parse_size", "parse_real",
-           "join_negative_vectors", "add_scene_options", "scene_and_camera", "tracing_from", "check_parameters_read"]
+           "join_negative_vectors", "add_scene_options", "scene_and_camera", "tracing_from", "check_parameters_read",
+           "inputs_of"]
 
 EXIT_USAGE = 2
 EXIT_ENVIRONMENT = 1
@@ -232,6 +233,18 @@ def parse_section(text: str | None) -> Plane | None:
         return Plane.parse(text)
     except ParameterError as error:
         raise ParameterError("section", error.detail) from None
+
+
+def inputs_of(args: argparse.Namespace, scene: Scene) -> list[tuple[str, Any]]:
+    """The files a command reads, as (option, path) pairs for ``check_writable``: the
+    ``--from-png`` picture, a ``--keyframes`` file, and the scene's texture when it is an image
+    file (not a built-in pattern)."""
+    inputs: list[tuple[str, Any]] = [(option, getattr(args, name)) for option, name in
+                                     (("--from-png", "from_png"), ("--keyframes", "keyframes"))
+                                     if getattr(args, name, None) is not None]
+    if scene.texture is not None and scene.texture not in BUILTIN:
+        inputs.append(("--texture", scene.texture))
+    return inputs
 
 
 def check_parameters_read(args: argparse.Namespace, scene: Scene) -> None:

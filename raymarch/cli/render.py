@@ -17,7 +17,7 @@ from ..model.budget import MAX_SAMPLES, check_budget
 from ..model.errors import UsageError
 from ..model.planes import describe_curve, matching_curve
 from .cluster import add_device_option
-from .options import add_scene_options, check_parameters_read, parse_section, scene_and_camera, tracing_from
+from .options import add_scene_options, check_parameters_read, inputs_of, parse_section, scene_and_camera, tracing_from
 
 #: Supersampling of stills: at 3 x 3 the clip box's rims show no staircase.
 DEFAULT_SSAA = 3
@@ -55,9 +55,7 @@ def run(args: argparse.Namespace) -> int:
         check_exr_support()
     elif len(aovs) > 1:
         raise OutputError("-o", f"{out}: several AOVs ({args.aov}) go into one .exr file; give -o NAME.exr")
-    inputs: list[tuple[str, Any]] = [("--from-png", args.from_png)] if args.from_png is not None else []
-    if scene.texture is not None and scene.texture not in textures.BUILTIN:
-        inputs.append(("--texture", scene.texture))
+    inputs = inputs_of(args, scene)
     check_writable(out, inputs=inputs)  # never an input, a device, a FIFO or a folder
     wanted = ".png" if aovs == ["color"] else ".npy"
     if not exr and out.suffix.lower() != wanted:
