@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import moderngl
 import numpy as np
@@ -77,8 +78,7 @@ class Renderer(GLPass):
         super().__init__(ctx, backend, device)
         self.tracing = tracing or Tracing()
         self._textures: dict[str, moderngl.Texture] = {}
-        self._key = self._variant(Scene(), OUTPUT_COLOR)
-        self._key_prelude = ""
+        self._last_drawn = (self._variant(Scene(), OUTPUT_COLOR), "")  # :attr:`program` before any frame
         self._color_ranges: dict[str, tuple[float, float]] = {}
 
     # -- programs ---------------------------------------------------------------------------
@@ -96,20 +96,11 @@ class Renderer(GLPass):
             self._color_ranges[key] = default_color_range(scene)
         return self._color_ranges[key]
 
-    @staticmethod
-    def _prelude(scene: Scene) -> str:
-        """The generated GLSL of the scene's polynomial, for surfaces drawn by the nodal engine."""
-        return scene_prelude(scene)
-
     @property
-    def program(self) -> moderngl.Program:
-        """The program drawn with last (before any frame, the default scene's colour program)."""
-        return self.program_for(self._key, self._key_prelude)[0]
-
-    @property
-    def vao(self) -> moderngl.VertexArray:
-        """The vertex array of :attr:`program`."""
-        return self.program_for(self._key, self._key_prelude)[1]
+    def _key(self) -> dict[str, Any]:
+        """The specialisation of the program drawn with last (before any frame, the default
+        scene's colour program)."""
+        return self._last_drawn[0] or {}
 
     # -- patterns ---------------------------------------------------------------------------
     #: GL_SRGB8_ALPHA8: the GPU decodes sRGB texels to linear light before filtering.
@@ -154,11 +145,10 @@ class Renderer(GLPass):
         uniforms["u_pixel_offset"] = (float(offset[0]), float(offset[1]))
         uniforms["u_subpixel"] = (float(subpixel[0]), float(subpixel[1]))
         with self.current():
-            self._key, self._key_prelude = self._variant(scene, output), self._prelude(scene)
             texture = self._texture_for(scene)
             texture.use(location=0)
             uniforms["u_texture_size"] = float(texture.width)
-            self.draw_program(self._key, uniforms, framebuffer, self._key_prelude)
+            self.draw_program(self._variant(scene, output), uniforms, framebuffer, scene_prelude(scene))
 
     def _pass(self, scene: Scene, camera: Camera, size: tuple[int, int], output: int,
               subpixel: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:

@@ -337,6 +337,17 @@ def page_scene(scene: Scene) -> Scene:
     return scene
 
 
+def checked_view(scene: Scene | None, camera: Camera | None) -> tuple[Scene, Camera]:
+    """``scene`` and ``camera`` (the defaults for None), or a ParameterError naming the wrong one."""
+    scene = Scene() if scene is None else scene
+    camera = Camera() if camera is None else camera
+    if not isinstance(scene, Scene):
+        raise ParameterError("scene", f"{type(scene).__name__} is not a raymarch.Scene")
+    if not isinstance(camera, Camera):
+        raise ParameterError("camera", f"{type(camera).__name__} is not a raymarch.Camera")
+    return scene, camera
+
+
 def page_config(
     scene: Scene | None = None,
     camera: Camera | None = None,
@@ -347,13 +358,8 @@ def page_config(
 ) -> dict[str, Any]:
     """Everything the explorer script reads: shaders, model tables, patterns, the first view
     and Python's uniforms for it."""
-    scene = Scene() if scene is None else scene
-    camera = Camera() if camera is None else camera
+    scene, camera = checked_view(scene, camera)
     tracing = Tracing() if tracing is None else tracing
-    if not isinstance(scene, Scene):
-        raise ParameterError("scene", f"{type(scene).__name__} is not a raymarch.Scene")
-    if not isinstance(camera, Camera):
-        raise ParameterError("camera", f"{type(camera).__name__} is not a raymarch.Camera")
     width, height = (int(size[0]), int(size[1]))
     if width < 1 or height < 1:
         raise ParameterError("size", f"{width}x{height}: width and height must be at least 1")

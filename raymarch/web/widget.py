@@ -29,7 +29,7 @@ from ..model.errors import ParameterError
 from ..model.scene import Scene
 from ..model.tracing import Tracing
 from ..version import __version__
-from .page import page_config, page_scene
+from .page import checked_view, page_config, page_scene
 
 __all__ = ["Explorer", "Picture", "show"]
 
@@ -169,12 +169,7 @@ def show(scene: Scene | None = None, camera: Camera | None = None, size: tuple[i
          tracing: Tracing | None = None, interactive: bool = False) -> Picture | Explorer:
     """A notebook's picture of ``scene`` from ``camera`` (the last expression of a cell shows it):
     a :class:`Picture` drawn headless, or with ``interactive`` an :class:`Explorer`."""
-    scene = Scene() if scene is None else scene
-    camera = Camera() if camera is None else camera
-    if not isinstance(scene, Scene):
-        raise ParameterError("scene", f"{type(scene).__name__} is not a raymarch.Scene")
-    if not isinstance(camera, Camera):
-        raise ParameterError("camera", f"{type(camera).__name__} is not a raymarch.Camera")
+    scene, camera = checked_view(scene, camera)
     tracing = Tracing() if tracing is None else tracing
     if interactive:
         return Explorer(scene, camera, size, ssaa, tracing)
