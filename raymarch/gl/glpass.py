@@ -9,7 +9,7 @@ kept by size, and reading a pass back as a numpy array.
 from __future__ import annotations
 
 from contextlib import contextmanager
-from typing import Any, Iterator, Mapping
+from typing import Any, ContextManager, Iterator, Mapping
 
 import moderngl
 import numpy as np
@@ -117,11 +117,14 @@ class GLPass(GLResource):
                 self.ctx.release()
             raise
 
-    @contextmanager
-    def current(self) -> Iterator[moderngl.Context]:
+    def current(self) -> ContextManager[moderngl.Context]:
         """Make the context current for a block. Re-entrant: leaving an inner ``with ctx`` would
         otherwise un-bind the context in the middle of the outer block's work."""
         self.check_alive()
+        return self._made_current()
+
+    @contextmanager
+    def _made_current(self) -> Iterator[moderngl.Context]:
         if self._entered:
             self._entered += 1
             try:
@@ -203,8 +206,7 @@ class GLPass(GLResource):
         return np.ascontiguousarray(image[::-1])
 
     def _release(self) -> None:
-        self._released = False  # current() refuses released passes; this is the last use
-        with self.current():
+        with self._made_current():  # the last use: current() refuses a released pass
             self._release_resources()
             for target in self._targets.values():
                 release_framebuffer(target)
@@ -213,7 +215,6 @@ class GLPass(GLResource):
                 vao.release()
                 program.release()
             self._programs.clear()
-        self._released = True
         if self._owns_context:
             self.ctx.release()
 
