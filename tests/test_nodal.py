@@ -181,3 +181,15 @@ def test_what_the_engine_refuses() -> None:
         Scene(surface="gyroid", thickness=0.2, solid="positive")
     assert math.isclose(Scene(surface="formula", formula="cos 2x + cos y + cos z").period(), 2.0 * math.pi)
     assert math.isclose(Scene(surface="formula", formula="cos 2x + cos 2y + cos 2z").period(), math.pi)
+
+
+def test_the_shader_knows_the_engine_without_building_the_polynomial() -> None:
+    from raymarch.model.surfaces import SURFACES
+
+    for name in SURFACES:
+        base = Scene(surface=name, formula="cos x + cos y + cos z" if name == "formula" else None)
+        variants = [base]
+        if name in ("schwarz", "gyroid", "minimal-p"):
+            variants += [base.replace(thickness=0.2), base.replace(solid="negative"), base.replace(color_by="true-distance")]
+        for scene in variants:
+            assert scene.drawn_by_engine == (scene.poly() is not None), (name, scene.thickness, scene.solid, scene.color_by)

@@ -28,7 +28,7 @@ __all__ = ["TRACERS", "Tracing", "OUTPUT_COLOR", "OUTPUT_DEPTH", "OUTPUT_NORMAL"
 
 def shader_surface(scene: Scene) -> int:
     """The shader's surface id: a surface drawn through the nodal engine is SURFACE_NODAL."""
-    return NODAL_SHADER_ID if scene.poly() is not None else scene.family.shader_id
+    return NODAL_SHADER_ID if scene.drawn_by_engine else scene.family.shader_id
 
 
 def shader_eye(scene: Scene, camera: Camera) -> tuple[np.ndarray, np.ndarray]:

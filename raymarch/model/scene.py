@@ -9,7 +9,7 @@ from typing import Any, Union
 
 from ..model.surfaces import PARAMETERS, ParameterError, Surface, get_surface
 from .color import COLORMAPS
-from .nodal import check_nodal, check_tiling, common_period
+from .nodal import NODAL_SHADER_ID, check_nodal, check_tiling, common_period
 from .polys import scene_poly, true_poly
 from .trigpoly import TrigPoly
 from .values import is_integer, is_real, parse_number, shown, to_float
@@ -130,8 +130,20 @@ class Scene:
         """The trigonometric polynomial f that this scene draws through the nodal engine, or None
         for the surfaces with fields of their own (the sham Schwarz surface goes through the
         engine when it is drawn as a sheet or a solid)."""
-        through_engine = self.thickness > 0.0 or self.solid is not None or self.color_by == "true-distance"
-        return scene_poly(self.surface, self.formula, through_engine, self.blend)
+        return scene_poly(self.surface, self.formula, self._through_engine, self.blend)
+
+    @property
+    def _through_engine(self) -> bool:
+        """Whether the sham Schwarz surface must go through the engine (its own field has no
+        sheets, solids or distance to the true surface)."""
+        return self.thickness > 0.0 or self.solid is not None or self.color_by == "true-distance"
+
+    @property
+    def drawn_by_engine(self) -> bool:
+        """Whether :meth:`poly` is not None, without building the polynomial (a blend of a sham
+        with its true surface costs a normal form of some hundred terms): what the shader's
+        surface id needs on every frame."""
+        return self.family.shader_id == NODAL_SHADER_ID or (self.surface == "schwarz" and self._through_engine)
 
     def true_poly(self) -> TrigPoly | None:
         """The true minimal surface this scene's surface stands for (for colouring by the distance
