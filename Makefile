@@ -1,31 +1,37 @@
 # raymarch: `make demo` renders the default scene, `make test` runs the tests.
 # Both set up what they need first: the Debian packages (installed when run as root or with
 # password-less sudo, otherwise the exact apt-get command is printed) and a virtualenv in .venv.
+# `make demo` installs only the runtime dependencies; `make test` adds the test environment.
+# Every Python package either installs is pinned to one version by $(LOCK); `make lock`
+# resolves the newest versions again and reruns the suite on them.
 
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
-STAMP := $(VENV)/.installed
+LOCK := requirements/test.txt
+DEMO_STAMP := $(VENV)/.demo-installed
+TEST_STAMP := $(VENV)/.test-installed
+PIP := $(BIN)/python -m pip install -q --constraint $(LOCK)
 
 DEMO_PACKAGES := libegl1 libgl1
 TEST_PACKAGES := $(DEMO_PACKAGES) libosmesa6 xvfb xauth glslang-tools parallel chromium
 
-.PHONY: demo test docs-images system-demo system-test bench clean
+.PHONY: demo test lock docs-images system-demo system-test bench clean
 
-demo: system-demo $(STAMP)
+demo: system-demo $(DEMO_STAMP)
 	$(BIN)/raymarch render -o raymarch.png --size 1200x900
 
-test: system-test $(STAMP)
+test: system-test $(TEST_STAMP)
 	$(BIN)/ruff check raymarch tests
 	$(BIN)/mypy
 	$(BIN)/python -m pytest
 
-bench: system-demo $(STAMP)
-	$(BIN)/python -m pip install -q -e '.[bench]'
+bench: system-demo $(DEMO_STAMP)
+	$(PIP) -e '.[bench]'
 	$(BIN)/raymarch bench
 	$(BIN)/raymarch animate --bench
 
-docs-images: system-demo $(STAMP)
+docs-images: system-demo $(DEMO_STAMP)
 	$(BIN)/python docs/make_images.py
 
 system-demo:
@@ -52,11 +58,29 @@ _system:
 	  fi; \
 	fi
 
-$(STAMP): pyproject.toml
+$(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e '.[test]'
+
+# The project is built without isolation from the locked hatchling, so that nothing unpinned is
+# fetched; hatchling stays out of .venv for the demo.
+$(DEMO_STAMP): pyproject.toml $(LOCK) | $(BIN)/python
+	$(PIP) pip
+	$(BIN)/python -m pip install -q --constraint $(LOCK) --build-constraint $(LOCK) -e .
 	@touch $@
 
+$(TEST_STAMP): $(DEMO_STAMP)
+	$(PIP) -e '.[test]'
+	@touch $@
+
+# Resolve the newest versions the ranges in pyproject.toml allow (for Python 3.11 and newer, on
+# every platform), rebuild .venv from them and run the suite. Commit requirements/test.txt if it passes.
+LOCK_TOOL := $(VENV)-lock
+lock:
+	rm -rf $(LOCK_TOOL) && $(PYTHON) -m venv $(LOCK_TOOL) && $(LOCK_TOOL)/bin/python -m pip install -q uv
+	$(LOCK_TOOL)/bin/uv pip compile pyproject.toml requirements/tools.in --extra test --upgrade \
+	  --universal --python-version 3.11 --annotation-style line --custom-compile-command 'make lock' -o $(LOCK)
+	rm -rf $(LOCK_TOOL) $(VENV)
+	$(MAKE) --no-print-directory test
+
 clean:
-	rm -rf $(VENV) build dist *.egg-info .pytest_cache raymarch.png
+	rm -rf $(VENV) $(VENV)-lock build dist *.egg-info .pytest_cache raymarch.png

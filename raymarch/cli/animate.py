@@ -269,7 +269,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"chunk {chunk.index} of {chunk.count} has no frames of the {animation.frames}; nothing to do")  # type: ignore[union-attr]
         return 0
     check_frames(animation, span)
-    return render_animation(animation, fps, args.output or DEFAULT_OUTPUT, tuple(args.size or DEFAULT_SIZE),
+    width, height = args.size or DEFAULT_SIZE
+    return render_animation(animation, fps, args.output or DEFAULT_OUTPUT, (width, height),
                             tracing=tracing, backend=args.backend, ssaa=args.ssaa, span=span,
                             overwrite=args.overwrite, encoding=encoding_from(args), quiet=args.quiet,
                             inputs=inputs_of(args, animation.scene),

@@ -136,7 +136,7 @@ class Term:
     frequency: tuple[Fraction, Fraction, Fraction]
     phase: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         w = tuple(self.frequency)
         if len(w) != 3:
             raise ValueError("a frequency has three components")
@@ -161,7 +161,7 @@ class TrigPoly:
     _a: np.ndarray = field(init=False, repr=False, compare=False)
     _phi: np.ndarray = field(init=False, repr=False, compare=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         constant = float(self.constant)
         groups: dict[tuple, list[tuple[float, float]]] = {}
         for term in self.terms:
@@ -172,7 +172,7 @@ class TrigPoly:
                 constant += a * math.cos(phi)
                 continue
             if _negative(w):
-                w, phi = tuple(-c for c in w), -phi
+                w, phi = (-w[0], -w[1], -w[2]), -phi
             groups.setdefault(w, []).append((a, phi))
         terms = []
         for w, parts in groups.items():
