@@ -13,11 +13,11 @@ import numpy as np
 from ..gl.glpass import GLResource
 from ..gl.renderer import Renderer
 from ..model.camera import Camera
-from ..model.errors import UsageError
+from ..model.errors import UsageError, install_hint
 from ..model.lighting import camera_light
 from ..model.scene import Scene
 
-MESH_EXTRA = "pip install 'raymarch[bench]'"
+MESH_EXTRA = install_hint("bench", "scikit-image")
 
 
 def check_mesh_support() -> None:
@@ -96,7 +96,7 @@ class MeshRoute(GLResource):
     """What a user without a raymarcher does: marching cubes per frame, then a rasterised draw."""
 
     def __init__(self, renderer: Renderer, size: tuple[int, int], resolution: int) -> None:
-        from skimage.measure import marching_cubes  # benchmark extra: pip install raymarch[bench]
+        from skimage.measure import marching_cubes  # the bench extra
 
         self.marching_cubes = marching_cubes
         self.ctx = renderer.ctx

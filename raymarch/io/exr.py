@@ -1,7 +1,7 @@
 """AOVs as one OpenEXR file with named channels, the format compositors read.
 
 OpenEXR comes from the ``OpenEXR`` package (the Academy Software Foundation's bindings), an
-optional extra: ``pip install 'raymarch[exr]'``. A scalar AOV is one channel named after it; a
+optional extra (``.venv/bin/pip install -e '.[exr]'`` from a clone). A scalar AOV is one channel named after it; a
 vector AOV is a layer of channels (``normal.X``, ``normal.Y``, ``normal.Z``; ``uv.U``, ``uv.V``;
 ``curvature.mean``, ``curvature.gaussian``); the colour picture is ``R``, ``G``, ``B`` (and
 ``A``) in linear light. Everything is float32, NaN where a ray meets nothing.
@@ -14,9 +14,10 @@ from typing import Mapping
 
 import numpy as np
 
+from ..model.errors import install_hint
 from .files import OutputError, atomic_path
 
-EXR_EXTRA = "pip install 'raymarch[exr]'"
+EXR_EXTRA = install_hint("exr", "OpenEXR")
 
 #: Channel names of the vector AOVs' components.
 COMPONENTS: Mapping[str, tuple[str, ...]] = {

@@ -10,10 +10,11 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from ..model.errors import install_hint
 from .encoders import MP4, FileSink
 from .files import OutputError
 
-VIDEO_EXTRA = "pip install 'raymarch[video]'"
+VIDEO_EXTRA = install_hint("video", "imageio-ffmpeg")
 DEFAULT_CRF = 18
 
 

@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 
+def install_hint(extra: str, packages: str) -> str:
+    """How to add an optional extra: raymarch is installed from a clone, not from a registry."""
+    return f"install {packages} (from a clone of raymarch: .venv/bin/pip install -e '.[{extra}]')"
+
+
 class ParameterError(ValueError):
     """A scene or camera value outside what it may be; ``option`` names it for the CLI."""
 

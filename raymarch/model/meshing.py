@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import UsageError
+from .errors import UsageError, install_hint
 from .fields import DrawnField
 
 __all__ = ["MAX_RESOLUTION", "MIN_RESOLUTION", "MESH_EXTRA", "Grid", "Mesh", "check_resolution", "build_mesh",
@@ -40,7 +40,7 @@ MAX_RESOLUTION = 512
 #: Fewest grid points per side.
 MIN_RESOLUTION = 8
 #: How to get marching cubes.
-MESH_EXTRA = "pip install 'raymarch[mesh]'"
+MESH_EXTRA = install_hint("mesh", "scikit-image")
 #: Samples are kept at least this fraction of L·h away from zero (L: the field's Lipschitz bound).
 _OFF_ZERO = 1e-3
 _NEWTON_STEPS = 12
@@ -155,7 +155,7 @@ def _off_zero(values: np.ndarray, field: DrawnField, step: float) -> None:
 
 def _marching_cubes(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     try:
-        from skimage.measure import marching_cubes  # the mesh extra: pip install 'raymarch[mesh]'
+        from skimage.measure import marching_cubes  # the mesh extra
     except ImportError:
         raise UsageError(f"meshing needs scikit-image: {MESH_EXTRA}") from None
     vertices, faces, _, _ = marching_cubes(values, level=0.0, method="lewiner")

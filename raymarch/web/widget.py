@@ -1,7 +1,7 @@
 """The explorer in a notebook: an anywidget widget running the page's own script, with the scene
 and camera as traits synced both ways, and a headless rendering of what it shows.
 
-Needs the ``notebook`` extra (``pip install 'raymarch[notebook]'``, which brings anywidget)::
+Needs the ``notebook`` extra (from a clone, ``.venv/bin/pip install -e '.[notebook]'``, which brings anywidget)::
 
     from raymarch import Scene, Camera
     from raymarch.web.widget import Explorer, show
