@@ -509,3 +509,57 @@ def test_the_blend_slider_morphs_the_sham_into_the_true_surface(browser, tmp_pat
     assert (mean_difference(canvas_pixels(page), renderer.render(other, camera, SIZE, "color", 1)) <= 2.0).all()
     assert not page.problems, page.problems
     page.close()
+
+
+# The page refuses what Python refuses: (the page's change, the render options Python is given).
+REFUSED_ALIKE = [
+    ({"surface": "constructor"}, ["--surface", "constructor"]),
+    ({"surface": "__proto__"}, ["--surface", "__proto__"]),
+    ({"texture": "toString"}, ["--texture", "toString"]),
+    ({"colormap": "hasOwnProperty", "color_by": "x"}, ["--colormap", "hasOwnProperty", "--color-by", "x"]),
+    ({"color_by": "valueOf"}, ["--color-by", "valueOf"]),
+    ({"eye": [2e9, 0, 0]}, ["--eye=2e9,0,0"]),
+    ({"target": [0, -1.5e9, 0]}, ["--target=0,-1.5e9,0"]),
+    ({"bounds": 3e9}, ["--bounds", "3e9"]),
+    ({"c": 9}, ["--c", "9"]),
+    ({"surface": "lame", "color_by": "true-distance"}, ["--surface", "lame", "--color-by", "true-distance"]),
+    ({"size": "4096x4096", "ssaa": 8}, ["--size", "4096x4096", "--ssaa", "8"]),
+]
+
+
+@pytest.mark.parametrize("changes,options", REFUSED_ALIKE, ids=[" ".join(o) for _, o in REFUSED_ALIKE])
+def test_the_page_refuses_what_python_refuses_and_stays_usable(page, tmp_path, changes, options, capsys):
+    command = "export-html" if "--ssaa" in options else "render"
+    out = tmp_path / ("x.html" if command == "export-html" else "x.png")
+    assert main([command, "-q", *options, "-o", str(out)]) == 2 and not out.exists()
+    python_line = capsys.readouterr().err.strip()
+    reset(page)
+    before = page.evaluate("raymarch.state()")
+    message = page.evaluate("changes => { try { raymarch.set(changes); return null; } catch (e) { return e.message; } }", changes)
+    assert message is not None, f"the page took {changes} that Python refuses ({python_line})"
+    option = message.split(":", 1)[0]
+    assert option.startswith("--") and option in python_line, (message, python_line)
+    assert page.evaluate("raymarch.state()") == before
+    # Still usable: a good change after the refused one is drawn.
+    assert scene_of(set_view(page, c=0.25)).c == 0.25
+    assert page.evaluate("raymarch.settings().size") == list(SIZE)
+
+
+def test_true_distance_is_drawn_where_python_draws_it(page, renderer):
+    reset(page)
+    state = set_view(page, color_by="true-distance", color_range=[-0.05, 0.05])
+    scene, camera = scene_of(state), camera_of(state)
+    assert scene.color_by == "true-distance"
+    expected = renderer.render(scene, camera, SIZE)
+    assert (mean_difference(canvas_pixels(page), expected) <= 2.0).all()
+
+
+def test_the_fragment_keeps_the_colormap_and_the_size(browser, page, page_path):
+    reset(page)
+    state = set_view(page, color_by="z", colormap="magma", size="40x30")
+    page.wait_for_function("location.hash.includes('colormap=magma')")
+    other = open_page(browser, page_path, "#" + page.url.split("#", 1)[1])
+    assert other.evaluate("raymarch.state()") == state
+    assert other.evaluate("raymarch.settings().size") == [40, 30]
+    other.close()
+    set_view(page, size=f"{SIZE[0]}x{SIZE[1]}")

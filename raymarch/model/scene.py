@@ -227,10 +227,15 @@ def _check_light(value: Any) -> tuple[float, float, float]:
         raise ParameterError("light", f"{shown(value)} is not a direction X,Y,Z")
     if len(xyz) != 3 or not all(math.isfinite(x) for x in xyz) or not any(xyz):
         raise ParameterError("light", f"{shown(value)} must be three finite numbers, not all zero")
-    norm = math.sqrt(sum(x * x for x in xyz))
+    # Scaled by the largest component first where the squares would underflow or overflow, so that
+    # 1e-200,0,0 is a direction too; other vectors as they are, so that a unit vector stays itself.
+    # The page's checkLight does the same sums.
+    largest = max(abs(x) for x in xyz)
+    scaled = list(xyz) if 1e-150 < largest < 1e150 else [x / largest for x in xyz]
+    norm = math.sqrt(sum(x * x for x in scaled))
     if not norm > 0.0 or not math.isfinite(norm):
         raise ParameterError("light", f"{shown(value)} has no direction")
-    return (xyz[0] / norm, xyz[1] / norm, xyz[2] / norm)
+    return (scaled[0] / norm, scaled[1] / norm, scaled[2] / norm)
 
 
 def _check_bounds(value: Bounds) -> Bounds:

@@ -23,6 +23,8 @@ const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a
 const norm = (a) => Math.sqrt(dot(a, a));
 const normalize = (a) => { const n = norm(a); return [a[0] / n, a[1] / n, a[2] / n]; };
 const clamp = (x, lo, hi) => Math.min(Math.max(x, lo), hi);
+/** A table's own entry only: a name such as "constructor" or "__proto__" is not in any table. */
+const has = (table, name) => typeof name === "string" && table !== null && typeof table === "object" && Object.hasOwn(table, name);
 
 /** Rotation of v about the unit axis k by angle (Rodrigues). */
 function rotate(v, k, angle) {
@@ -45,6 +47,11 @@ function asSolid(scene) {
     return scene.thickness > 0.0 || scene.solid !== null;
 }
 
+/** Which of a surface's programs the scene needs (raymarch.web.page._surface writes each one). */
+function programKind(scene) {
+    return (asSolid(scene) ? "solid" : "bare") + (scene.color_by === "true-distance" ? "_true" : "");
+}
+
 /** Scene.period: the page's model gives each surface's period, fixed or "ratio" (2 r / s). */
 export function period(model, scene) {
     const p = model.surfaces[scene.surface].period;
@@ -63,12 +70,12 @@ export function clipHalfSize(model, scene) {
 
 /** raymarch.gl.uniforms.shader_surface: surfaces drawn through the nodal engine are SURFACE_NODAL. */
 export function shaderSurface(model, scene) {
-    return model.surfaces[scene.surface].shader[asSolid(scene) ? "solid" : "bare"];
+    return model.surfaces[scene.surface].shader[programKind(scene)];
 }
 
 /** The generated GLSL (raymarch.gl.nodal.nodal_prelude) the scene's program is compiled with. */
 export function prelude(model, scene) {
-    return model.surfaces[scene.surface].prelude[asSolid(scene) ? "solid" : "bare"];
+    return model.surfaces[scene.surface].prelude[programKind(scene)];
 }
 
 /** Camera.basis: unit forward, right and up (right = forward x up). */
@@ -457,10 +464,14 @@ function toFinite(option, value) {
     return x;
 }
 
-function toVector(option, value) {
+function toVector(option, value, limits = null) {
     const items = typeof value === "string" ? value.split(",") : value;
     if (!Array.isArray(items) || items.length !== 3) throw new OptionError(option, `${JSON.stringify(value)} is not X,Y,Z`);
-    return items.map((x) => toFinite(option, x));
+    const vector = items.map((x) => toFinite(option, x));
+    if (limits !== null && !vector.every((x) => Math.abs(x) <= limits.coordinate)) {
+        throw new OptionError(option, `${vector.join(",")}: each component must be within ±${limits.coordinate_text}`);
+    }
+    return vector;
 }
 
 function toBoolean(option, value) {
@@ -499,7 +510,7 @@ function checkParameter(parameter, value) {
     return x === Infinity ? "inf" : x;
 }
 
-function checkBounds(value) {
+function checkBounds(value, limits) {
     if (value === null || value === undefined) return null;
     if (typeof value === "string") {
         const text = value.trim().toLowerCase();
@@ -507,14 +518,19 @@ function checkBounds(value) {
         if (text === "cell") return "cell";
     }
     const half = toNumber("bounds", value);
-    if (!Number.isFinite(half) || half <= 0.0) throw new OptionError("bounds", `${value} is outside (0, inf); use 'none' for the unbounded lattice`);
+    if (!Number.isFinite(half) || half <= 0.0 || half > limits.bounds) {
+        throw new OptionError("bounds", `${value} is outside (0, ${limits.bounds_text}]; use 'none' for the unbounded lattice`);
+    }
     return half;
 }
 
 function checkLight(value) {
     if (value === null || value === undefined) return null;
     if (typeof value === "string" && ["camera", "none", ""].includes(value.trim().toLowerCase())) return null;
-    const xyz = toVector("light", value);
+    const raw = toVector("light", value);
+    // raymarch.model.scene._check_light: scaled by the largest component only where squares would underflow or overflow.
+    const largest = Math.max(...raw.map(Math.abs));
+    const xyz = largest > 0.0 && !(largest > 1e-150 && largest < 1e150) ? raw.map((x) => x / largest) : raw;
     const n = Math.sqrt(xyz[0] * xyz[0] + xyz[1] * xyz[1] + xyz[2] * xyz[2]);
     if (!(n > 0.0) || !Number.isFinite(n)) throw new OptionError("light", `${xyz} has no direction`);
     return [xyz[0] / n, xyz[1] / n, xyz[2] / n];
@@ -536,6 +552,15 @@ function parseSize(value) {
     const size = items.map((x) => toNumber("size", x));
     if (!size.every((x) => Number.isInteger(x) && x >= 1)) throw new OptionError("size", `${value} is not WIDTHxHEIGHT in whole numbers`);
     return size;
+}
+
+/** raymarch.model.budget.check_budget's sample limit: what export-html refuses, the page refuses. */
+function checkSamples(size, ssaa, limits) {
+    const samples = size[0] * size[1] * ssaa * ssaa;
+    if (samples > limits.samples) {
+        throw new OptionError("size", `${size[0]}x${size[1]} with --ssaa ${ssaa} is ${samples.toLocaleString("en-US")} samples, more than the ` +
+                                      `${limits.samples.toLocaleString("en-US")} (2^28) one picture may trace; lower --size or --ssaa`);
+    }
 }
 
 // ---- drawing ----------------------------------------------------------------------------------
@@ -670,8 +695,7 @@ class WebRenderer {
 
     raymarchProgram(scene, tracing, output) {
         const defines = variant(this.model, scene, tracing, output);
-        const kind = asSolid(scene) ? "solid" : "bare";
-        return this.program(`raymarch.frag ${JSON.stringify(defines)} ${scene.surface} ${kind}`,
+        return this.program(`raymarch.frag ${JSON.stringify(defines)} ${scene.surface} ${programKind(scene)}`,
                             withDefines(this.config.shaders.fragment, defines, prelude(this.model, scene)));
     }
 
@@ -942,17 +966,17 @@ export class Explorer {
                 if (value === null || typeof value !== "object") throw new OptionError(key, "is not a table of fields");
                 for (const [k, v] of Object.entries(value)) apply(k, v);
             } else if (key === "surface") {
-                if (!(value in this.model.surfaces)) throw new OptionError("surface", `unknown surface ${JSON.stringify(value)}; choose one of ${Object.keys(this.model.surfaces).join(", ")}`);
+                if (!has(this.model.surfaces, value)) throw new OptionError("surface", `unknown surface ${JSON.stringify(value)}; choose one of ${Object.keys(this.model.surfaces).join(", ")}`);
                 scene.surface = value;
-            } else if (key in this.model.parameters) {
+            } else if (has(this.model.parameters, key)) {
                 scene[key] = key === "c" ? toNumber("c", value) : checkParameter(this.model.parameters[key], value);
-                const fixed = (this.model.fixed || {})[key];
+                const fixed = has(this.model.fixed, key) ? this.model.fixed[key] : undefined;
                 if (fixed !== undefined && scene[key] !== fixed) {
                     throw new OptionError(key, `this page draws ${key} = ${fixed} only: the surfaces' GLSL is written with it ` +
                                                `(raymarch export-html --${key} ...)`);
                 }
             } else if (key === "bounds") {
-                scene.bounds = checkBounds(value);
+                scene.bounds = checkBounds(value, this.model.limits);
             } else if (key === "fog" || key === "thickness") {
                 const x = toFinite(key, value);
                 if (x < 0 || (key === "thickness" && x > 1e6)) throw new OptionError(key, `${x} is outside [0, ${key === "fog" ? "inf)" : "1e6]"}`);
@@ -962,12 +986,12 @@ export class Explorer {
             } else if (key === "texture") {
                 const text = value === null ? "none" : String(value);
                 if (text.toLowerCase() === "none" || text === "") wanted = null;
-                else if (text in this.config.patterns) wanted = text;
+                else if (has(this.config.patterns, text)) wanted = text;
                 else throw new OptionError("texture", `${JSON.stringify(text)} is not one of this page's patterns (${Object.keys(this.config.patterns).join(", ")})`);
             } else if (key === "texture_kind" || key === "texture_mode" || key === "color_by" || key === "colormap") {
                 const choices = { texture_kind: this.model.texture_kinds, texture_mode: this.model.texture_modes, color_by: this.model.color_by,
                                   colormap: this.model.colormaps }[key];
-                if (!choices.includes(value)) throw new OptionError(key, `${JSON.stringify(value)} is not one of ${choices.join(", ")}`);
+                if (typeof value !== "string" || !choices.includes(value)) throw new OptionError(key, `${JSON.stringify(value)} is not one of ${choices.join(", ")}`);
                 scene[key] = value;
             } else if (key === "solid") {
                 const text = value === null ? "none" : String(value).trim().toLowerCase();
@@ -995,7 +1019,7 @@ export class Explorer {
                 if (String(value).trim().toLowerCase() === "transparent") scene.transparent = true;
                 else { const c = toColor("background", value); scene.sky_top = c; scene.sky_bottom = c.slice(); scene.transparent = false; }
             } else if (key === "eye" || key === "target" || key === "up") {
-                camera[key] = toVector(key, value);
+                camera[key] = toVector(key, value, this.model.limits);
             } else if (key === "fov" || key === "far") {
                 camera[key] = toFinite(key, value);
             } else if (key === "size") {
@@ -1011,6 +1035,7 @@ export class Explorer {
         for (const [key, value] of Object.entries(changes || {})) apply(key, value);
         this._checkScene(scene, given);
         checkCamera(camera);
+        checkSamples(size, ssaa, this.model.limits);
         if (this.renderer && (size[0] > this.renderer.maxSize || size[1] > this.renderer.maxSize)) {
             throw new OptionError("size", `${size[0]}x${size[1]} is more than this browser's ${this.renderer.maxSize} pixels per side`);
         }
@@ -1047,13 +1072,19 @@ export class Explorer {
         if (scene.thickness > 0.0 && scene.solid !== null) {
             throw new OptionError("solid", "a sheet (--thickness) is already a solid; give one of --thickness and --solid");
         }
+        if (scene.color_by === "true-distance" && !facts.true_distance) {
+            if (given.has("color_by")) {
+                throw new OptionError("color_by", `true-distance needs a sham with a known true surface (${this._surfacesWhere("true_distance")}), not ${scene.surface}`);
+            }
+            scene.color_by = "side";
+        }
         if (this.model.curvature_colors.includes(scene.color_by) && !facts.curvatures) {
             if (given.has("color_by")) throw new OptionError("color_by", `curvatures are exact for ${this._surfacesWhere("curvatures")}, not ${scene.surface}`);
             scene.color_by = "side";
         }
         if (scene.color_by !== "side" && scene.color_range === null) {
-            // raymarch.model.nodal.default_color_range for x, y and z; curvatures need sampling in Python.
-            if (this.model.curvature_colors.includes(scene.color_by)) {
+            // raymarch.model.polys.default_color_range for x, y and z; curvatures and distances need sampling in Python.
+            if (this.model.curvature_colors.includes(scene.color_by) || scene.color_by === "true-distance") {
                 throw new OptionError("color_range", `give LOW,HIGH for --color-by ${scene.color_by} (raymarch export-html finds it)`);
             }
             const half = clipHalfSize(this.model, scene) || (period(this.model, scene) || TAU) / 2.0;
@@ -1659,13 +1690,13 @@ export class Explorer {
         for (const name of Object.keys(this.model.parameters)) items.push([name, num(s[name])]);
         items.push(["bounds", s.bounds === null ? "none" : typeof s.bounds === "number" ? pyRepr(s.bounds) : s.bounds],
                    ["thickness", pyRepr(s.thickness)], ["solid", s.solid === null ? "none" : s.solid], ["color_by", s.color_by],
-                   ["color_range", s.color_range === null ? "none" : vec(s.color_range)],
+                   ["color_range", s.color_range === null ? "none" : vec(s.color_range)], ["colormap", s.colormap],
                    ["eye", vec(c.eye)], ["target", vec(c.target)], ["up", vec(c.up)], ["fov", pyRepr(c.fov)], ["far", pyRepr(c.far)],
                    ["texture", s.texture === null ? "none" : s.texture], ["texture_kind", s.texture_kind], ["texture_mode", s.texture_mode],
                    ["colors", String(s.colors)], ["light", s.light === null ? "camera" : vec(s.light)], ["fog", pyRepr(s.fog)],
                    ["shadows", String(s.shadows)], ["color_positive", vec(s.color_positive)], ["color_negative", vec(s.color_negative)],
                    ["sky_top", vec(s.sky_top)], ["sky_bottom", vec(s.sky_bottom)], ["cap_color", vec(s.cap_color)],
-                   ["transparent", String(s.transparent)], ["ssaa", String(this.ssaa)]);
+                   ["transparent", String(s.transparent)], ["size", `${this.size[0]}x${this.size[1]}`], ["ssaa", String(this.ssaa)]);
         return items.map(([k, v]) => `${k}=${encodeURIComponent(v).replace(/%2C/g, ",")}`).join("&");
     }
 
@@ -1741,7 +1772,7 @@ export function selfCheck(config) {
     const python = config.uniforms;
     const mine = frameUniforms(config.model, config.scene, config.camera, config.size, config.tracing, config.model.outputs.color);
     let worst = 0;
-    const missing = Object.keys(python).filter((k) => !(k in mine)).concat(Object.keys(mine).filter((k) => !(k in python)));
+    const missing = Object.keys(python).filter((k) => !has(mine, k)).concat(Object.keys(mine).filter((k) => !has(python, k)));
     if (missing.length) return { worst: Infinity, missing };
     for (const [key, value] of Object.entries(python)) {
         const a = [value].flat().map(Number), b = [mine[key]].flat().map(Number);

@@ -26,20 +26,21 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from ..gl.ids import OUTPUT_COLOR, OUTPUT_LINEAR
-from ..gl.nodal import blend_prelude, nodal_prelude
+from ..gl.nodal import scene_prelude
 from ..gl.renderer import MAX_SSAA, check_ssaa
 from ..gl.shaders import DIALECTS, expand, load_source, shader_dir
 from ..gl.uniforms import frame_uniforms
 from ..io import textures
 from ..io.files import atomic_path
 from ..io.png import encode_png
-from ..model.camera import Camera
+from ..model.budget import MAX_SAMPLES
+from ..model.camera import MAX_COORDINATE, Camera
 from ..model.color import COLORMAPS
 from ..model.errors import ParameterError
 from ..model.minimal import MINIMAL
-from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES
+from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES, TRUE_DISTANCE_SURFACES
 from ..model.polys import default_color_range
-from ..model.scene import CELL, TEXTURE_KINDS, TEXTURE_MODES, TEXTURED_SURFACES, Scene
+from ..model.scene import CELL, MAX_BOUNDS, TEXTURE_KINDS, TEXTURE_MODES, TEXTURED_SURFACES, Scene
 from ..model.surfaces import PARAMETERS, SURFACES, Parameter
 from ..model.tracing import FLOOR_TRACER, TRACERS, Tracing
 from ..version import __version__
@@ -192,20 +193,10 @@ def _baked(name: str, scene: Scene) -> list[str]:
         parameter = SURFACES[name].level() if key == "c" else PARAMETERS[key]
         high = parameter.high if math.isfinite(parameter.high) else parameter.low + 2.0
         values: list[dict[str, Any]] = [{key: parameter.low + f * (high - parameter.low)} for f in (0.3, 0.7)]
-        probes = [_prelude_of(_like(name, scene, False, **value)) for value in values]
+        probes = [scene_prelude(_like(name, scene, False, **value)) for value in values]
         if probes[0] != probes[1]:
             baked.append(key)
     return baked
-
-
-def _prelude_of(scene: Scene) -> str:
-    """The generated GLSL the desktop renderer compiles for ``scene`` (Renderer._prelude): a true
-    minimal surface's is the same for every blend (the blend is a uniform)."""
-    if scene.surface in MINIMAL:
-        minimal = MINIMAL[scene.surface]
-        return blend_prelude(minimal.sham_poly(), minimal.poly)
-    poly = scene.poly()
-    return "" if poly is None else nodal_prelude(poly)
 
 
 def _surface(name: str, scene: Scene, structs: Iterable[str]) -> dict[str, Any]:
@@ -214,13 +205,19 @@ def _surface(name: str, scene: Scene, structs: Iterable[str]) -> dict[str, Any]:
     formula = scene.formula if name == "formula" else None
     facts: dict[str, Any] = {"id": surface.shader_id, "parameters": list(surface.parameters), "title": surface.title,
                              "textured": name in TEXTURED_SURFACES, "solids": name in SOLID_SURFACES,
-                             "curvatures": name in SOLID_SURFACES, "formula": formula,
+                             "curvatures": name in SOLID_SURFACES, "true_distance": name in TRUE_DISTANCE_SURFACES,
+                             "formula": formula,
                              "level": _parameter(surface.level(), 0.0), "period": _period(name, formula),
                              "baked": _baked(name, scene), "shader": {}, "prelude": {}}
+    # One program for each way the scene can be drawn: bare or as a solid, coloured by the distance
+    # to the true surface or not (the page's programKind picks it).
     for kind, as_solid in (("bare", False), ("solid", True)):
-        prelude = _prelude_of(_like(name, scene, as_solid and name in SOLID_SURFACES))
-        facts["shader"][kind] = NODAL_SHADER_ID if prelude else surface.shader_id
-        facts["prelude"][kind] = webgl_source(prelude, structs) if prelude else ""
+        for suffix, color_by in (("", "side"), ("_true", "true-distance")):
+            if suffix and name not in TRUE_DISTANCE_SURFACES:
+                continue
+            prelude = scene_prelude(_like(name, scene, as_solid and name in SOLID_SURFACES, color_by=color_by))
+            facts["shader"][kind + suffix] = NODAL_SHADER_ID if prelude else surface.shader_id
+            facts["prelude"][kind + suffix] = webgl_source(prelude, structs) if prelude else ""
     return facts
 
 
@@ -253,6 +250,9 @@ def model_tables(scene: Scene | None = None) -> dict[str, Any]:
         "curvature_colors": list(CURVATURE_COLORS),
         "outputs": {"color": OUTPUT_COLOR, "linear": OUTPUT_LINEAR},
         "max_ssaa": MAX_SSAA,
+        # What Python refuses, the page refuses with the same words (raymarch.model.camera, scene, budget).
+        "limits": {"coordinate": MAX_COORDINATE, "coordinate_text": f"{MAX_COORDINATE:g}", "bounds": MAX_BOUNDS,
+                   "bounds_text": f"{MAX_BOUNDS:g}", "samples": MAX_SAMPLES},
         "cell": CELL,
     }
 
