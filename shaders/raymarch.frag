@@ -17,7 +17,7 @@ uniform vec3  u_cap_color;     // linear RGB
 uniform int   u_color_by;      // COLOR_BY_*: colour hits by a scalar instead of their side
 uniform vec2  u_color_range;   // the scalar's value at the colormap's two ends
 
-// The side AOV's value for a cap (the sides of the surface are +1 and -1).
+// The side AOV's value for a cap (the sides of the surface, the sign of f - c, are +1 and -1).
 const float CAP_SIDE = 2.0;
 #ifdef OUTPUT_FIXED
 const int u_output = OUTPUT_FIXED;
@@ -35,7 +35,9 @@ Hit cast_ray(vec3 rd) {
     if (span.x >= span.y) return Hit(false, u_far, 0.0, 0);
     // A ray that enters the box inside the solid meets the cap there.
     if (u_caps && span.x > 0.0 && field_at(u_eye + span.x * rd) > 0.0) return Hit(true, span.x, CAP_SIDE, 1);
-    return trace(u_eye, rd, span.x, span.y);
+    Hit hit = trace(u_eye, rd, span.x, span.y);
+    if (hit.found) hit.side = seen_side(u_eye + hit.t * rd, hit.side);  // of f - c, for the colours and the AOV
+    return hit;
 }
 
 // The unit normal at a hit: the field's, or the box face's on a cap.

@@ -107,7 +107,7 @@ vec3 cut_color(vec2 pixel) {
             float reach = u_far;
             float towards = dot(u_plane_normal, u_light_dir);
             if (towards > 0.0) reach = max((offset - dot(u_plane_normal, p)) / towards, 0.0);
-            vec3 base = hit.side > 0.0 ? u_color_positive : u_color_negative;
+            vec3 base = seen_side(p, hit.side) > 0.0 ? u_color_positive : u_color_negative;
             color = shade(rd, n, base, u_up, light_at(p, rd, n, u_feature_scale, reach));
         }
     }

@@ -169,9 +169,9 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
                        help="world-space direction towards the key light (default: tied to the camera, "
                             "from above, behind and to the right of the eye)")
     scene.add_argument("--color-positive", type=parse_color, metavar="COLOR",
-                       help="colour of the side where f > 0: #rrggbb or R,G,B in 0..1")
+                       help="colour of the side where f > c (a sheet's face towards f > c + T): #rrggbb or R,G,B in 0..1")
     scene.add_argument("--color-negative", type=parse_color, metavar="COLOR",
-                       help="colour of the side where f < 0: #rrggbb or R,G,B in 0..1")
+                       help="colour of the side where f < c (a sheet's face towards f < c - T): #rrggbb or R,G,B in 0..1")
     scene.add_argument("--background", type=parse_background, metavar="COLOR|transparent",
                        help="a flat background colour, or 'transparent' (a PNG with alpha where nothing is hit)")
     pattern = parser.add_argument_group("pattern (the {4,6} tiling of schwarz, triple-cos, mucube)")

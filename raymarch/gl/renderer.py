@@ -51,7 +51,7 @@ class Buffers:
 
     depth: np.ndarray   # (H, W) float32, +inf on a miss
     steps: np.ndarray   # (H, W) float32, evaluations of the field
-    side: np.ndarray    # (H, W) float32, +1 / -1 for f > 0 / f < 0 on the eye's side, 0 on a miss
+    side: np.ndarray    # (H, W) float32, +1 / -1 for f - c > 0 / < 0 on the eye's side (sheets too), 2 on a cap, 0 on a miss
     normal: np.ndarray  # (H, W, 3) float32, grad f / |grad f|, NaN on a miss
 
     @property

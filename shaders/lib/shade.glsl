@@ -3,8 +3,8 @@
 #include "camera.glsl"
 #include "trace.glsl"
 
-uniform vec3  u_color_positive;  // side where f > 0 (linear RGB)
-uniform vec3  u_color_negative;  // side where f < 0
+uniform vec3  u_color_positive;  // side where f - c > 0 (linear RGB): seen_side +1
+uniform vec3  u_color_negative;  // side where f - c < 0; a sheet's two faces get one each
 uniform vec3  u_sky_top;
 uniform vec3  u_sky_bottom;
 uniform vec3  u_light_dir;       // towards the key light, world space, unit

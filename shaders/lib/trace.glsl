@@ -145,9 +145,25 @@ Sample sample_for_tracer(vec3 q) {
 struct Hit {
     bool  found;
     float t;       // distance along the unit ray
-    float side;    // sign of the field on the eye's side of the hit
+    float side;    // sign of the drawn field on the eye's side of the hit (seen_side: of f - c)
     int   evals;   // evaluations of the field
 };
+
+// The side of the surface a hit at p is seen from: the sign of f - c on the eye's side of it,
+// +1 or -1, given `drawn`, the sign there of the drawn field. A bare surface draws f - c itself
+// and a solid +-(f - c), so the sign follows from `drawn`. A sheet's T - |f - c| says nothing of
+// the sign of f - c, which is that of the face hit: +1 on the face bounding f > c + T, -1 on the
+// face bounding f < c - T, from outside the sheet or inside it. It is read at p itself, where
+// |f - c| = T, as far from changing sign as any point on the ray (evals does not count it).
+float seen_side(vec3 p, float drawn) {
+#ifdef NODAL_SURFACE
+    if (u_surface == SURFACE_NODAL) {
+        if (u_thickness > 0.0) return nodal_field(fold(p)) - u_level >= 0.0 ? 1.0 : -1.0;
+        return u_solid_sign < 0.0 ? -drawn : drawn;
+    }
+#endif
+    return drawn;
+}
 
 // Newton's step only places a hit well where the field is smooth; edges and vertices (the
 // octahedron, the cube, polyhedra) get a few bisections first.
