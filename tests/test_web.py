@@ -194,7 +194,8 @@ def random_scene(rng: random.Random) -> Scene:
                     "shadows": rng.random() < 0.7, "light": rng.choice([None, tuple(rng.uniform(-1, 1) for _ in range(3))]),
                     "colors": rng.choice([0, 3, 5]), "texture_mode": rng.choice(["chiral", "kaleidoscope"]),
                     "texture_kind": rng.choice(["tile", "disk"]), "transparent": rng.random() < 0.2,
-                    "color_positive": tuple(rng.random() for _ in range(3)), "sky_top": tuple(rng.random() for _ in range(3))}
+                    "color_positive": tuple(rng.random() for _ in range(3)), "sky_top": tuple(rng.random() for _ in range(3)),
+                    "sky_bottom": rng.choice([Scene.sky_bottom, tuple(rng.random() for _ in range(3))])}
     if name in SOLID_SURFACES and rng.random() < 0.4:
         if rng.random() < 0.5:
             fields["thickness"] = rng.uniform(0.01, 0.5)
@@ -280,11 +281,12 @@ def test_the_page_writes_floats_json_and_commands_as_python_does(page):
     assert page.evaluate("xs => xs.map(raymarch.pyRepr)", numbers) == [repr(x) for x in numbers]
     for _ in range(20):
         scene, camera = random_scene(rng), random_camera(rng)
-        tracing = rng.choice([Tracing(), Tracing(tracer="hart", max_steps=99, tolerance=1e-4)])
+        tracing = rng.choice([Tracing(), Tracing(tracer="hart", max_steps=99, refine_steps=3, tolerance=1e-4)])
         size, ssaa = (rng.randint(1, 999), rng.randint(1, 999)), rng.randint(1, 8)
         text = page.evaluate("([s, c, size, ssaa, t]) => raymarch.pngMetadata(s, c, size, ssaa, t, 'WebGL2 test')",
                              [scene_dict(scene), camera.to_dict(), list(size), ssaa, tracing_dict(tracing)])
         settings = {"size": list(size), "aov": "color", "ssaa": ssaa, "tracer": tracing.tracer, "max_steps": tracing.max_steps,
+                    "refine_steps": tracing.refine_steps,
                     "tolerance": tracing.tolerance, "renderer": "WebGL2 test"}
         command = reproduce_command(scene, camera, size, "color", ssaa, tracing)
         expected = png_metadata(scene, camera, settings, "VERSION", command)

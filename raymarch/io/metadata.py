@@ -67,13 +67,15 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
         parts.append("--no-shadows")
     if scene.light is not None:
         parts.append(f"--light={vec(scene.light)}")
-    for name in ("color_positive", "color_negative"):
+    for name in ("color_positive", "color_negative", "cap_color"):
         if getattr(scene, name) != getattr(default, name):
             parts.append(f"--{name.replace('_', '-')}={vec(getattr(scene, name))}")
     if scene.transparent:
         parts.append("--background transparent")
-    elif (scene.sky_top, scene.sky_bottom) != (default.sky_top, default.sky_bottom):
+    elif scene.sky_top == scene.sky_bottom and scene.sky_top != default.sky_top:
         parts.append(f"--background={vec(scene.sky_top)}")
+    elif (scene.sky_top, scene.sky_bottom) != (default.sky_top, default.sky_bottom):
+        parts.append(f"--background={vec(scene.sky_top)},{vec(scene.sky_bottom)}")
     if scene.color_by != "side":
         parts.append(f"--color-by {scene.color_by}")
         if scene.color_range is not None:
@@ -89,6 +91,8 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
               f"--fov {camera.fov!r}", f"--far {camera.far!r}", f"--size {size[0]}x{size[1]}"]
     if tracing is not None and tracing != Tracing():
         parts += [f"--tracer {tracing.tracer}", f"--max-steps {tracing.max_steps}"]
+        if tracing.refine_steps != Tracing.refine_steps:
+            parts.append(f"--refine-steps {tracing.refine_steps}")
         if tracing.tolerance is not None:
             parts.append(f"--tolerance {tracing.tolerance!r}")
     if aov != "color":
@@ -116,7 +120,8 @@ def write_picture(
     tracing = tracing or Tracing()
     size = (int(rgb.shape[1]), int(rgb.shape[0]))
     settings = {"size": list(size), "aov": "color", "ssaa": ssaa, "tracer": tracing.tracer,
-                "max_steps": tracing.max_steps, "tolerance": tracing.tolerance, "renderer": renderer_name, **(extra or {})}
+                "max_steps": tracing.max_steps, "refine_steps": tracing.refine_steps, "tolerance": tracing.tolerance,
+                "renderer": renderer_name, **(extra or {})}
     poly = scene.poly() if scene.formula is not None else None
     if poly is not None:  # the normal form the formula expands to, as it was drawn
         settings["formula_expanded"] = poly.describe()
@@ -150,7 +155,7 @@ RENDER_FIELDS: Mapping[str, schema.Spec] = {
     "size": _SIZE,
     "aov": schema.Word(),
     "ssaa": schema.Integer(1, MAX_STORED_SSAA),
-    **{name: spec for name, spec in schema.TRACING_FIELDS.items() if name != "refine_steps"},
+    **schema.TRACING_FIELDS,
     "renderer": schema.Text(256),
     "seconds": schema.Number(0.0, math.inf),
     "frame": schema.Integer(0, MAX_STORED_FRAMES - 1),
@@ -162,6 +167,8 @@ RENDER_FIELDS: Mapping[str, schema.Spec] = {
         "size": _SIZE,
         "ssaa": schema.Integer(1, MAX_STORED_SSAA),
         "tracing": schema.Optional(schema.TRACING),
+        "id": schema.Word(),  # the animation's identity: frames of one animation share it
+        "pixels": schema.Word(),  # a hash of the frame's pixels (raymarch.io.png.pixel_digest)
     }),
     "section": schema.Optional(schema.Text(256)),
     "formula_expanded": schema.Optional(schema.Text(60_000)),

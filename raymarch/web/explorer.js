@@ -312,12 +312,14 @@ export function reproduceCommand(model, defaults, scene, camera, size, ssaa = 1,
     if (scene.fog) parts.push(`--fog ${pyRepr(scene.fog)}`);
     if (!scene.shadows) parts.push("--no-shadows");
     if (scene.light !== null) parts.push(`--light=${vec(scene.light)}`);
-    for (const name of ["color_positive", "color_negative"]) {
+    for (const name of ["color_positive", "color_negative", "cap_color"]) {
         if (!sameVector(scene[name], defaults.scene[name])) parts.push(`--${name.replace("_", "-")}=${vec(scene[name])}`);
     }
     if (scene.transparent) parts.push("--background transparent");
-    else if (!sameVector(scene.sky_top, defaults.scene.sky_top) || !sameVector(scene.sky_bottom, defaults.scene.sky_bottom)) {
+    else if (sameVector(scene.sky_top, scene.sky_bottom) && !sameVector(scene.sky_top, defaults.scene.sky_top)) {
         parts.push(`--background=${vec(scene.sky_top)}`);
+    } else if (!sameVector(scene.sky_top, defaults.scene.sky_top) || !sameVector(scene.sky_bottom, defaults.scene.sky_bottom)) {
+        parts.push(`--background=${vec(scene.sky_top)},${vec(scene.sky_bottom)}`);
     }
     if (scene.color_by !== "side") {
         parts.push(`--color-by ${scene.color_by}`);
@@ -334,6 +336,7 @@ export function reproduceCommand(model, defaults, scene, camera, size, ssaa = 1,
     const t = tracing, d = defaults.tracing;
     if (t && (t.tracer !== d.tracer || t.max_steps !== d.max_steps || t.refine_steps !== d.refine_steps || t.tolerance !== d.tolerance)) {
         parts.push(`--tracer ${t.tracer}`, `--max-steps ${t.max_steps}`);
+        if (t.refine_steps !== d.refine_steps) parts.push(`--refine-steps ${t.refine_steps}`);
         if (t.tolerance !== null) parts.push(`--tolerance ${pyRepr(t.tolerance)}`);
     }
     parts.push(`--ssaa ${ssaa}`);
@@ -344,9 +347,9 @@ export function reproduceCommand(model, defaults, scene, camera, size, ssaa = 1,
 export function pngMetadata(model, defaults, version, scene, camera, size, ssaa, tracing, rendererName) {
     const render = {
         size: [size[0], size[1]], aov: "color", ssaa, tracer: tracing.tracer, max_steps: tracing.max_steps,
-        tolerance: tracing.tolerance === undefined ? null : tracing.tolerance, renderer: rendererName.slice(0, 256),
+        refine_steps: tracing.refine_steps, tolerance: tracing.tolerance === undefined ? null : tracing.tolerance, renderer: rendererName.slice(0, 256),
     };
-    const ints = new Set(["colors", "size", "ssaa", "max_steps"]);
+    const ints = new Set(["colors", "size", "ssaa", "max_steps", "refine_steps"]);
     return [
         ["raymarch:scene", pyJson(scene, ints)],
         ["raymarch:camera", pyJson(camera, ints)],
@@ -492,6 +495,15 @@ function toColor(option, value) {
     return rgb;
 }
 
+/** raymarch.cli.options.parse_background: one colour, or the sky's top and bottom (#rrggbb,#rrggbb or six numbers). */
+function toBackground(value) {
+    const parts = typeof value === "string" ? value.split(",") : Array.isArray(value) ? value : null;
+    if (parts !== null && parts.length === 2) return [toColor("background", parts[0]), toColor("background", parts[1])];
+    if (parts !== null && parts.length === 6) return [toColor("background", parts.slice(0, 3)), toColor("background", parts.slice(3))];
+    const color = toColor("background", value);
+    return [color, color.slice()];
+}
+
 function describeRange(parameter) {
     const low = `${parameter.low_open ? "(" : "["}${parameter.low}`;
     const high = parameter.allow_infinity ? "inf]" : parameter.high === null ? "inf)" : `${parameter.high}]`;
@@ -533,6 +545,7 @@ function checkLight(value) {
     const xyz = largest > 0.0 && !(largest > 1e-150 && largest < 1e150) ? raw.map((x) => x / largest) : raw;
     const n = Math.sqrt(xyz[0] * xyz[0] + xyz[1] * xyz[1] + xyz[2] * xyz[2]);
     if (!(n > 0.0) || !Number.isFinite(n)) throw new OptionError("light", `${xyz} has no direction`);
+    if (Math.abs(n - 1.0) <= 4.0 * Number.EPSILON) return xyz;  // a unit vector stays itself (Python's UNIT_SLACK)
     return [xyz[0] / n, xyz[1] / n, xyz[2] / n];
 }
 
@@ -1017,7 +1030,7 @@ export class Explorer {
                 scene[key] = toColor(key, value);
             } else if (key === "background") {
                 if (String(value).trim().toLowerCase() === "transparent") scene.transparent = true;
-                else { const c = toColor("background", value); scene.sky_top = c; scene.sky_bottom = c.slice(); scene.transparent = false; }
+                else { [scene.sky_top, scene.sky_bottom] = toBackground(value); scene.transparent = false; }
             } else if (key === "eye" || key === "target" || key === "up") {
                 camera[key] = toVector(key, value, this.model.limits);
             } else if (key === "fov" || key === "far") {
