@@ -84,7 +84,7 @@ BAD_INPUT = [
     (["--r", "0"], "--r", "(0, inf)"),
     (["--r", "-1"], "--r", "(0, inf)"),
     (["--p", "0.5"], "--p", "[1, inf]"),
-    (["--c", "inf"], "--c", "[-3, 3]"),
+    (["--c", "inf"], "--c", "[-2.95, 2.95]"),
     (["--fov", "180"], "--fov", "(0, 180)"),
     (["--fov", "nan"], "--fov", "(0, 180)"),
     (["--size", "0x10"], "--size", "at least 1"),
@@ -114,6 +114,39 @@ def test_bad_input_one_line_exit_2_no_file(tmp_path: Path, capsys, args, option,
     assert err.count("\n") == 1, err
     assert option in err and allowed in err, err
     assert list(tmp_path.iterdir()) == []
+
+
+SCHWARZ_OUTSIDE = ["2.96", "-2.96", "2.9500001", "3", "-3"]
+SCHWARZ_INSIDE = ["2.95", "-2.95", "2.9", "0"]
+
+
+@pytest.mark.parametrize("level", SCHWARZ_OUTSIDE + SCHWARZ_INSIDE)
+def test_schwarz_levels_are_one_range(tmp_path: Path, capsys, level: str):
+    """The sham Schwarz surface's levels are [-2.95, 2.95] everywhere: the command line, the
+    Scene check, the nodal table and the documents (at +-3 the level set is points)."""
+    from raymarch import Scene
+    from raymarch.model.errors import ParameterError
+    from raymarch.model.nodal import BUILTINS
+    from raymarch.model.surfaces import PARAMETERS, SURFACES
+
+    level_parameter = SURFACES["schwarz"].level()
+    assert (level_parameter.low, level_parameter.high) == (PARAMETERS["c"].low, PARAMETERS["c"].high)
+    assert (level_parameter.low, level_parameter.high) == BUILTINS["schwarz"].level_range == (-2.95, 2.95)
+    docs = Path(__file__).resolve().parent.parent / "docs"
+    assert "| [-2.95, 2.95] |" in (docs / "surfaces.md").read_text(encoding="utf-8")
+    assert "`--c` level in [-2.95, 2.95]" in (docs / "guide.md").read_text(encoding="utf-8")
+    out = tmp_path / "out.png"
+    status = cli.main(["render", "-q", "-o", str(out), "--size", "16x12", "--surface", "schwarz", f"--c={level}"])
+    err = capsys.readouterr().err
+    if level in SCHWARZ_OUTSIDE:
+        assert status == 2 and err.count("\n") == 1, err
+        assert "--c" in err and "[-2.95, 2.95]" in err, err
+        assert list(tmp_path.iterdir()) == []
+        with pytest.raises(ParameterError):
+            Scene(c=float(level))
+    else:
+        assert status == 0 and out.is_file(), err
+        assert Scene(c=float(level)).c == float(level)
 
 
 def test_unwritable_outputs(tmp_path: Path, capsys):

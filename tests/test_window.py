@@ -422,7 +422,7 @@ def test_motion_does_not_depend_on_the_frame_rate():
 
 
 def test_parameter_steps_stay_in_range():
-    assert stepping.step_parameter("c", 2.95, +1) == 3.0 and stepping.step_parameter("c", 3.0, +1) == 3.0
+    assert stepping.step_parameter("c", 2.9, +1) == 2.95 and stepping.step_parameter("c", 2.95, +1) == 2.95
     assert stepping.step_parameter("c", 0.37, +1) == pytest.approx(0.4)  # back on the grid
     assert stepping.step_parameter("s", 0.0, -1) == 0.0
     assert stepping.step_parameter("h", 4.0, +1) == 4.0

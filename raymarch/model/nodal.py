@@ -46,7 +46,9 @@ _NESPER = "von Schnering & Nesper 1991, Z. Phys. B 83, 407-412 (nodal surfaces)"
 
 # Minimum and maximum of each field over its period cell (2π along each axis), found by float64
 # sampling on a 96³ grid and Newton refinement of the 200 best samples; each level range lies
-# strictly inside them (by about 2% of the span), so every level in it is attained.
+# strictly inside them (by 0.8% to 2% of the span), so every level in it is a surface with
+# area: at an extreme the level set is isolated points or curves (schwarz: the points 2πZ³ at 3,
+# (π, π, π) + 2πZ³ at -3), where there is nothing to draw.
 #   schwarz         [-3, 3]              gyroid          [-1.5, 1.5]
 #   schwarz-d       [-√2, √2]            neovius         [-13, 13]    (at (π, π, π) and 0)
 #   iwp             [-5, 3]              fischer-koch-s  [-√2, √2]

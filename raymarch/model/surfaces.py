@@ -17,6 +17,11 @@ from .values import is_real, shown, to_float
 
 __all__ = ["ParameterError", "Parameter", "Surface", "SURFACES", "PARAMETERS", "get_surface"]
 
+#: The sham Schwarz surface's levels: cos x + cos y + cos z ranges over [-3, 3], and at c = +-3
+#: the level set is a lattice of points with nothing to draw, so the range stops just inside, as
+#: every built-in nodal surface's does (``nodal.BUILTINS``, docs/math.md section 1).
+SCHWARZ_LEVELS: tuple[float, float] = BUILTINS["schwarz"].level_range
+
 
 
 
@@ -54,7 +59,7 @@ class Parameter:
 
 PARAMETERS: Mapping[str, Parameter] = MappingProxyType(
     {
-        "c": Parameter("c", "level c of cos x + cos y + cos z = c", -3.0, 3.0),
+        "c": Parameter("c", "level c of cos x + cos y + cos z = c", *SCHWARZ_LEVELS),
         "s": Parameter("s", "squareness s", 0.0, 1.0),
         "r": Parameter("r", "size r", 0.0, math.inf, low_open=True),
         "h": Parameter("h", "overshoot h", 0.0, 4.0),
@@ -96,7 +101,7 @@ class Surface:
 
 SURFACES: Mapping[str, Surface] = MappingProxyType(
     {
-        "schwarz": Surface("schwarz", 0, ("c",), "sham Schwarz surface cos x + cos y + cos z = c", (-3.0, 3.0)),
+        "schwarz": Surface("schwarz", 0, ("c",), "sham Schwarz surface cos x + cos y + cos z = c", SCHWARZ_LEVELS),
         "triple-cos": Surface(
             "triple-cos",
             1,

@@ -449,8 +449,8 @@ class Viewer(GLResource):
 
     def _write_section_picture(self, path: Path, rgb: np.ndarray) -> None:
         """A screenshot with a section on: the metadata of ``write_picture`` plus the plane, and as
-        its command the ``raymarch view --section`` line that draws it again (``raymarch render``
-        draws no sections)."""
+        its command the ``raymarch view --section`` line that draws it again (``raymarch render
+        --section`` and ``render --from-png`` on the picture draw the same cut)."""
         c = self.controller
         assert c.section is not None and self.renderer is not None
         size = (int(rgb.shape[1]), int(rgb.shape[0]))

@@ -174,8 +174,10 @@ bool field_is_smooth() {
 
 // The first crossing lies in (a, b]: no crossing before a (the safe step said so), and g(b) has
 // the other sign; t0 < a is where the last step started. A smooth field is placed by the cubic
-// that matches g and g' at t0 and b (Hermite), solved by Newton's method inside [a, b]: fourth
-// order, with no further evaluation of f. Fields with kinks are bisected first.
+// that matches g and g' at t0 and b (Hermite), solved by Newton's method inside [a, b], with no
+// further evaluation of f. Only the bracket is a bound (the hit is off by at most b - a, the
+// tolerance); the cubic's error is fourth order in the last step's length b - t0, which nothing
+// makes small (docs/math.md §2.2). Fields with kinks are bisected first.
 float refine(vec3 ro, vec3 rd, float t0, Sample at_t0, float a, float b, Sample at_b, inout int evals) {
     float gb = at_b.value;
     int bisections = u_refine_steps + (field_is_smooth() ? 0 : 6);
