@@ -7,8 +7,10 @@ or the package). Bounds: distances in period units (the cell scaled to edge 1).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -22,12 +24,14 @@ from raymarch.model.minimal import (
     level_set_area,
     load,
     mean_curvature,
+    plus_minus,
     sham_table,
     signed_distance,
 )
 from raymarch.model.trigpoly import MAX_FREQUENCY, MAX_TERMS, TrigPoly
 
 import reference_minimal as ref
+import reference_sham as rs
 
 NAMES = ["minimal-p", "minimal-d", "minimal-g"]
 DATA = Path(minimal.__file__).parent / "data"
@@ -239,3 +243,125 @@ def test_sham_table(name, exact):
     assert t.max_mean_curvature_sham_period > 0.2 > 40 * t.max_mean_curvature_true_period
     assert math.isnan(t.area_true_grid)
     assert len(t.rows()) == 5
+
+
+# ----------------------------------------------------------------------------------------------
+# The sham table's error bars, against the independent quadrature of tests/reference_sham.py
+
+#: The issue's requirement: every error bar below 0.5% of its value.
+RELATIVE_ERROR = 0.005
+
+
+@functools.lru_cache(maxsize=None)
+def reference_distances(name: str) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """(mean to the sham, mean to the true field, true area) at two orders of the reference."""
+    return rs.distances(name, MINIMAL[name].poly, 24), rs.distances(name, MINIMAL[name].poly, 36)
+
+
+def test_the_reference_points_are_the_quad_points():
+    tau = ref.sample_taus("minimal-g", 8, seed=4)  # near the flat corner and far from it, both triangles
+    for name in NAMES:
+        assert np.abs(rs.weierstrass(tau, rs.THETA[name]) - ref.we_points(tau, rs.THETA[name])).max() < 1e-13
+    assert math.degrees(rs.THETA["minimal-g"]) == pytest.approx(38.0147740, abs=1e-7)
+    assert np.sum(rs.nodes(20, False).weights) == pytest.approx(ref.triangle_area(), abs=1e-12)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_sham_table_means_and_areas_agree_with_an_independent_quadrature(name):
+    t = sham_table(name)
+    coarse, fine = reference_distances(name)
+    cases = [
+        (t.mean_distance, t.mean_distance_error, 0),
+        (t.true_fit_mean_distance_period * PERIOD, t.true_fit_mean_distance_period_error * PERIOD, 1),
+        (t.area_true, t.area_true_error, 2),
+    ]
+    for value, error, k in cases:
+        assert 0 < error <= RELATIVE_ERROR * value
+        # within the stated error bar and the reference's own (the difference of its two orders)
+        assert abs(value - fine[k]) <= error + abs(fine[k] - coarse[k]) + 1e-12 * value
+    assert t.area_true == pytest.approx(KNOWN_AREA[name], abs=1e-6)
+    assert 0 < t.area_sham_error <= RELATIVE_ERROR * t.area_sham
+    a12, a18 = rs.sham_area(name, 12), rs.sham_area(name, 18)
+    assert abs(t.area_sham - a18) <= t.area_sham_error + abs(a18 - a12) + 1e-9  # 1e-9: the reference's differences
+    # the grid method (∫δ_ε(f)|∇f| dV, docs/minimal.md §4) agrees within its stated 2e-5
+    s = MINIMAL[name]
+    assert level_set_area(s.sham_poly(), s.sham_gradient_scale) == pytest.approx(t.area_sham, abs=2e-5)
+    # the shipped 400 area-uniform points: a Monte Carlo estimate, within 3 standard errors
+    d = np.abs(signed_distance(s.sham_poly(), s.points)[0])
+    assert abs(d.mean() - t.mean_distance) <= 3 * d.std() / math.sqrt(len(d))
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_sham_table_maxima_agree_with_an_independent_search(name):
+    t = sham_table(name)
+    s = MINIMAL[name]
+    sham, true = rs.sham_field(name), rs.poly_field(s.poly)
+    cases = [
+        (t.max_distance, t.max_distance_error, lambda p: np.abs(rs.nearest(sham, p)[0])),
+        (t.true_fit_max_distance_period * PERIOD, t.true_fit_max_distance_period_error * PERIOD,
+         lambda p: np.abs(rs.nearest(true, p)[0])),
+        (t.max_mean_curvature_sham, t.max_mean_curvature_sham_error,
+         lambda p: np.abs(rs.mean_curvature(sham, rs.nearest(sham, p)[1]))),
+        (t.max_mean_curvature_true, t.max_mean_curvature_true_error, lambda p: np.abs(rs.mean_curvature(true, p))),
+    ]
+    for value, error, fun in cases:
+        assert 0 < error <= RELATIVE_ERROR * value
+        found = rs.maximum(name, fun)
+        # the reference's search finds nothing higher (beyond the error bar) ...
+        assert found <= value + error + 1e-12 * value
+        # ... and comes as close as its optimiser converges (a lower bound: values at exact points)
+        assert found >= value * (1 - 1e-8)
+    # the farthest point is as far as stated, by the reference's own nearest-point solve
+    assert abs(rs.nearest(sham, np.array([t.max_at]))[0][0]) == pytest.approx(t.max_distance, rel=1e-12)
+    assert t.max_at_error < 1e-4
+    assert t.volume_fraction_error == 0 and t.volume_fraction_sham == t.volume_fraction_true == 0.5
+
+
+_NUMBER = r"-?\d+(?:\.\d+)?(?:e[-+]\d+)?"
+_PM = rf"{_NUMBER} ± {_NUMBER}"
+
+
+@pytest.mark.parametrize(
+    "value, error, text",
+    [
+        (4.30810654e-3, 2.7e-12, "4.3081065e-03 ± 5e-11"),
+        (4.99218e-7, 4.2e-10, "4.992e-07 ± 5e-10"),
+        (2.3451029, 3e-7, "2.3451029 ± 3e-07"),
+        (0.5, 0.0, "0.5 ± 0"),
+        (1.2825498, 0.04, "1.28 ± 0.04"),
+        (3.0, 0.96, "3 ± 1"),
+    ],
+)
+def test_plus_minus(value, error, text):
+    assert plus_minus(value, error) == text
+
+
+def test_plus_minus_covers_the_value_and_its_error():
+    rng = np.random.default_rng(2)
+    for _ in range(300):
+        value = float(rng.uniform(-1, 1) * 10.0 ** rng.uniform(-8, 3))
+        error = abs(value) * 10.0 ** rng.uniform(-14, -0.5)
+        shown, err = (float(x) for x in plus_minus(value, error).split(" ± "))
+        assert err >= error and abs(shown - value) <= err
+
+
+def test_raymarch_sham_prints_an_error_bar_on_every_number(capsys):
+    from raymarch.cli.main import main
+
+    assert main(["sham", "p"]) == 0
+    out = capsys.readouterr().out
+    t = sham_table("minimal-p")
+    lines = out.splitlines()
+    for quantity, _, _ in t.rows():
+        (line,) = [x for x in lines if x.strip().startswith(quantity)]
+        assert re.fullmatch(rf"\s*{_PM}\s+{_PM}\s*", line.strip()[len(quantity):]), line
+    (line,) = [x for x in lines if "the largest distance" in x]
+    assert re.fullmatch(
+        rf"  the largest distance, {_PM} \(absolute, 2 pi cell\), is at the exact point "
+        rf"\({_NUMBER}, {_NUMBER}, {_NUMBER}\) ± {_NUMBER}",
+        line,
+    ), line
+    # the footer says how each number and its error were found, in sentences that read as meant
+    assert "sham area by true" not in out
+    assert "areas: the true surface's is exact" in out
+    assert "± is the difference from 32² nodes" in out

@@ -3,7 +3,7 @@
 Each figure is a function that draws its panels (3D panels through :class:`raymarch.Renderer`,
 plane curves through :class:`raymarch.gl.curves.CurveRenderer`, sections through
 :class:`raymarch.gl.sections.SectionRenderer`, all on one GL context, see :mod:`.base`) which
-:mod:`.layout` lays out. MATH.md section 4 lists the paper's figures:
+:mod:`.layout` lays out. docs/math.md §4 lists the paper's figures:
 
 ====  =========================================================================================
 1, 4  Escher-like patterns on several cells of the sham Schwarz surface (raymarch's own

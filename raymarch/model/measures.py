@@ -1,5 +1,6 @@
 """Measures of a trigonometric polynomial's zero set that need no GL: mean curvature at points,
-the repeat length of the set, and its area per unit cell. Shared by the model
+the nearest points of the set and the derivative of that map, the repeat length of the set, and
+its area per unit cell. Shared by the model
 (:mod:`raymarch.model.minimal`) and the script that fits the true surfaces."""
 
 from __future__ import annotations
@@ -20,6 +21,51 @@ def mean_curvature(poly: TrigPoly, points: np.ndarray) -> np.ndarray:
     h = poly.hessian(p)
     g2 = np.sum(g * g, axis=-1)
     return (g2 * np.trace(h, axis1=-2, axis2=-1) - np.einsum("...i,...ij,...j->...", g, h, g)) / (2.0 * g2**1.5)
+
+
+def closest_point(poly: TrigPoly, points: np.ndarray, tol: float = 1e-13) -> tuple[np.ndarray, np.ndarray]:
+    """Signed Euclidean distance from ``points`` to the zero set of ``poly`` and the nearest points.
+
+    Newton steps along ∇f reach the surface (until a step is below ``tol``, at most 20); then,
+    until p − q is normal to the surface at q (tangential part below ``tol``, at most 60 rounds),
+    q moves to the point of its tangent plane nearest p and back onto the surface. The sign is
+    that of f(p). Converges where the distance is small compared with the radii of curvature.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    q = p.copy()
+    g = poly.gradient(q)
+    for _ in range(60):
+        for _ in range(20):
+            step = (poly.value(q) / np.sum(g * g, axis=-1))[..., None] * g
+            q = q - step
+            g = poly.gradient(q)
+            if not np.any(np.linalg.norm(step, axis=-1) > tol):
+                break
+        n = g / np.linalg.norm(g, axis=-1, keepdims=True)
+        r = p - q
+        tangential = r - np.sum(r * n, axis=-1, keepdims=True) * n
+        if not np.any(np.linalg.norm(tangential, axis=-1) > tol):
+            break
+        q = q + tangential
+        g = poly.gradient(q)
+    return np.sign(poly.value(p)) * np.linalg.norm(p - q, axis=-1), q
+
+
+def projected_tangents(poly: TrigPoly, points: np.ndarray, feet: np.ndarray, tangents: np.ndarray) -> np.ndarray:
+    """The derivative of the nearest-point map onto the zero set along ``tangents`` at ``points``.
+
+    With n = ∇f/|∇f| and the shape operator W = P H_f P/|∇f| (P = I − nnᵀ) at the foot q and
+    p − q = d n, the map p ↦ q has derivative (I + dW)⁻¹P. ``feet`` from :func:`closest_point`.
+    """
+    q = np.asarray(feet, dtype=np.float64)
+    g = poly.gradient(q)
+    norm = np.linalg.norm(g, axis=-1)
+    n = g / norm[..., None]
+    proj = np.eye(3) - n[..., :, None] * n[..., None, :]
+    shape = proj @ poly.hessian(q) @ proj / norm[..., None, None]
+    d = np.sum((np.asarray(points, dtype=np.float64) - q) * n, axis=-1)
+    rhs = proj @ np.asarray(tangents, dtype=np.float64)[..., None]
+    return np.asarray(np.linalg.solve(np.eye(3) + d[..., None, None] * shape, rhs)[..., 0])
 
 
 def set_period(poly: TrigPoly) -> float:

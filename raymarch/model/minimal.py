@@ -2,7 +2,7 @@
 
 The nodal forms of :data:`raymarch.model.nodal.BUILTINS` (``schwarz`` = cos x + cos y + cos z,
 ``schwarz-d``, ``gyroid``) are approximations. The true triply periodic minimal surfaces
-(Weierstrass–Enneper, docs/math.md §6) were fitted by ``scripts/fit_minimal.py`` as nodal
+(Weierstrass–Enneper, docs/minimal.md §1) were fitted by ``scripts/fit_minimal.py`` as nodal
 surfaces of Fourier series (Mackay's method): each is the zero set of a trigonometric polynomial
 in the same 2π cell, orientation and symmetry as its sham, stored in ``data/minimal_{p,d,g}.json``
 and loaded here. Because they are :class:`~raymarch.model.trigpoly.TrigPoly` fields, the
@@ -13,7 +13,8 @@ the numbers.
   :class:`MinimalSurface` records (``.poly``, ``.sham``, ``.fit``, ``.area_per_cell``, the exact
   points ``.points`` and ``.boundary``);
 - :func:`blend` gives (1 − b)·sham + b·true, both scaled to unit mean gradient on the surface;
-- :func:`sham_table` measures how far each sham is from the truth.
+- :func:`sham_table` measures how far each sham is from the truth, every number with an error
+  bar (area-weighted quadrature over the exact surface, :mod:`raymarch.model.weierstrass`).
 
 Only numpy and the standard library are used. Lengths are in the units of the 2π cell
 ("absolute") or divided by 2π ("period units", the cell scaled to edge 1); areas are per cubic
@@ -32,9 +33,10 @@ from typing import Any
 import numpy as np
 
 from .errors import ParameterError
-from .measures import level_set_area, mean_curvature
+from .measures import closest_point, level_set_area, mean_curvature, projected_tangents
 from .nodal import BUILTINS
 from .trigpoly import MAX_TERMS, Term, TrigPoly
+from .weierstrass import Piece
 
 __all__ = [
     "KNOWN_AREA",
@@ -44,9 +46,11 @@ __all__ = [
     "MinimalSurface",
     "ShamTable",
     "blend",
+    "closest_point",
     "level_set_area",
     "load",
     "mean_curvature",
+    "plus_minus",
     "sham_table",
     "signed_distance",
     "volume_fraction",
@@ -57,6 +61,12 @@ PERIOD = 2.0 * math.pi
 #: Area per cubic cell of edge 1 of the exact surfaces (P: the cell of cos x + cos y + cos z;
 #: D: the Fd-3m conventional cell that is the period of ``schwarz-d``; G: the Ia-3d cell).
 KNOWN_AREA = {"minimal-p": 2.345103, "minimal-d": 3.837785, "minimal-g": 3.091444}
+#: Triangles of the Gauss map per 2π cell (it covers the sphere 2, 8 and 4 times, 48 each).
+TRIANGLES_PER_CELL = {"minimal-p": 96, "minimal-d": 384, "minimal-g": 192}
+#: The two tensor Gauss–Legendre orders of :func:`sham_table`; their difference is a mean's error.
+QUADRATURE = (32, 48)
+#: The least relative error of every number of :func:`sham_table` (roundoff, iteration tolerances).
+FLOOR = 1e-10
 
 _FILES = {"minimal-p": "minimal_p.json", "minimal-d": "minimal_d.json", "minimal-g": "minimal_g.json"}
 _SHAMS = {"minimal-p": "schwarz", "minimal-d": "schwarz-d", "minimal-g": "gyroid"}
@@ -119,6 +129,12 @@ class MinimalSurface:
     def all_points(self) -> np.ndarray:
         """``points`` and ``boundary`` together (for maxima; use ``points`` alone for means)."""
         return np.concatenate([self.points, self.boundary])
+
+    @functools.cached_property
+    def piece(self) -> Piece:
+        """The fundamental piece as exact Weierstrass–Enneper points (two triangles for the gyroid)."""
+        return Piece.from_placement(self.theta_degrees, self.placement, TRIANGLES_PER_CELL[self.name],
+                                    self.name == "minimal-g")
 
     @functools.cached_property
     def gradient_scale(self) -> float:
@@ -297,99 +313,201 @@ def volume_fraction(poly: TrigPoly, n: int = 48) -> float:
     return count / n**3
 
 
+def _round_up(error: float) -> tuple[int, int]:
+    """``error`` rounded up to one significant digit, as (digit, decimal place)."""
+    place = math.floor(math.log10(error))
+    lead = math.ceil(round(error / 10.0**place, 9))
+    return (1, place + 1) if lead == 10 else (lead, place)
+
+
+def plus_minus(value: float, error: float, digits: int = 8) -> str:
+    """``value ± error``: the error rounded up to one digit, the value rounded at that digit (at most
+    ``digits`` significant digits; the error shown is then at least half a unit of the last digit
+    shown). A zero error (an exact value) reads ``value ± 0``."""
+    if error == 0:
+        return f"{value:g} ± 0"
+    lead, place = _round_up(abs(error))
+    top = math.floor(math.log10(abs(value))) if value else place
+    last = max(place, top - digits + 1)
+    if last > place:
+        lead, place = _round_up(max(abs(error), 0.5 * 10.0**last))
+        last = max(place, top - digits + 1)
+    shown = f"{lead}e{place:+03d}" if place < -2 or place > 3 else f"{lead * 10.0**place:g}"
+    if -1 <= top < 4:
+        return f"{value:.{max(-last, 0)}f} ± {shown}"
+    return f"{value:.{max(top - last, 0)}e} ± {shown}"
+
+
 @dataclass(frozen=True)
 class ShamTable:
-    """How far a nodal sham is from the true surface. Lengths absolute (2π cell) unless ``_period``.
+    """How far a nodal sham is from the true surface, every number with its error bar (``*_error``).
 
-    ``*_distance``: distance from the sham's surface to the exact points; ``signed_range`` the
-    least and greatest signed distance (positive on the side the sham's gradient points to) over
-    the fundamental piece (its images under side-swapping symmetries have the opposite sign);
-    ``true_fit_*`` the same for the stored true field; ``max_at`` the exact point farthest from the sham and
+    Lengths absolute (2π cell) unless ``_period`` (divided by 2π). ``*_distance``: Euclidean
+    distance from the exact points of the true surface to the sham's surface, the mean over the true
+    surface's area and the maximum over it; ``signed_range`` the least and greatest signed distance
+    (positive on the side the sham's gradient points to) over the fundamental piece (its images
+    under side-swapping symmetries have the opposite sign); ``true_fit_*`` the same for the stored
+    true field; ``max_at`` the exact point farthest from the sham (within ``max_at_error``) and
     ``max_foot`` its nearest point on the sham. Areas per cubic cell of edge 1; mean curvatures
-    absolute (1/length in the 2π cell) and ``*_period`` (×2π, cell of edge 1).
+    absolute (1/length in the 2π cell) and ``*_period`` (×2π, cell of edge 1). Volume fractions
+    are exactly 1/2 by symmetry (``volume_fraction_error`` is 0).
     """
 
     name: str
     sham: str
     max_distance: float
+    max_distance_error: float
     mean_distance: float
-    max_distance_period: float
-    mean_distance_period: float
+    mean_distance_error: float
     signed_range: tuple[float, float]
     max_at: tuple[float, float, float]
+    max_at_error: float
     max_foot: tuple[float, float, float]
     true_fit_max_distance_period: float
+    true_fit_max_distance_period_error: float
     true_fit_mean_distance_period: float
+    true_fit_mean_distance_period_error: float
     area_true: float
+    area_true_error: float
     area_sham: float
+    area_sham_error: float
     area_true_grid: float
     area_method: str
     volume_fraction_true: float
     volume_fraction_sham: float
     max_mean_curvature_sham: float
-    max_mean_curvature_sham_period: float
+    max_mean_curvature_sham_error: float
     max_mean_curvature_true: float
-    max_mean_curvature_true_period: float
+    max_mean_curvature_true_error: float
+    volume_fraction_error: float = 0.0
+
+    @property
+    def max_distance_period(self) -> float:
+        """``max_distance`` / 2π."""
+        return self.max_distance / PERIOD
+
+    @property
+    def mean_distance_period(self) -> float:
+        """``mean_distance`` / 2π."""
+        return self.mean_distance / PERIOD
+
+    @property
+    def max_mean_curvature_sham_period(self) -> float:
+        """``max_mean_curvature_sham`` × 2π (cell of edge 1)."""
+        return self.max_mean_curvature_sham * PERIOD
+
+    @property
+    def max_mean_curvature_true_period(self) -> float:
+        """``max_mean_curvature_true`` × 2π (cell of edge 1)."""
+        return self.max_mean_curvature_true * PERIOD
 
     def rows(self) -> list[tuple[str, str, str]]:
-        """(quantity, sham, true) rows for a table."""
+        """(quantity, sham, true) rows for a table, each value ``v ± e``."""
+        pm = plus_minus
         return [
-            (
-                "max distance to the exact points (period units)",
-                f"{self.max_distance_period:.2e}",
-                f"{self.true_fit_max_distance_period:.1e}",
-            ),
-            ("mean distance (period units)", f"{self.mean_distance_period:.2e}", f"{self.true_fit_mean_distance_period:.1e}"),
-            ("area per unit cell", f"{self.area_sham:.5f}", f"{self.area_true:.6f}"),
-            ("volume fraction f > 0", f"{self.volume_fraction_sham:.4f}", f"{self.volume_fraction_true:.4f}"),
-            ("max |H| (cell edge 1)", f"{self.max_mean_curvature_sham_period:.3f}", f"{self.max_mean_curvature_true_period:.1e}"),
+            ("max distance to the exact points (period units)", pm(self.max_distance_period, self.max_distance_error / PERIOD),
+             pm(self.true_fit_max_distance_period, self.true_fit_max_distance_period_error)),
+            ("mean distance (period units)", pm(self.mean_distance_period, self.mean_distance_error / PERIOD),
+             pm(self.true_fit_mean_distance_period, self.true_fit_mean_distance_period_error)),
+            ("area per unit cell", pm(self.area_sham, self.area_sham_error), pm(self.area_true, self.area_true_error)),
+            ("volume fraction f > 0", pm(self.volume_fraction_sham, self.volume_fraction_error),
+             pm(self.volume_fraction_true, self.volume_fraction_error)),
+            ("max |H| (cell edge 1)", pm(self.max_mean_curvature_sham_period, self.max_mean_curvature_sham_error * PERIOD),
+             pm(self.max_mean_curvature_true_period, self.max_mean_curvature_true_error * PERIOD)),
         ]
+
+    def notes(self) -> list[str]:
+        """What the table's error bars are and how the areas were found (one line each)."""
+        n1, n2 = QUADRATURE
+        return [
+            "distances: Euclidean, from exact (Weierstrass–Enneper) points of the true surface to the sham (sham) or to "
+            "the stored Fourier field of the true surface (true: the fit's error); |H| likewise of the sham and that field",
+            f"means and areas: tensor Gauss–Legendre in area over the exact fundamental piece, {n2}² nodes a triangle; "
+            f"± is the difference from {n1}² nodes",
+            "maxima: reached at exact points, found from 17² and 33² grids refined by compass searches; ± is the two "
+            "searches' difference",
+            f"areas: {self.area_method}",
+            "volume fractions: exactly 1/2, a side-swapping symmetry maps f to -f (the midpoint rule gives 1/2 too)",
+            f"every ± is at least {FLOOR:.0e} of its value (roundoff and iteration tolerances)",
+        ]
+
+
+def _piece_sums(s: MinimalSurface, n: int) -> tuple[float, float, float, float]:
+    """Mean distance of the exact points to the sham and to the true field, and the areas of the true
+    and the sham surface per unit cell, from n × n nodes a triangle."""
+    nodes = s.piece.nodes(n)
+    sham = s.sham_poly()
+    d, feet = closest_point(sham, nodes.points)
+    d_true, _ = closest_point(s.poly, nodes.points)
+    # the sham's piece is the nearest-point image of the true piece (the map commutes with the group)
+    qw, qv = (projected_tangents(sham, nodes.points, feet, t) for t in (nodes.along_w, nodes.along_v))
+    stretch = np.linalg.norm(np.cross(qw, qv), axis=-1) / np.linalg.norm(np.cross(nodes.along_w, nodes.along_v), axis=-1)
+    w = nodes.weights
+    total = float(np.sum(w))
+    return (float(np.sum(np.abs(d) * w)) / total, float(np.sum(np.abs(d_true) * w)) / total,
+            s.piece.area_per_cell(w), s.piece.area_per_cell(w * stretch))
+
+
+def _error(a: float, b: float) -> float:
+    return abs(a - b) + FLOOR * abs(b)
 
 
 @functools.lru_cache(maxsize=None)
 def sham_table(name: str, check_area: bool = False) -> ShamTable:
-    """Measure the sham of ``name`` against the true surface (about a second).
+    """Measure the sham of ``name`` against the true surface, with error bars (about a second).
 
-    Distances: :func:`signed_distance` from each exact point (``points`` and ``boundary``) to the
-    sham's zero set; the mean is over the area-uniform ``points`` only. Area: the exact value from
-    the data for the true surface; for the sham :func:`level_set_area` (the same estimate applied
-    to the true field is ``area_true_grid``, a check of the method, computed only with
-    ``check_area``, else NaN: it takes a few seconds). Volume fractions:
-    :func:`volume_fraction` of both fields. Mean curvature: the sham's at the feet of the exact
-    points on the sham (they cover its fundamental piece), the true field's at the exact points.
+    Means and areas: tensor Gauss–Legendre quadrature in area over the exact fundamental piece
+    (:meth:`Piece.nodes <raymarch.model.weierstrass.Piece.nodes>`) at the two orders of
+    :data:`QUADRATURE`; the finer is the value, the difference (plus :data:`FLOOR`) the error.
+    Distances are Euclidean (:func:`~raymarch.model.measures.closest_point`). The true area is the
+    data's exact value, checked by the same quadrature; the sham's is the area of the nearest-point
+    image of the true piece. Maxima: :meth:`Piece.maximize <raymarch.model.weierstrass.Piece.maximize>`
+    of the distances and of |H| (the sham's at the feet on the sham, the true field's at the exact
+    points). Volume fractions: :func:`volume_fraction` of both fields (exactly 1/2 by symmetry).
+    ``area_true_grid`` is the grid estimate :func:`level_set_area` on the true field, a check of that
+    method, computed only with ``check_area`` (else NaN: it takes a few seconds).
     """
     s = _surface(name)
     sham = s.sham_poly()
-    pts = s.all_points()
-    d, feet = signed_distance(sham, pts)
-    d_mean = float(np.mean(np.abs(d[: len(s.points)])))
-    i = int(np.argmax(np.abs(d)))
-    true_d, _ = signed_distance(s.poly, pts)
-    h_sham = float(np.max(np.abs(mean_curvature(sham, feet))))
-    h_true = float(np.max(np.abs(mean_curvature(s.poly, pts))))
+    coarse, fine = (_piece_sums(s, n) for n in QUADRATURE)
+    piece = s.piece
+    upper = piece.maximize(lambda p: closest_point(sham, p)[0])
+    lower = piece.maximize(lambda p: -closest_point(sham, p)[0])
+    far = max(upper, lower, key=lambda m: m.value)
+    far_at = far.point
+    foot = closest_point(sham, far_at[None])[1][0]
+    true_far = piece.maximize(lambda p: np.abs(closest_point(s.poly, p)[0]))
+    h_sham = piece.maximize(lambda p: np.abs(mean_curvature(sham, closest_point(sham, p)[1])))
+    h_true = piece.maximize(lambda p: np.abs(mean_curvature(s.poly, p)))
+    area_true_error = max(_error(fine[2], coarse[2]), abs(fine[2] - s.area_per_cell) + FLOOR * s.area_per_cell)
     return ShamTable(
         name=name,
         sham=s.sham,
-        max_distance=float(np.abs(d[i])),
-        mean_distance=d_mean,
-        max_distance_period=float(np.abs(d[i])) / PERIOD,
-        mean_distance_period=d_mean / PERIOD,
-        signed_range=(float(d.min()), float(d.max())),
-        max_at=tuple(float(c) for c in pts[i]),  # type: ignore[arg-type]
-        max_foot=tuple(float(c) for c in feet[i]),  # type: ignore[arg-type]
-        true_fit_max_distance_period=float(np.max(np.abs(true_d))) / PERIOD,
-        true_fit_mean_distance_period=float(np.mean(np.abs(true_d[: len(s.points)]))) / PERIOD,
+        max_distance=far.value,
+        max_distance_error=far.error,
+        mean_distance=fine[0],
+        mean_distance_error=_error(fine[0], coarse[0]),
+        signed_range=(-lower.value, upper.value),
+        max_at=tuple(float(c) for c in far_at),  # type: ignore[arg-type]
+        max_at_error=far.point_error,
+        max_foot=tuple(float(c) for c in foot),  # type: ignore[arg-type]
+        true_fit_max_distance_period=true_far.value / PERIOD,
+        true_fit_max_distance_period_error=true_far.error / PERIOD,
+        true_fit_mean_distance_period=fine[1] / PERIOD,
+        true_fit_mean_distance_period_error=_error(fine[1], coarse[1]) / PERIOD,
         area_true=s.area_per_cell,
-        area_sham=level_set_area(sham, s.sham_gradient_scale),
+        area_true_error=area_true_error,
+        area_sham=fine[3],
+        area_sham_error=_error(fine[3], coarse[3]),
         area_true_grid=level_set_area(s.poly, s.gradient_scale) if check_area else math.nan,
         area_method=(
-            "true: exact (Weierstrass patch area × patches per cell); sham: ∫δ_ε(f)|∇f| dV on a 96³ periodic grid, "
-            "extrapolated to ε → 0 (about ±2e-5)"
+            "the true surface's is exact (the Weierstrass piece's area × pieces per cell); the sham's is the area of "
+            "the nearest-point image of the true piece on the sham"
         ),
-        volume_fraction_true=volume_fraction(s.poly),
-        volume_fraction_sham=volume_fraction(sham),
-        max_mean_curvature_sham=h_sham,
-        max_mean_curvature_sham_period=h_sham * PERIOD,
-        max_mean_curvature_true=h_true,
-        max_mean_curvature_true_period=h_true * PERIOD,
+        volume_fraction_true=volume_fraction(s.poly, 24),
+        volume_fraction_sham=volume_fraction(sham, 24),
+        max_mean_curvature_sham=h_sham.value,
+        max_mean_curvature_sham_error=h_sham.error,
+        max_mean_curvature_true=h_true.value,
+        max_mean_curvature_true_error=h_true.error,
     )
