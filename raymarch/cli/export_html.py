@@ -10,11 +10,8 @@ from ..gl.renderer import MAX_SSAA, check_ssaa
 from ..io.files import OutputError, check_writable
 from ..model.budget import check_budget
 from ..model.errors import ParameterError
-from ..web.page import DEFAULT_SSAA, render_html, write_html
+from ..web.page import DEFAULT_SSAA, MAX_PAGE_SIDE, render_html, write_html
 from .options import add_scene_options, inputs_of, scene_and_camera, tracing_from
-
-#: Largest canvas side: what WebGL2 implementations (SwiftShader among them) take at least.
-MAX_PAGE_SIDE = 8192
 
 
 def run(args: argparse.Namespace) -> int:

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any, Callable
 
-from ..figures.base import FigureOptions, figure_name, format_number
+from ..figures.base import FigureOptions, figure_name
 from ..figures.gallery import write_figure, write_gallery
 from ..figures.paper import FIGURES, get_figure
 from ..gl.context import BACKENDS
@@ -28,6 +28,26 @@ def _list(kind: str) -> Callable[[str], tuple[float, ...]]:
         except (ValueError, ParameterError):
             raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of numbers") from None
     return parse
+
+
+def _figures(text: str) -> tuple[int, ...]:
+    """``--figures``: figures as ``raymarch figure N`` names them (``5,7,sham``), each drawn once."""
+    parts = [t.strip() for t in text.split(",") if t.strip()]
+    if not parts:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a comma-separated list of figures")
+    numbers = []
+    for part in parts:
+        try:
+            numbers.append(get_figure(part).number)
+        except UsageError as error:
+            try:  # 5.0 names figure 5, as it always did; nan, inf and 1e300 name none
+                value = float(part)
+                numbers.append(get_figure(str(int(value))).number if value.is_integer() else -1)
+            except (ValueError, OverflowError, UsageError):
+                raise argparse.ArgumentTypeError(str(error)) from None
+            if numbers[-1] < 0:
+                raise argparse.ArgumentTypeError(str(error)) from None
+    return tuple(dict.fromkeys(numbers))
 
 
 def _plane(text: str) -> Plane:
@@ -84,7 +104,10 @@ def register_command(commands: Any) -> None:
                                     description="Write figure_N.png for every figure and an index.html that shows "
                                                 "them with their captions and the commands that make them.")
     gallery.add_argument("folder", metavar="FOLDER", help="where to write (made if missing)")
-    gallery.add_argument("--figures", type=_list("number"), metavar="LIST", help=f"only these figures (default all: {numbers})")
+    gallery.add_argument("--figures", type=_figures, metavar="LIST", help=f"only these figures (default all: {numbers})")
+    gallery.add_argument("--overwrite", action="store_true",
+                         help="replace the figures and index.html an earlier gallery wrote in FOLDER (never any "
+                              "other file: one of those names that raymarch did not write is refused)")
     _common(gallery)
     gallery.set_defaults(run=cmd_gallery)
 
@@ -118,6 +141,6 @@ def cmd_figure(args: argparse.Namespace) -> int:
 
 def cmd_gallery(args: argparse.Namespace) -> int:
     """Run ``raymarch gallery FOLDER``: every figure (or those of ``--figures``) and an index.html."""
-    numbers = [get_figure(format_number(n)).number for n in args.figures] if args.figures else None
-    write_gallery(Path(args.folder), numbers, options_from(args), args.backend, args.quiet)
+    numbers = list(args.figures) if args.figures else None
+    write_gallery(Path(args.folder), numbers, options_from(args), args.backend, args.quiet, overwrite=args.overwrite)
     return 0

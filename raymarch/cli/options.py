@@ -15,7 +15,8 @@ from pathlib import Path
 from typing import Any, NoReturn, Sequence
 
 from ..gl.context import BACKENDS
-from ..io.metadata import read_png_metadata
+from ..io.files import InputError, file_inside
+from ..io.metadata import KEY_SCENE, read_png_metadata
 from ..io.textures import BUILTIN, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from ..model.camera import Camera
 from ..model.color import COLORMAPS
@@ -208,21 +209,20 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
 
 def stored_texture(png: Path, texture: str) -> str:
     """The texture a ``--from-png`` picture names, if it may be used without ``--texture``: a
-    built-in pattern, or a relative path (no ``..``) to a file beside the picture. Metadata never
-    opens any other file on its own: a UsageError says how to pass it."""
+    built-in pattern, or a regular file inside the picture's own folder, named by a relative path
+    that no symbolic link leads out of (:func:`~raymarch.io.files.file_inside`, the one rule for
+    files a file names). Metadata never opens any other file on its own: a UsageError names the
+    metadata key and says how to pass the file instead."""
     if texture in BUILTIN:
         return texture
-    stored = Path(texture)
-    if not stored.is_absolute() and ".." not in stored.parts:
-        beside = png.parent / stored
-        try:
-            if beside.is_file():
-                return str(beside)
-        except (OSError, ValueError):
-            pass
+    try:
+        return str(file_inside(png.parent, texture, "--from-png"))
+    except InputError as error:
+        reason = error.detail
     quoted = shlex.quote(texture) if len(texture) <= 200 else shlex.quote(texture[:197] + "...")
-    raise UsageError(f"--from-png: {png} was drawn with the texture {quoted}, which raymarch does not open on a "
-                     f"picture's word; pass --texture {quoted} to use it, or --texture none")
+    raise UsageError(f"--from-png: {png} was drawn with the texture {quoted} (its metadata {KEY_SCENE}, texture), "
+                     f"which {reason}; raymarch opens a file a picture names only if it is a regular file inside "
+                     f"the picture's own folder: pass --texture {quoted} to use it, or --texture none")
 
 
 def parse_section(text: str | None) -> Plane | None:

@@ -13,7 +13,7 @@ from ..model.errors import ParameterError, UsageError
 from ..window.display import NoDisplayError
 from ..window.scheduler import MIN_PREVIEW_SCALE, PREVIEW_BUDGET_S
 from ..window.viewer import Viewer
-from .options import add_scene_options, parse_section, scene_and_camera, tracing_from
+from .options import add_scene_options, inputs_of, parse_section, scene_and_camera, tracing_from
 
 
 def _preview_scale(text: str) -> float | None:
@@ -78,7 +78,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     if args.screenshot is not None:
         if args.screenshot.suffix.lower() != ".png":
             raise OutputError("--screenshot", f"{args.screenshot}: screenshots are written as .png files")
-        check_writable(args.screenshot, "--screenshot")
+        check_writable(args.screenshot, "--screenshot", inputs=inputs_of(args, scene))  # never a file it reads
     # --backend picks a headless context for `raymarch render`; the window draws with its own.
     try:
         viewer = Viewer(scene, camera, size, tracing, vsync=args.vsync, overlay=args.overlay,

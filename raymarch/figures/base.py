@@ -361,8 +361,9 @@ def draw(fc: FigureContext, spec: Figure, options: FigureOptions | None = None) 
     return FigureResult(spec.number, spec.title, caption, image, placements, command, time.perf_counter() - started)
 
 
-def write(result: FigureResult, path: Path, renderer_name: str = "") -> Path:
-    """Write a drawn figure as a PNG whose text says what it is and how to make it again."""
+def write(result: FigureResult, path: Path, renderer_name: str = "", extra: dict[str, str] | None = None) -> Path:
+    """Write a drawn figure as a PNG whose text says what it is and how to make it again (and
+    the ``extra`` text chunks, such as the gallery's mark)."""
     text = {
         "raymarch:figure": str(result.number),
         "raymarch:command": result.command,
@@ -371,5 +372,6 @@ def write(result: FigureResult, path: Path, renderer_name: str = "") -> Path:
         "raymarch:render": json.dumps({"renderer": renderer_name, "seconds": round(result.seconds, 3)}),
         "Title": result.title,
         "Software": f"raymarch {__version__}",
+        **(extra or {}),
     }
     return write_png(path, result.image, text)

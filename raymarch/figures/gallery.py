@@ -3,14 +3,49 @@
 from __future__ import annotations
 
 import html
+import os
 import time
 from pathlib import Path
 from typing import Sequence
 
-from ..io.files import OutputError, atomic_path, check_writable
+from ..io.files import Input, OutputError, atomic_path, check_folder_output, check_writable, open_input
+from ..io.png import read_text_chunks
+from ..io.textures import BUILTIN
+from ..model.errors import UsageError
 from ..version import __version__
 from .base import FigureContext, FigureOptions, FigureResult, check_options, draw, figure_name, write
 from .paper import FIGURES, get_figure
+
+#: The text chunk that marks a figure PNG as a gallery's own: ``--overwrite`` replaces only those.
+GALLERY_KEY = "raymarch:gallery"
+#: What marks an index.html as a gallery's own (in its head).
+INDEX_MARKER = '<meta name="generator" content="raymarch gallery'
+
+
+def figure_inputs(options: FigureOptions) -> list[Input]:
+    """The files drawing a figure with ``options`` reads: the image of ``--texture``, if any."""
+    texture = options.texture
+    if texture is None or texture.lower() == "none" or texture in BUILTIN:
+        return []
+    return [("--texture", texture)]
+
+
+def _gallery_figure(path: Path) -> bool:
+    """Whether ``path`` is a figure PNG that a gallery wrote (it carries :data:`GALLERY_KEY`)."""
+    try:
+        with open_input(path, "FOLDER") as handle:
+            return GALLERY_KEY in read_text_chunks(handle, lambda key: key == GALLERY_KEY)
+    except (OSError, ValueError, UsageError):
+        return False
+
+
+def _gallery_index(path: Path) -> bool:
+    """Whether ``path`` is an index.html that a gallery wrote (its head carries :data:`INDEX_MARKER`)."""
+    try:
+        with open_input(path, "FOLDER") as handle:
+            return INDEX_MARKER.encode() in handle.read(4096)
+    except (OSError, ValueError, UsageError):
+        return False
 
 
 def write_figure(number: int | str, out: Path, options: FigureOptions, backend: str = "auto",
@@ -20,7 +55,7 @@ def write_figure(number: int | str, out: Path, options: FigureOptions, backend: 
     check_options(spec, options)
     if out.suffix.lower() != ".png":
         raise OutputError("-o", f"{out}: a figure is written as a .png file")
-    check_writable(out)
+    check_writable(out, inputs=figure_inputs(options))  # never over the texture it reads
     started = time.perf_counter()
     with FigureContext(backend) as fc:
         result = draw(fc, spec, options)
@@ -34,25 +69,38 @@ def write_figure(number: int | str, out: Path, options: FigureOptions, backend: 
 
 
 def write_gallery(folder: Path, numbers: Sequence[int] | None, options: FigureOptions, backend: str = "auto",
-                  quiet: bool = False) -> Path:
+                  quiet: bool = False, overwrite: bool = False) -> Path:
     """Write ``figure_N.png`` for figures ``numbers`` (all by default) and an index.html into
-    ``folder`` (made if missing); returns the index's path."""
-    numbers = list(numbers) if numbers else sorted(FIGURES)
-    if folder.exists() and not folder.is_dir():
+    ``folder`` (made if missing); returns the index's path. Only those names are written, each
+    through :func:`~raymarch.io.files.check_folder_output`: anything in their place is refused
+    before any drawing, except, with ``overwrite``, the files an earlier gallery wrote (figure
+    PNGs carrying :data:`GALLERY_KEY`, an index.html carrying :data:`INDEX_MARKER`)."""
+    numbers = list(dict.fromkeys(numbers)) if numbers else sorted(FIGURES)
+    for number in numbers:  # refuse bad options before drawing anything
+        check_options(FIGURES[number], options)
+    folder = Path(folder)
+    if os.path.lexists(folder) and not folder.is_dir():
         raise OutputError("FOLDER", f"{folder} is not a folder")
+    if folder.is_dir():
+        inputs = figure_inputs(options)
+        for number in numbers:
+            check_folder_output(folder, f"figure_{figure_name(number)}.png", _gallery_figure, overwrite, inputs=inputs)
+        check_folder_output(folder, "index.html", _gallery_index, overwrite, inputs=inputs)
+    else:
+        parent = folder.parent if str(folder.parent) else Path(".")
+        if parent.is_dir():
+            check_writable(folder, "FOLDER")  # a folder it may make there
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as error:
         raise OutputError("FOLDER", f"cannot make {folder} ({error.strerror or error})") from None
-    for number in numbers:  # refuse bad options before drawing anything
-        check_options(FIGURES[number], options)
     entries = []
     with FigureContext(backend) as fc:
         name = fc.renderer_name
         for number in numbers:
             result = draw(fc, FIGURES[number], options)
             path = folder / f"figure_{figure_name(number)}.png"
-            write(result, path, name)
+            write(result, path, name, {GALLERY_KEY: "1"})
             entries.append((result, path.name))
             if not quiet:
                 print(f"wrote {path.resolve()} ({result.seconds:.2f} s)")
@@ -80,6 +128,7 @@ def gallery_html(entries: Sequence[tuple[FigureResult, str]], renderer_name: str
 <html lang="en">
 <head>
 <meta charset="utf-8">
+{INDEX_MARKER} {html.escape(__version__)}">
 <title>raymarch: the figures of "A Sham Schwarz Surface Based on a Squircle"</title>
 <style>
 body {{ font-family: sans-serif; max-width: 1400px; margin: 2em auto; padding: 0 1em; color: #222; }}

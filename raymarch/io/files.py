@@ -136,17 +136,20 @@ def read_input(path: PathLike, option: str, max_bytes: int) -> bytes:
 
 
 def same_file(a: PathLike, b: PathLike) -> bool:
-    """Whether ``a`` and ``b`` are one file: the same path resolved, or the same inode (through
-    symbolic or hard links). Paths that cannot be looked at are not the same file."""
+    """Whether ``a`` and ``b`` are one file: each is resolved (every symbolic link on the way
+    followed), then they are the same path or the same file (``st_dev`` and ``st_ino``: hard
+    links too). Paths that cannot be looked at are not the same file."""
     try:
-        if os.path.samefile(a, b):
-            return True
-    except (OSError, ValueError):
-        pass
-    try:
-        return Path(a).resolve() == Path(b).resolve()
+        first, second = Path(a).resolve(), Path(b).resolve()
     except (OSError, ValueError, RuntimeError):
         return False
+    if first == second:
+        return True
+    try:
+        one, other = os.stat(first), os.stat(second)
+    except (OSError, ValueError):
+        return False
+    return (one.st_dev, one.st_ino) == (other.st_dev, other.st_ino)
 
 
 def _inputs(inputs: Iterable[Input]) -> list[tuple[str, PathLike]]:
@@ -202,6 +205,74 @@ def _name_max(folder: Path) -> int:
     except (OSError, ValueError, AttributeError):
         longest = 255
     return max(16, int(longest) - 32)  # ".NAME.PID.XXXXXXXX.tmp"
+
+
+# -- writing into a folder ------------------------------------------------------------------------
+def check_folder_output(folder: PathLike, name: str, owned: Callable[[Path], bool], overwrite: bool = False,
+                        option: str = "FOLDER", inputs: Iterable[Input] = ()) -> Path:
+    """``folder/name``, the one rule of a command that writes several files into a folder (its
+    own names only): nothing may be in that place, or, with ``overwrite``, a regular file that
+    ``owned`` recognises as what the command wrote there before. Everything else is refused with
+    one line naming it, and never touched: a symbolic link (never followed), a FIFO, a device, a
+    socket or a folder in the way, a user's own file, and the command's own file without
+    ``overwrite``. The path then passes :func:`check_writable` (with ``inputs``)."""
+    path = Path(folder) / name
+    try:
+        status: os.stat_result | None = os.lstat(path)
+    except (FileNotFoundError, NotADirectoryError):
+        status = None
+    except ValueError:
+        raise OutputError(option, f"{str(path)!r} is not a valid file name") from None
+    except OSError as error:
+        raise OutputError(option, f"{path}: {_reason(error)}") from None
+    if status is not None:
+        leave = "raymarch leaves it alone: move it away or use another folder"
+        if stat.S_ISLNK(status.st_mode):
+            raise OutputError(option, f"{path} is in the way: it is a symbolic link, which raymarch never writes "
+                                      f"through; {leave}")
+        if not stat.S_ISREG(status.st_mode):
+            raise OutputError(option, f"{path} is in the way: it is {kind_of(status.st_mode)}; {leave}")
+        if not owned(path):
+            raise OutputError(option, f"{path} is in the way: it is not a file this command wrote there before; {leave}")
+        if not overwrite:
+            raise OutputError(option, f"{path} is there from an earlier run; --overwrite replaces what raymarch "
+                                      "wrote there before (or use another folder)")
+    return check_writable(path, option, inputs)
+
+
+def file_inside(folder: PathLike, name: str, option: str) -> Path:
+    """``folder/name`` if ``name`` names a regular file inside ``folder``: a relative path (not
+    empty, not absolute, no ``..``) every component of which is looked at without following
+    links, so that no symbolic link on the way, and none at the end, can lead out of the folder.
+    An :class:`InputError` of ``option`` says why not. The rule for files that a file names
+    (a texture in a picture's metadata): they are never opened on its word from anywhere else."""
+    try:
+        relative = Path(name)
+        if not name or "\0" in name or relative.is_absolute() or ".." in relative.parts:
+            raise InputError(option, "is not a relative path inside the picture's own folder")
+        base = Path(folder) if str(folder) else Path(".")
+        current = base
+        parts = [part for part in relative.parts if part != "."]
+        if not parts:
+            raise InputError(option, "is not a relative path inside the picture's own folder")
+        for index, part in enumerate(parts):
+            current = current / part
+            try:
+                mode = os.lstat(current).st_mode
+            except (FileNotFoundError, NotADirectoryError):
+                raise InputError(option, f"is not there ({current} does not exist)") from None
+            if stat.S_ISLNK(mode):
+                raise InputError(option, f"goes through the symbolic link {current}, which raymarch does not follow")
+            if index < len(parts) - 1 and not stat.S_ISDIR(mode):
+                raise InputError(option, f"is not there ({current} is not a folder)")
+            if index == len(parts) - 1 and not stat.S_ISREG(mode):
+                raise InputError(option, f"is not a regular file ({current} is {kind_of(mode)})")
+        if not current.resolve().is_relative_to(base.resolve()):
+            raise InputError(option, "leads out of the picture's own folder")
+    except (OSError, ValueError, RuntimeError) as error:
+        reason = _reason(error) if isinstance(error, OSError) else "is not a valid file name"
+        raise InputError(option, f"cannot be looked at ({reason})") from None
+    return current
 
 
 # -- writing --------------------------------------------------------------------------------------
@@ -260,8 +331,14 @@ def remove_stale_temporaries(path: Path) -> list[Path]:
 @contextmanager
 def atomic_path(path: Path) -> Iterator[Path]:
     """A temporary name beside ``path`` (``.NAME.PID.XXXXXXXX.tmp``, so that a later run can tell
-    a killed run's leftovers from a live one's); renamed onto it only once the block succeeds."""
+    a killed run's leftovers from a live one's); renamed onto it only once the block succeeds.
+    Whatever calls it, what is in the place of ``path`` is never replaced unless it is a regular
+    file (or nothing): a device, a FIFO, a socket or a folder there is an :class:`OutputError`."""
     path = Path(path)
+    status = _stat(path, "-o", OutputError)
+    if status is not None and not stat.S_ISREG(status.st_mode):
+        raise OutputError("-o", f"{path} exists and is not a regular file (it is {kind_of(status.st_mode)}); "
+                                "raymarch writes only regular files")
     try:
         handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp",
                                              dir=path.parent or ".")

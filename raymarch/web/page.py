@@ -25,6 +25,7 @@ from typing import Any, Iterable, Mapping
 
 import numpy as np
 
+from ..gl.glpass import check_size
 from ..gl.ids import OUTPUT_COLOR, OUTPUT_LINEAR
 from ..gl.nodal import scene_prelude
 from ..gl.renderer import MAX_SSAA, check_ssaa
@@ -46,9 +47,12 @@ from ..model.tracing import FLOOR_TRACER, TRACERS, Tracing
 from ..version import __version__
 
 __all__ = ["asset", "explorer_module", "stylesheet", "model_tables", "shader_sources", "pattern_data_url", "plain_uniforms",
-           "page_scene", "webgl_source", "page_config", "render_html", "write_html", "DEFAULT_SIZE", "DEFAULT_SSAA"]
+           "page_scene", "webgl_source", "page_config", "render_html", "write_html", "DEFAULT_SIZE", "DEFAULT_SSAA",
+           "MAX_PAGE_SIDE"]
 
 DEFAULT_SIZE = (800, 600)
+#: Largest canvas side: what WebGL2 implementations (SwiftShader among them) take at least.
+MAX_PAGE_SIDE = 8192
 #: Supersampling the page refines to when still (render's default for stills).
 DEFAULT_SSAA = 3
 
@@ -288,9 +292,14 @@ def _builtin_url(name: str) -> str:
 
 def _patterns(scene: Scene, names: Iterable[str] | None) -> dict[str, dict[str, Any]]:
     """The built-in patterns (all, or ``names``) and the scene's own image, by the name the scene gives it."""
-    wanted = list(textures.BUILTIN) if names is None else list(names)
+    if isinstance(names, str):
+        names = [names]  # one pattern, not its letters
+    try:
+        wanted = list(textures.BUILTIN) if names is None else list(names)
+    except TypeError:
+        raise ParameterError("patterns", f"{type(names).__name__} is not a list of pattern names") from None
     for name in wanted:
-        if name not in textures.BUILTIN:
+        if not isinstance(name, str) or name not in textures.BUILTIN:
             raise ParameterError("texture", f"unknown pattern {name!r}; built-in patterns are {', '.join(textures.BUILTIN)}")
     if scene.texture is not None and scene.texture in textures.BUILTIN and scene.texture not in wanted:
         wanted.append(scene.texture)
@@ -358,11 +367,11 @@ def page_config(
 ) -> dict[str, Any]:
     """Everything the explorer script reads: shaders, model tables, patterns, the first view
     and Python's uniforms for it."""
+    width, height = check_size(size, MAX_PAGE_SIDE)
     scene, camera = checked_view(scene, camera)
     tracing = Tracing() if tracing is None else tracing
-    width, height = (int(size[0]), int(size[1]))
-    if width < 1 or height < 1:
-        raise ParameterError("size", f"{width}x{height}: width and height must be at least 1")
+    if not isinstance(tracing, Tracing):
+        raise ParameterError("tracing", f"{type(tracing).__name__} is not a raymarch.Tracing")
     scene = page_scene(scene)
     return {
         "version": __version__,

@@ -22,8 +22,10 @@ import numpy as np
 import traitlets
 
 from ..gl.renderer import Renderer, check_ssaa
+from ..io.files import check_writable
 from ..io.metadata import png_metadata, reproduce_command, write_picture
 from ..io.png import encode_png
+from ..io.textures import BUILTIN
 from ..model.camera import Camera
 from ..model.errors import ParameterError
 from ..model.scene import Scene
@@ -96,7 +98,11 @@ class Picture:
         return self.png()
 
     def save(self, path: str | Path) -> Path:
-        """Write the PNG (atomically), as ``raymarch render`` would."""
+        """Write the PNG (atomically), as ``raymarch render`` would: never over a device, a FIFO, a
+        folder or the image file the scene's texture reads (:func:`~raymarch.io.files.check_writable`)."""
+        texture = self.scene.texture
+        inputs = [("texture", texture)] if texture is not None and texture not in BUILTIN else []
+        check_writable(Path(path), "path", inputs=inputs)
         return write_picture(Path(path), self.array, self.scene, self.camera, ssaa=self.ssaa, tracing=self.tracing,
                              renderer_name=self.renderer_name)
 
@@ -141,10 +147,12 @@ class Explorer(anywidget.AnyWidget):  # type: ignore[misc]
 
     def __init__(self, scene: Scene | None = None, camera: Camera | None = None, size: tuple[int, int] = (640, 480),
                  ssaa: int = 2, tracing: Tracing | None = None, **kwargs: Any) -> None:
+        checked_view(scene, camera)  # a str for a Scene is a ParameterError before anything reads it
         scene = page_scene(Scene() if scene is None else scene)
         camera = Camera() if camera is None else camera
         self.tracing = Tracing() if tracing is None else tracing
         config = page_config(scene, camera, size, ssaa, self.tracing)
+        size, ssaa = tuple(config["size"]), config["ssaa"]  # as checked: whole numbers in range
         for key in ("scene", "camera", "size", "ssaa"):  # traits of their own
             config.pop(key)
         super().__init__(_config=config, scene=scene, camera=camera, size=list(size), ssaa=ssaa, **kwargs)
