@@ -384,6 +384,15 @@ def test_the_python_api_raises_parameter_errors(call: str) -> None:
         eval(call, {"Explorer": Explorer, "show": show, "render_html": render_html, "nan": math.nan})
 
 
+@pytest.mark.parametrize("backend", ["x", "", 5, None, "EGL "])
+def test_an_unknown_backend_is_a_parameter_error(backend: object) -> None:
+    from raymarch import Renderer, render
+
+    for call in (lambda: Renderer(backend=backend), lambda: render(size=(8, 6), backend=backend)):  # type: ignore[arg-type]
+        with pytest.raises(ParameterError, match="backend"):
+            call()
+
+
 def test_a_picture_is_saved_only_over_a_regular_file(tmp_path: Path, picture: Path) -> None:
     pytest.importorskip("anywidget")
     from raymarch.web.widget import show

@@ -152,8 +152,8 @@ def create_context(backend: str = "auto", device: int | None = None) -> moderngl
         return _create_egl()
     if backend == "osmesa":
         return _create_osmesa()
-    if backend != "auto":
-        raise ContextError(f"unknown backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    if backend != "auto":  # bad input, not a machine without GL
+        raise ParameterError("backend", f"unknown backend {shown(backend)}; choose one of {', '.join(BACKENDS)}")
     try:
         return _create_egl()
     except ContextError as egl_error:
