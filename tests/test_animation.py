@@ -200,13 +200,15 @@ def test_resume_after_interruption(tmp_path: Path, full_sweep: Path, monkeypatch
     counter = CountingRenders(monkeypatch)
     assert animate(*SMALL, "--frames", "5", "-o", str(out)) == 0
     assert counter.calls == 2  # only the missing frames
-    # A frame cut short (as by a crash of something else) and a stale temporary are both handled.
+    # A frame cut short (as by a crash of something else) is drawn again; a file merely named
+    # like a temporary is no run's (no claim proves it) and is left alone (tests/test_rules_runs.py).
     damaged = out / frame_name(1, 5)
     damaged.write_bytes(damaged.read_bytes()[: damaged.stat().st_size // 2])
     (out / f".{frame_name(3, 5)}.x1y2z3.tmp").write_bytes(b"partial")
     assert animate(*SMALL, "--frames", "5", "-o", str(out)) == 0
     assert counter.calls == 3
-    assert leftovers(out) == []
+    assert leftovers(out) == [f".{frame_name(3, 5)}.x1y2z3.tmp"]
+    (out / f".{frame_name(3, 5)}.x1y2z3.tmp").unlink()
     for piece, whole in zip(frames_in(out), frames_in(full_sweep)):
         assert np.array_equal(pixels(piece), pixels(whole)), piece.name
     assert animate(*SMALL, "--frames", "5", "-o", str(out)) == 0  # nothing left to do
@@ -231,7 +233,8 @@ def test_real_signals_keep_frames_and_leave_no_temporaries(tmp_path: Path, signa
 
     folder = tmp_path / "frames"
     result = run_until(folder, lambda: len(list(folder.glob("frame_*.png"))) >= 3)
-    assert result.returncode == 130 and "interrupted" in result.stderr, result.stderr
+    code = 128 + getattr(signal, signal_name)  # 130 for SIGINT, 143 for SIGTERM
+    assert result.returncode == code and "interrupted" in result.stderr, result.stderr
     assert len(frames_in(folder)) >= 3 and leftovers(folder) == []
     assert all(read_frame_text(p) is not None for p in frames_in(folder))
     def clip_started() -> bool:
@@ -241,7 +244,7 @@ def test_real_signals_keep_frames_and_leave_no_temporaries(tmp_path: Path, signa
             return False
 
     result = run_until(tmp_path / "clip.gif", clip_started)
-    assert result.returncode == 130, result.stderr
+    assert result.returncode == code, result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["frames"]
 
 
@@ -400,8 +403,8 @@ BAD_INPUT = [
     (["--param", "h", "--from", "0", "--to", "1", "--param", "h", "--from", "1", "--to", "2"], "--param", "twice"),
     (["--surface", "schwarz"], "nothing to animate", "--param"),
     (["--h", "2"], "--h", "--param h"),
-    (["--frames", "0"], "--frames", "at least 1"),
-    (["--frames", "-3"], "--frames", "at least 1"),
+    (["--frames", "0"], "--frames", "1..100000"),
+    (["--frames", "-3"], "--frames", "1..100000"),
     (["--range", "5"], "--range", "START:STOP"),
     (["--range", "3:2"], "--range", "START:STOP"),
     (["--range", "0:9", "--frames", "5"], "--range", "<= 5"),

@@ -20,7 +20,6 @@ import struct
 import subprocess
 import sys
 import tempfile
-import time
 import tracemalloc
 import warnings
 import zlib
@@ -35,7 +34,7 @@ from hypothesis import strategies as st
 from PIL import Image, PngImagePlugin
 from raymarch import Camera, ParameterError, Renderer, Scene, Tracing, cli, render
 from raymarch.gl.glpass import ReleasedError
-from raymarch.io import files, keyframes
+from raymarch.io import keyframes
 from raymarch.io.files import OutputError, check_writable, remove_stale_temporaries
 from raymarch.io.metadata import KEY_CAMERA, KEY_RENDER, KEY_SCENE, MetadataError, read_png_metadata
 from raymarch.model import schema
@@ -481,20 +480,23 @@ def pid_never_used() -> int:
 
 
 def test_stale_temporaries_of_killed_runs_are_removed(tmp_path, capsys):
+    # What a killed run left, proved its own by its claim, goes; files merely named like
+    # temporaries (an old raymarch's names included) are no run's and stay (tests/test_rules_runs.py).
+    script = ("import os, sys; from pathlib import Path; from raymarch.io import claims\n"
+              "claim = claims.make_claim(Path(sys.argv[1]))\n"
+              "print(claim.temporary('out.png')); print(claim.temporary('other.png')); os._exit(0)\n")
+    made = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True, timeout=120,
+                          check=True)
+    stale = [Path(line) for line in made.stdout.split()]
     dead = pid_never_used()
-    stale = [tmp_path / f".out.png.{dead}.abcd1234.tmp", tmp_path / ".out.png.k2j3h4g5.tmp"]
-    kept = [tmp_path / f".out.png.{os.getpid()}.live0000.tmp",       # a run still writing
-            tmp_path / f".other.png.{dead}.abcd1234.tmp",           # another output's
-            tmp_path / f".out.png.1.png.{dead}.abcd1234.tmp"]       # out.png.1.png's, not out.png's
-    for path in stale + kept:
+    kept = [tmp_path / f".out.png.{dead}.abcd1234.tmp", tmp_path / ".out.png.k2j3h4g5.tmp",
+            tmp_path / f".out.png.{os.getpid()}.live0000.tmp", tmp_path / f".out.png.1.png.{dead}.abcd1234.tmp"]
+    for path in kept:
         path.write_bytes(b"half a picture")
     assert cli.main(["render", "-q", *SMALL, "-o", str(tmp_path / "out.png")]) == 0
     assert not any(p.exists() for p in stale)
-    assert all(p.exists() for p in kept)
-    old = tmp_path / f".out.png.{os.getpid()}.old00000.tmp"
-    old.write_bytes(b"")
-    os.utime(old, (time.time() - 2 * files.STALE_AFTER_S,) * 2)
-    assert remove_stale_temporaries(tmp_path / "out.png") == [old]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["out.png", *(p.name for p in kept)])
+    assert remove_stale_temporaries(tmp_path / "out.png") == []
 
 
 def test_interrupted_run_leaves_a_temporary_the_next_run_removes(tmp_path):
@@ -505,8 +507,9 @@ def test_interrupted_run_leaves_a_temporary_the_next_run_removes(tmp_path):
     out = tmp_path / "out.png"
     result = subprocess.run([sys.executable, "-c", script, str(out)], capture_output=True, timeout=120)
     assert result.returncode == -signal.SIGKILL
-    left = [p.name for p in tmp_path.iterdir()]
-    assert len(left) == 1 and left[0].startswith(".out.png.") and left[0].endswith(".tmp"), left
+    left = sorted(p.name for p in tmp_path.iterdir())  # the temporary, and the claim that proves it the run's
+    assert len(left) == 2 and left[0].startswith(".out.png.") and left[0].endswith(".tmp"), left
+    assert left[1].startswith(".raymarch.") and left[1].endswith(".claim"), left
     assert cli.main(["render", "-q", *SMALL, "-o", str(out)]) == 0
     assert [p.name for p in tmp_path.iterdir()] == ["out.png"]
 

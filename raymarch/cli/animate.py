@@ -13,7 +13,8 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ..animate.bench import BENCH_FRAMES, BENCH_SIZE, run_bench
-from ..animate.runner import DEFAULT_COMPRESS_LEVEL, Encoding, render_animation, stitch
+from ..animate.runner import DEFAULT_COMPRESS_LEVEL, Encoding, render_animation
+from ..animate.stitch import stitch
 from ..gl.renderer import MAX_SSAA, check_ssaa
 from ..io.encoders import DEFAULT_WEBP_QUALITY
 from ..io.keyframes import load as load_keyframes
@@ -38,6 +39,7 @@ from ..model.keyframes import EASINGS, ORBIT, Keyframes
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 from .cluster import add_chunk_options, add_device_option, chunk_from
+from .limits import MAX_BENCH_ROUNDS, MAX_FRAMES, whole
 from .options import (
     Parser,
     add_scene_options,
@@ -82,7 +84,8 @@ def register_command(commands: Any) -> None:
     sweep.add_argument("--section", metavar="PLANE",
                        help="draw every frame cut by this plane, as `raymarch view --section` does: AXIS=VALUE (z=pi/2) "
                             "or NX,NY,NZ@D; --param section --from A --to B moves it (its offset n.p)")
-    sweep.add_argument("--frames", type=int, metavar="N", help=f"number of frames N (default {DEFAULT_FRAMES})")
+    sweep.add_argument("--frames", type=whole(1, MAX_FRAMES), metavar="N",
+                       help=f"number of frames N, 1..{MAX_FRAMES} (default {DEFAULT_FRAMES})")
     sweep.add_argument("--range", metavar="START:STOP", help="render only frames START..STOP-1 of the N")
     add_chunk_options(sweep)
     sweep.add_argument("--fps", type=parse_real, help=f"frames per second (default {DEFAULT_FPS:g})")
@@ -103,7 +106,7 @@ def register_command(commands: Any) -> None:
     out.add_argument("--bench", action="store_true",
                      help=f"time {BENCH_FRAMES} frames at {BENCH_SIZE[0]}x{BENCH_SIZE[1]}: "
                           "render only, with PNG frames, with GIF")
-    out.add_argument("--repeat", type=int, default=2, metavar="N",
+    out.add_argument("--repeat", type=whole(1, MAX_BENCH_ROUNDS), default=2, metavar="N",
                      help="--bench: rounds of each mode, the best reported (default 2)")
     out.add_argument("-q", "--quiet", action="store_true", help="no progress bar, print nothing on success")
     add_device_option(parser)
@@ -139,10 +142,10 @@ def check_settings(args: argparse.Namespace) -> None:
         raise ParameterError("threads", f"{args.threads} is outside 1..64")
     if args.queue is not None and not 1 <= args.queue <= 1024:
         raise ParameterError("queue", f"{args.queue} is outside 1..1024")
-    if not 1 <= args.repeat <= 100:
-        raise ParameterError("repeat", f"{args.repeat} is outside 1..100")
-    if args.frames is not None and args.frames < 1:
-        raise ParameterError("frames", f"{args.frames} is not at least 1")
+    if not 1 <= args.repeat <= MAX_BENCH_ROUNDS:
+        raise ParameterError("repeat", f"{args.repeat} is outside 1..{MAX_BENCH_ROUNDS}")
+    if args.frames is not None and not 1 <= args.frames <= MAX_FRAMES:
+        raise ParameterError("frames", f"{args.frames} is outside 1..{MAX_FRAMES}")
     if args.fps is not None and not (math.isfinite(args.fps) and 0 < args.fps <= MAX_FPS):
         raise ParameterError("fps", f"{args.fps:g} is outside (0, {MAX_FPS:g}]")
 

@@ -28,6 +28,7 @@ from typing import Any, Mapping
 from ..gl.context import MAX_DEVICE
 from ..model.animation import chunk_span
 from ..model.errors import ParameterError, UsageError
+from .limits import MAX_FRAMES, whole
 
 #: The environment variable that gives the number of chunks beside Kubernetes' JOB_COMPLETION_INDEX.
 COUNT_VARIABLE = "RAYMARCH_CHUNK_COUNT"
@@ -64,7 +65,7 @@ def add_chunk_options(parser: Any) -> None:
     parser.add_argument("--chunk-index", type=parse_count, metavar="I",
                         help="render chunk I (from 0) of the --chunk-count contiguous slices of the frames "
                              "(default: from a Slurm array task or a Kubernetes Indexed Job)")
-    parser.add_argument("--chunk-count", type=parse_count, metavar="N",
+    parser.add_argument("--chunk-count", type=whole(1, MAX_FRAMES), metavar="N",
                         help="split the frames into N contiguous chunks (default: SLURM_ARRAY_TASK_COUNT, "
                              f"or {COUNT_VARIABLE} beside JOB_COMPLETION_INDEX)")
 
@@ -134,8 +135,8 @@ def chunk_from(args: argparse.Namespace, env: Mapping[str, str] | None = None) -
             raise UsageError(f"a chunk needs its index and the number of chunks; give {missing}")
     elif index is None or count is None:
         return None
-    if count < 1:
-        raise ParameterError("chunk-count", f"{count} chunks: give at least 1 (from {source})")
+    if not 1 <= count <= MAX_FRAMES:  # a chunk holds at least a frame: more chunks than that are no work
+        raise ParameterError("chunk-count", f"{count} chunks is outside 1..{MAX_FRAMES} (from {source})")
     if not 0 <= index < count:
         raise ParameterError("chunk-index", f"{index} is outside 0..{count - 1} (from {source}; chunks count from 0)")
     return Chunk(index, count, source)

@@ -11,6 +11,7 @@ from typing import Any, Sequence
 
 from ..gl.context import ContextError
 from ..io.files import OutputError
+from ..io.interrupts import exit_status, signals_interrupt
 from ..model.errors import ParameterError, UsageError
 from ..version import __version__
 from . import animate, bench, export_html, export_mesh, figure, formula, info, render, sham, view
@@ -148,7 +149,8 @@ def _main(argv: Sequence[str] | None) -> int:
         if not getattr(args, "run", None):
             parser.print_help()
             return EXIT_USAGE
-        return int(args.run(args))
+        with signals_interrupt():  # SIGINT, SIGTERM and SIGHUP alike: clean up, exit 128 + signal
+            return int(args.run(args))
     except ParameterError as error:
         _say(f"{prefix}: error: --{error.option}: {error.detail}")
         return EXIT_USAGE
@@ -161,9 +163,10 @@ def _main(argv: Sequence[str] | None) -> int:
     except MemoryError:
         _say(f"{prefix}: error: out of memory; lower --size or --ssaa")
         return EXIT_ENVIRONMENT
-    except KeyboardInterrupt:
-        _say(f"{prefix}: interrupted")
-        return 130
+    except KeyboardInterrupt as error:
+        name = getattr(error, "name", "SIGINT")
+        _say(f"{prefix}: interrupted" + ("" if name == "SIGINT" else f" ({name})"))
+        return exit_status(error)
 
 
 def _say(line: str) -> None:

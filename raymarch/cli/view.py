@@ -13,6 +13,7 @@ from ..model.errors import ParameterError, UsageError
 from ..window.display import NoDisplayError
 from ..window.scheduler import MIN_PREVIEW_SCALE, PREVIEW_BUDGET_S
 from ..window.viewer import Viewer
+from .limits import MAX_FRAMES, whole
 from .options import add_scene_options, inputs_of, parse_section, scene_and_camera, tracing_from
 
 
@@ -41,7 +42,8 @@ def register_command(commands: Any) -> None:
     )
     add_scene_options(parser)
     view = parser.add_argument_group("window")
-    view.add_argument("--frames", type=int, metavar="N", help="draw N full-resolution frames, then exit")
+    view.add_argument("--frames", type=whole(1, MAX_FRAMES), metavar="N",
+                      help=f"draw N full-resolution frames (1..{MAX_FRAMES}), then exit")
     view.add_argument("--screenshot", type=Path, metavar="PNG",
                       help="write the last frame here (full resolution, as `raymarch render` writes it) when the view ends")
     view.add_argument("--vsync", action=argparse.BooleanOptionalAction, default=True,
@@ -68,8 +70,8 @@ def cmd_view(args: argparse.Namespace) -> int:
     """Open the window the options describe and run it until it is closed (or for ``--frames``)."""
     scene, camera = scene_and_camera(args)
     tracing = tracing_from(args)
-    if args.frames is not None and args.frames < 1:
-        raise ParameterError("frames", f"{args.frames} is outside 1..inf")
+    if args.frames is not None and not 1 <= args.frames <= MAX_FRAMES:
+        raise ParameterError("frames", f"{args.frames} is outside 1..{MAX_FRAMES}")
     section = parse_section(args.section)
     size = args.size or (800, 600)
     if not all(1 <= side <= MAX_WINDOW_SIDE for side in size):

@@ -27,7 +27,7 @@ from PIL import Image
 
 from .files import OutputError, atomic_path
 from .metadata import reproduce_command, write_picture
-from .png import SIGNATURE, png_chunk
+from .png import SIGNATURE, pixel_digest, png_chunk
 
 FOLDER, GIF, WEBP, APNG, MP4 = "folder", "gif", "webp", "apng", "mp4"
 
@@ -76,11 +76,16 @@ def apng_delay(fps: float) -> tuple[int, int]:
     return delay.numerator, max(delay.denominator, 1)
 
 
-def frame_record(index: int, total: int, size: tuple[int, int], ssaa: int, tracing: Any) -> dict[str, Any]:
+def frame_record(index: int, total: int, size: tuple[int, int], ssaa: int, tracing: Any,
+                 identity: str | None = None) -> dict[str, Any]:
     """What a PNG frame keeps under ``animation`` in its ``raymarch:render`` chunk, beside its
-    scene and camera: enough to tell whether it is the frame a run would draw (resume)."""
-    return {"frame": index, "frames": total, "size": [int(size[0]), int(size[1])], "ssaa": ssaa,
-            "tracing": dataclasses.asdict(tracing) if tracing is not None else None}
+    scene and camera: enough to tell whether it is the frame a run would draw (resume), and
+    ``id``, the identity of the animation it belongs to (stitching joins only one's frames)."""
+    record = {"frame": index, "frames": total, "size": [int(size[0]), int(size[1])], "ssaa": ssaa,
+              "tracing": dataclasses.asdict(tracing) if tracing is not None else None}
+    if identity is not None:
+        record["id"] = identity
+    return record
 
 
 class Sink:
@@ -123,9 +128,10 @@ class FolderSink(Sink):
     kind = FOLDER
 
     def __init__(self, path: Path, fps: float, total: int, *, ssaa: int = 1, tracing: Any = None,
-                 renderer_name: str = "", compress_level: int = 1) -> None:
+                 renderer_name: str = "", compress_level: int = 1, identity: str | None = None) -> None:
         super().__init__(path, fps)
         self.total = total
+        self.identity = identity
         self.ssaa = ssaa
         self.tracing = tracing
         self.renderer_name = renderer_name
@@ -139,7 +145,8 @@ class FolderSink(Sink):
         """Write the frame's PNG (atomically, with its scene); returns its path."""
         size = (int(rgb.shape[1]), int(rgb.shape[0]))
         extra = {"frame": frame.index, "frames": self.total, "fps": self.fps,
-                 "animation": frame_record(frame.index, self.total, size, self.ssaa, self.tracing)}
+                 "animation": {**frame_record(frame.index, self.total, size, self.ssaa, self.tracing, self.identity),
+                               "pixels": pixel_digest(rgb)}}
         command = None
         section = getattr(frame, "section", None)
         if section is not None:  # a cut view, which `raymarch view --section` draws (at one sample per pixel)
@@ -176,9 +183,9 @@ class FileSink(Sink):
     def finish(self) -> Path:
         """Close the file and rename it onto its target."""
         self.close_file()
-        atomic, self._atomic = self._atomic, None
-        if atomic is not None:
-            atomic.__exit__(None, None, None)  # rename onto the target
+        if self._atomic is not None:
+            self._atomic.__exit__(None, None, None)  # rename onto the target (an abort after it is a no-op)
+        self._atomic = None
         return self.path
 
     def abort(self) -> None:

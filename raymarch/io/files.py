@@ -4,8 +4,9 @@ Outputs: :func:`check_writable` fails early, before any work, on an output that 
 written, that is not a regular file (a device such as ``/dev/null``, a FIFO, a socket, a
 folder), or that is the same file as one of the command's inputs (through symbolic and hard
 links too); :func:`atomic_path` writes under a temporary name beside the output and renames it
-into place; the temporaries that killed runs left for an output are cleared by the next
-:func:`check_writable` of it.
+into place, the temporary created exclusively under a name that carries the token of this run's
+claim in the folder (:mod:`.claims`); the temporaries that killed runs left in an output's folder
+are cleared by the next :func:`check_writable` there, and only those (:func:`claims.sweep`).
 
 Inputs: :func:`open_input` opens only regular files (so a FIFO never blocks and a device is
 never read), with an optional size limit. Every failure is one line naming the option and path.
@@ -15,23 +16,21 @@ from __future__ import annotations
 
 import errno
 import os
-import re
 import stat
 import tempfile
-import time
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from pathlib import Path
 from typing import BinaryIO, Callable, Iterable, Iterator, Union
 
 from ..model.errors import UsageError
+from . import claims
 
 PathLike = Union[str, "os.PathLike[str]"]
 #: An input of a command: a path, or (option, path) so that messages can name the option.
 Input = Union[PathLike, tuple[str, PathLike]]
 
-#: A temporary of ``atomic_path`` older than this is stale even if its process id is alive
-#: (ids are reused).
-STALE_AFTER_S = 24 * 3600
+#: A claim whose process cannot be looked up (made on another machine) is stale after this long.
+STALE_AFTER_S = claims.STALE_AFTER_S
 
 
 class OutputError(OSError):
@@ -204,7 +203,7 @@ def _name_max(folder: Path) -> int:
         longest = os.pathconf(folder, "PC_NAME_MAX")
     except (OSError, ValueError, AttributeError):
         longest = 255
-    return max(16, int(longest) - 32)  # ".NAME.PID.XXXXXXXX.tmp"
+    return max(16, int(longest) - 32)  # ".NAME.TOKEN.XXXXXXXX.tmp": 31 more
 
 
 # -- writing into a folder ------------------------------------------------------------------------
@@ -276,85 +275,44 @@ def file_inside(folder: PathLike, name: str, option: str) -> Path:
 
 
 # -- writing --------------------------------------------------------------------------------------
-def temporary_pattern(path: Path) -> re.Pattern[str]:
-    """The names :func:`atomic_path` gives ``path``'s temporaries: ``.NAME.PID.XXXXXXXX.tmp``
-    (and ``.NAME.XXXXXXXX.tmp``, the names of versions that did not record the process)."""
-    return re.compile(rf"\.{re.escape(path.name)}\.(?:(\d+)\.)?[a-z0-9_]{{8}}\.tmp")
-
-
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OverflowError, OSError):
-        return pid > 0  # someone else's process (or an id the system cannot look up)
-    return True
-
-
 def remove_stale_temporaries(path: Path) -> list[Path]:
-    """Remove the temporaries that killed runs left beside ``path`` (ones whose process is gone,
-    ones without a process id, ones older than :data:`STALE_AFTER_S`); returns them. Those of a
-    run that is still writing the same output are left alone."""
+    """Remove what killed runs left in ``path``'s folder: the temporaries named with the token of
+    a raymarch claim whose run is gone, and that claim (:func:`claims.sweep`); returns the
+    temporaries removed. A file merely named like a temporary is never touched, nor are the
+    temporaries of a run still writing."""
     path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    pattern = temporary_pattern(path)
-    removed: list[Path] = []
-    try:
-        entries = list(os.scandir(folder))
-    except OSError:
-        return removed
-    now = time.time()
-    for entry in entries:
-        match = pattern.fullmatch(entry.name)
-        if match is None:
-            continue
-        try:
-            status = entry.stat(follow_symlinks=False)
-        except OSError:
-            continue
-        if not stat.S_ISREG(status.st_mode):
-            continue
-        pid = match.group(1)
-        if pid is not None and _alive(int(pid)) and now - status.st_mtime < STALE_AFTER_S:
-            continue
-        try:
-            os.unlink(entry.path)
-            removed.append(Path(entry.path))
-        except OSError:
-            pass
-    return removed
+    return claims.sweep(path.parent if str(path.parent) else Path("."))
 
 
 @contextmanager
 def atomic_path(path: Path) -> Iterator[Path]:
-    """A temporary name beside ``path`` (``.NAME.PID.XXXXXXXX.tmp``, so that a later run can tell
-    a killed run's leftovers from a live one's); renamed onto it only once the block succeeds.
-    Whatever calls it, what is in the place of ``path`` is never replaced unless it is a regular
-    file (or nothing): a device, a FIFO, a socket or a folder there is an :class:`OutputError`."""
+    """A new temporary beside ``path`` (``.NAME.TOKEN.XXXXXXXX.tmp``, created exclusively, its
+    TOKEN that of this process's claim in the folder); renamed onto ``path`` only once the block
+    succeeds, removed otherwise (an interruption included). Whatever calls it, what is in the
+    place of ``path`` is never replaced unless it is a regular file (or nothing): a device, a FIFO,
+    a socket or a folder there is an :class:`OutputError`."""
     path = Path(path)
     status = _stat(path, "-o", OutputError)
     if status is not None and not stat.S_ISREG(status.st_mode):
         raise OutputError("-o", f"{path} exists and is not a regular file (it is {kind_of(status.st_mode)}); "
                                 "raymarch writes only regular files")
-    try:
-        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp",
-                                             dir=path.parent or ".")
-    except OSError as error:
-        raise OutputError("-o", f"cannot write {path} ({_reason(error)})") from None
-    os.close(handle)
-    try:
-        yield Path(temporary)
-        os.chmod(temporary, 0o666 & ~_umask())  # mkstemp makes 0600; outputs get the usual mode
-        os.replace(temporary, path)
-    except OSError as error:
-        _remove(temporary)
-        raise OutputError("-o", f"cannot write {path} ({_reason(error)})") from None
-    except BaseException:
-        _remove(temporary)
-        raise
+    with ExitStack() as stack:
+        try:
+            claim = stack.enter_context(claims.claimed(path.parent))
+            temporary = claim.temporary(path.name)
+        except OSError as error:
+            raise OutputError("-o", f"cannot write {path} ({_reason(error)})") from None
+        try:
+            yield temporary
+            os.chmod(temporary, 0o666 & ~_umask())  # created 0600; outputs get the usual mode
+            os.replace(temporary, path)
+            claim.forget(temporary)
+        except OSError as error:
+            _remove(temporary, claim)
+            raise OutputError("-o", f"cannot write {path} ({_reason(error)})") from None
+        except BaseException:
+            _remove(temporary, claim)
+            raise
 
 
 def _umask() -> int:
@@ -363,8 +321,11 @@ def _umask() -> int:
     return mask
 
 
-def _remove(temporary: str) -> None:
+def _remove(temporary: Path, claim: claims.Claim) -> None:
     try:
         os.unlink(temporary)
     except FileNotFoundError:
         pass
+    except OSError:
+        return  # the claim's release tries again
+    claim.forget(temporary)

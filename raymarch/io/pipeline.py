@@ -104,18 +104,16 @@ def deliver(sink: Sink, size: tuple[int, int], indices: Sequence[int], frames: I
     """Feed ``frames`` (made lazily, on this thread) through a :class:`Pipeline` into ``sink``."""
     threads = threads or default_threads()
     depth = depth or 2 * threads + 2
-    try:
+    pipeline: Pipeline | None = None
+    try:  # one try from the sink's opening on: a signal between two steps still aborts the sink
         sink.open(size, indices)
-    except BaseException:
-        sink.abort()
-        raise
-    pipeline = Pipeline(sink, threads, depth, progress)
-    try:
+        pipeline = Pipeline(sink, threads, depth, progress)
         for frame, rgb in frames:
             pipeline.submit(frame, rgb)
         pipeline.close()
         return sink.finish()
     except BaseException as error:
-        pipeline.abort(flush=isinstance(error, KeyboardInterrupt) and sink.kind == FOLDER)
+        if pipeline is not None:
+            pipeline.abort(flush=isinstance(error, KeyboardInterrupt) and sink.kind == FOLDER)
         sink.abort()
         raise

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import hashlib
 import struct
 import zlib
 from pathlib import Path
 from typing import BinaryIO, Callable, Mapping
 
 import numpy as np
+from PIL import Image
 
 from .files import atomic_path
 
@@ -49,6 +51,30 @@ def encode_png(rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6
     parts += [text_chunk(key, value) for key, value in text.items()]
     parts += [png_chunk(b"IDAT", data), png_chunk(b"IEND", b"")]
     return b"".join(parts)
+
+
+def pixel_digest(pixels: np.ndarray) -> str:
+    """A short hash of an (H, W, 3) or (H, W, 4) uint8 picture's pixels, which a frame records
+    so that pixels that decode but are not the ones drawn are caught too."""
+    data = np.ascontiguousarray(pixels, dtype=np.uint8)
+    return hashlib.sha256(f"{data.shape}".encode() + data.tobytes()).hexdigest()[:16]
+
+
+def decoded_pixels(path: Path, size: tuple[int, int] | None = None, digest: str | None = None) -> np.ndarray | None:
+    """The pixels of the PNG ``path`` ((H, W, 3), or (H, W, 4) with alpha), every row decoded,
+    or None where they cannot be: not a PNG, not ``size`` (when given; read from the header
+    before any pixel), image data that does not inflate to whole rows (which the chunks' CRCs
+    do not catch: they may be right around garbage), or pixels whose :func:`pixel_digest` is
+    not ``digest`` (when given)."""
+    try:
+        with Image.open(path) as image:
+            if image.format != "PNG" or (size is not None and image.size != (int(size[0]), int(size[1]))):
+                return None
+            image.load()
+            pixels = np.asarray(image if image.mode in ("RGB", "RGBA") else image.convert("RGB"))
+    except Exception:  # Pillow raises OSError, SyntaxError, zlib.error, ValueError, ... on damage
+        return None
+    return pixels if digest is None or pixel_digest(pixels) == digest else None
 
 
 def write_png(path: Path, rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6) -> Path:

@@ -9,6 +9,7 @@ finished by running it again.
 from __future__ import annotations
 
 import math
+import numbers
 import re
 from dataclasses import dataclass
 from typing import Any
@@ -17,7 +18,7 @@ import numpy as np
 
 from .camera import Camera
 from .errors import ParameterError, UsageError
-from .keyframes import CAMERA_NAMES, ORBIT, SCENE_NAMES, KeyTrack, ease, lerp
+from .keyframes import CAMERA_NAMES, MAX_FRAMES, ORBIT, SCENE_NAMES, KeyTrack, ease, lerp
 from .navigation import rotate
 from .planes import Plane
 from .scene import Scene
@@ -97,6 +98,11 @@ class Animation:
     ease: str = "linear"
     pingpong: bool = False
     section: Plane | None = None
+
+    def __post_init__(self) -> None:
+        frames = self.frames  # the one bound on an animation's length, whatever made it
+        if isinstance(frames, bool) or not isinstance(frames, numbers.Integral) or not 1 <= frames <= MAX_FRAMES:
+            raise ParameterError("frames", f"{frames!r} is outside 1..{MAX_FRAMES}")
 
     def phase(self, index: int) -> float:
         """Where frame ``index`` is along the animation, in [0, 1], before easing."""

@@ -37,6 +37,7 @@ from ..gl.renderer import Renderer
 from ..gl.sections import SectionRenderer
 from ..gl.uniforms import OUTPUT_COLOR
 from ..io.files import OutputError
+from ..io.interrupts import SIGNALS, Interrupted
 from ..io.metadata import reproduce_command, write_picture
 from ..model.camera import Camera
 from ..model.planes import Plane, describe_curve
@@ -96,7 +97,7 @@ class Viewer(GLResource):
         self._full: Canvas | None = None
         self._preview: Canvas | None = None
         self._font_size_wanted: int | None = None
-        self._interrupted = False
+        self._interrupted: int | None = None  # the signal that ends the view, once one came
         self._fixed_title = title
         self._title = title or window_title(scene)
         display = GlfwWindow(self.requested_size, title=self._title, visible=visible, vsync=vsync)
@@ -276,22 +277,25 @@ class Viewer(GLResource):
         """Show the window until it is closed, or for ``frames`` full-resolution frames; then
         write the last frame to ``screenshot`` if given. Returns the number of frames shown.
 
-        Ctrl-C raises KeyboardInterrupt from the loop itself: while it runs, SIGINT only sets a
-        flag, because a KeyboardInterrupt raised inside a GLFW callback would be swallowed by
-        ctypes."""
+        Ctrl-C, SIGTERM and SIGHUP raise :class:`~raymarch.io.interrupts.Interrupted` from the
+        loop itself: while it runs, they only set a flag, because an exception raised inside a
+        GLFW callback would be swallowed by ctypes (one that was ignored stays ignored)."""
         self.check_alive()
-        try:
-            previous = signal.signal(signal.SIGINT, self._on_sigint)
-        except ValueError:  # not the main thread: leave signals alone
-            previous = None
+        previous: dict[int, Any] = {}
+        for signum in SIGNALS:
+            try:
+                if signal.getsignal(signum) is not signal.SIG_IGN:
+                    previous[signum] = signal.signal(signum, self._on_sigint)
+            except ValueError:  # not the main thread: leave signals alone
+                break
         try:
             return self._run(frames, screenshot)
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
+            for signum, handler in previous.items():
+                signal.signal(signum, handler)
 
     def _on_sigint(self, signum: int, frame: Any) -> None:
-        self._interrupted = True
+        self._interrupted = self._interrupted or signum
         try:
             self.glfw.post_empty_event()  # wake a wait for input
         except Exception:
@@ -299,8 +303,8 @@ class Viewer(GLResource):
 
     def _check_interrupt(self) -> None:
         if self._interrupted:
-            self._interrupted = False
-            raise KeyboardInterrupt
+            signum, self._interrupted = self._interrupted, None
+            raise Interrupted(signum)
 
     def _run(self, frames: int | None, screenshot: Path | None) -> int:
         shown = 0
