@@ -217,7 +217,7 @@ def test_view_takes_the_scene_options_of_render():
     def options(name):
         return {s for action in commands[name]._actions for s in action.option_strings}
 
-    assert options("render") - {"-o", "--output", "--aov", "--ssaa", "--egl-device"} <= options("view")  # headless only
+    assert options("render") - {"-o", "--output", "--aov", "--ssaa", "--egl-device", "--backend"} <= options("view")  # headless only
     assert {"--frames", "--screenshot", "--no-vsync", "--preview-scale"} <= options("view")
 
 

@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 from typing import Any, Sequence
 
 from ..animate.bench import BENCH_FRAMES, BENCH_SIZE, run_bench
 from ..animate.runner import DEFAULT_COMPRESS_LEVEL, Encoding, render_animation
 from ..animate.stitch import stitch
 from ..gl.renderer import MAX_SSAA, check_ssaa
-from ..io.encoders import DEFAULT_WEBP_QUALITY
+from ..io.encoders import DEFAULT_WEBP_QUALITY, FOLDER, output_kind
 from ..io.keyframes import load as load_keyframes
 from ..io.pipeline import default_threads
 from ..io.video import DEFAULT_CRF
@@ -45,11 +44,14 @@ from .options import (
     add_scene_options,
     inputs_of,
     join_negative_vectors,
+    parse_name,
+    parse_path,
     parse_real,
     parse_section,
     scene_and_camera,
     tracing_from,
 )
+from .rules import BENCH, GIVEN, check_requirements, given
 
 DEFAULT_OUTPUT = "raymarch.gif"
 
@@ -80,7 +82,7 @@ def register_command(commands: Any) -> None:
     sweep.add_argument("--pingpong", action="store_true", help="go there and back, as a seamless loop")
     sweep.add_argument("--orbit", type=parse_real, metavar="DEG",
                        help="turn the camera by DEG degrees around the target over the animation")
-    sweep.add_argument("--keyframes", type=Path, metavar="FILE.toml", help="scene, camera and keys from a TOML file")
+    sweep.add_argument("--keyframes", type=parse_path, metavar="FILE.toml", help="scene, camera and keys from a TOML file")
     sweep.add_argument("--section", metavar="PLANE",
                        help="draw every frame cut by this plane, as `raymarch view --section` does: AXIS=VALUE (z=pi/2) "
                             "or NX,NY,NZ@D; --param section --from A --to B moves it (its offset n.p)")
@@ -91,10 +93,11 @@ def register_command(commands: Any) -> None:
     sweep.add_argument("--fps", type=parse_real, help=f"frames per second (default {DEFAULT_FPS:g})")
     sweep.add_argument("--ssaa", type=int, default=1, metavar="N", help=f"N x N samples per pixel, 1..{MAX_SSAA}")
     out = parser.add_argument_group("output")
-    out.add_argument("-o", "--output", metavar="OUT",
+    out.add_argument("-o", "--output", type=parse_name, metavar="OUT",
                      help=f"a folder of PNG frames, or FILE.gif, .webp, .png (APNG), .mp4 (default {DEFAULT_OUTPUT})")
     out.add_argument("--overwrite", action="store_true", help="re-render frames already in the output folder")
-    out.add_argument("--stitch", type=Path, metavar="FOLDER", help="join the PNG frames in FOLDER into -o FILE; renders nothing")
+    out.add_argument("--stitch", type=parse_path, metavar="FOLDER",
+                     help="join the PNG frames in FOLDER into -o FILE; renders nothing")
     out.add_argument("--compress-level", type=int, default=DEFAULT_COMPRESS_LEVEL, metavar="0-9",
                      help=f"zlib level of PNG frames and APNG (default {DEFAULT_COMPRESS_LEVEL})")
     out.add_argument("--quality", type=int, default=DEFAULT_WEBP_QUALITY, metavar="1-100",
@@ -156,7 +159,10 @@ def encoding_from(args: argparse.Namespace) -> Encoding:
                     threads=args.threads, queue=args.queue)
 
 
-def _sweeps(args: argparse.Namespace) -> tuple[Sweep, ...]:
+def _sweeps(args: argparse.Namespace, scene: Scene | None = None) -> tuple[Sweep, ...]:
+    """The sweeps of --param/--from/--to; a parameter's ends are checked as the ``scene``'s own
+    (its surface's levels, a formula's reach), or by the parameter's range where keys change
+    the surface (``scene`` None)."""
     names = args.param or []
     starts, stops = args.sweep_from or [], args.sweep_to or []
     if not names and (starts or stops):
@@ -175,7 +181,7 @@ def _sweeps(args: argparse.Namespace) -> tuple[Sweep, ...]:
                 raise ParameterError(option, f"{name} = {value} cannot be swept; give a finite value")
             if name in PARAMETERS:
                 try:
-                    PARAMETERS[name].check(value)
+                    PARAMETERS[name].check(value) if scene is None else scene.replace(**{name: value})
                 except ParameterError as error:
                     raise ParameterError(option, error.detail) from None
         sweeps.append(Sweep(name, start, stop))
@@ -195,8 +201,11 @@ def _base(args: argparse.Namespace, keyframes: Keyframes | None) -> tuple[Scene,
                     rest[name] = value
                 elif getattr(options, name) is None:  # an option not given: the file's value
                     setattr(options, name, value)
-    if options.surface is None and options.from_png is None:
-        options.surface = DEFAULT_SURFACE
+    if keyframes is not None and any(track.name == "surface" for track in keyframes.tracks):
+        # keys change the surface: a parameter the first frame's surface does not read may be read later
+        setattr(options, GIVEN, {k: v for k, v in given(options).items() if k not in PARAMETERS})
+    if options.surface is None and options.formula is None and options.from_png is None:
+        options.surface = DEFAULT_SURFACE  # (--formula names its own surface)
     scene, camera = scene_and_camera(options)
     return scene.replace(**rest_scene), camera.replace(**rest_camera)
 
@@ -205,7 +214,8 @@ def build_animation(args: argparse.Namespace, default_frames: int = DEFAULT_FRAM
     """The animation and its frame rate from the command line; raises on any bad input."""
     keyframes = load_keyframes(args.keyframes) if args.keyframes is not None else None
     scene, camera = _base(args, keyframes)
-    sweeps = _sweeps(args)
+    surface_keyed = keyframes is not None and any(track.name == "surface" for track in keyframes.tracks)
+    sweeps = _sweeps(args, None if surface_keyed else scene)
     orbit = 0.0 if args.orbit is None else float(args.orbit)
     if not math.isfinite(orbit):
         raise ParameterError("orbit", f"{args.orbit} is not a finite number of degrees")
@@ -222,6 +232,9 @@ def build_animation(args: argparse.Namespace, default_frames: int = DEFAULT_FRAM
                 raise UsageError(f"--param: the {scene.surface} surface does not read {sweep.name}; "
                                  f"it reads {', '.join(scene.family.parameters)}")
     if not sweeps and not orbit and not tracks:
+        if keyframes is not None:  # the default sweep is for a command line that names nothing to animate
+            raise UsageError(f"--keyframes: {args.keyframes} has no keys, so nothing is animated; give [[key]] tables "
+                             "with frame numbers, or --param NAME --from A --to B, or --orbit DEGREES")
         name, start, stop = DEFAULT_SWEEP
         if scene.surface != DEFAULT_SURFACE:
             raise UsageError(f"nothing to animate on the {scene.surface} surface: give --param NAME --from A --to B, "
@@ -259,6 +272,7 @@ def run(args: argparse.Namespace) -> int:
     check_settings(args)
     if args.egl_device is not None and args.backend == "osmesa":
         raise UsageError(f"--egl-device {args.egl_device} picks an EGL device; it does not go with --backend osmesa")
+    check_requirements(args, output=BENCH if args.bench else output_kind(args.output or DEFAULT_OUTPUT))
     if args.bench:
         animation, fps = build_animation(args, default_frames=BENCH_FRAMES)
         return run_bench(animation, fps, args.size, tracing=tracing_from(args), backend=args.backend, ssaa=args.ssaa,
@@ -271,6 +285,10 @@ def run(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"chunk {chunk.index} of {chunk.count} has no frames of the {animation.frames}; nothing to do")  # type: ignore[union-attr]
         return 0
+    if chunk is not None and span != (0, animation.frames) and output_kind(args.output or DEFAULT_OUTPUT) != FOLDER:
+        raise UsageError(f"chunk {chunk.index} of {chunk.count} (from {chunk.source}) renders frames {span[0]}..{span[1] - 1} "
+                         f"of {animation.frames}, which one file cannot hold alone; give -o FOLDER for PNG frames "
+                         "(every chunk the same folder), then --stitch FOLDER -o FILE")
     check_frames(animation, span)
     width, height = args.size or DEFAULT_SIZE
     return render_animation(animation, fps, args.output or DEFAULT_OUTPUT, (width, height),
@@ -280,17 +298,17 @@ def run(args: argparse.Namespace) -> int:
                             device=args.egl_device)
 
 
+#: The options ``--stitch`` reads; any other given beside it is refused (the frames are drawn).
+STITCH_READS = frozenset({"stitch", "output", "fps", "range", "compress_level", "quality", "crf", "threads", "queue",
+                          "quiet"})
+
+
 def run_stitch(args: argparse.Namespace) -> int:
     """``--stitch FOLDER -o FILE``: join complete PNG frames into one GIF, WebP, APNG or MP4."""
-    given = [option for option, value in (("--param", args.param), ("--orbit", args.orbit), ("--keyframes", args.keyframes),
-                                          ("--frames", args.frames), ("--pingpong", args.pingpong), ("--ease", args.ease),
-                                          ("--bench", args.bench), ("--overwrite", args.overwrite),
-                                          ("--chunk-index", args.chunk_index is not None),
-                                          ("--chunk-count", args.chunk_count is not None),
-                                          ("--egl-device", args.egl_device is not None),
-                                          ("--section", args.section)) if value]
-    if given:
-        raise UsageError(f"--stitch joins frames already drawn; {given[0]} does not apply to it")
+    extra = [option for dest, option in given(args).items() if dest not in STITCH_READS]
+    if extra:
+        raise UsageError(f"--stitch joins frames already drawn; {extra[0]} does not apply to it")
     check_settings(args)
+    check_requirements(args, output=output_kind(args.output) if args.output else None)
     return stitch(args.stitch, args.output, fps=args.fps, frame_range=args.range, encoding=encoding_from(args),
                   quiet=args.quiet)

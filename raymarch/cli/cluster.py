@@ -100,9 +100,14 @@ def environment_chunk(env: Mapping[str, str], count_given: bool = False) -> tupl
     task = _integer(env, "SLURM_ARRAY_TASK_ID")
     if task is not None:
         low = _integer(env, "SLURM_ARRAY_TASK_MIN") or 0
-        step = _integer(env, "SLURM_ARRAY_TASK_STEP") or 1
+        step = _integer(env, "SLURM_ARRAY_TASK_STEP")
         count = _integer(env, "SLURM_ARRAY_TASK_COUNT")
-        if step < 1 or (task - low) % step:
+        if step is None:
+            step = 1  # not set: Slurm's own default step
+        elif step < 1:  # never read as 1: an array's grid with another step would put tasks in the wrong chunks
+            raise UsageError(f"SLURM_ARRAY_TASK_STEP={step} in the environment is outside 1..inf (an array's step); "
+                             "give --chunk-index and --chunk-count")
+        if (task - low) % step:
             raise UsageError(f"SLURM_ARRAY_TASK_ID={task} is not on the array's grid (min {low}, step {step}); "
                              "give --chunk-index and --chunk-count")
         return (task - low) // step, count, "the Slurm array task"

@@ -11,7 +11,7 @@ from ..io.files import OutputError, check_writable
 from ..model.budget import check_budget
 from ..model.errors import ParameterError
 from ..web.page import DEFAULT_SSAA, MAX_PAGE_SIDE, render_html, write_html
-from .options import add_scene_options, inputs_of, scene_and_camera, tracing_from
+from .options import SCENE_PARTS, add_scene_options, inputs_of, parse_name, scene_and_camera, tracing_from
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,10 +43,10 @@ def register_command(commands: Any) -> None:
         "export-html", help="write the explorer as one self-contained HTML page (WebGL2)",
         description="Write one HTML file that draws the same shaders with WebGL2: orbit, pan, zoom and fly, a slider "
                     "for every parameter, screenshots that carry raymarch's PNG metadata, the view in the URL "
-                    "fragment. Nothing outside the file is loaded. The scene options set the first view; --backend "
-                    "is not used.")
-    add_scene_options(parser)
-    parser.add_argument("-o", "--output", metavar="OUT", default="raymarch.html", help="the page (default raymarch.html)")
+                    "fragment. Nothing outside the file is loaded. The scene options set the first view.")
+    add_scene_options(parser, [part for part in SCENE_PARTS if part != "backend"])  # the browser draws it
+    parser.add_argument("-o", "--output", type=parse_name, metavar="OUT", default="raymarch.html",
+                        help="the page (default raymarch.html)")
     parser.add_argument("--ssaa", type=int, default=DEFAULT_SSAA, metavar="N",
                         help=f"N x N samples per pixel once the view is still, 1..{MAX_SSAA} (default {DEFAULT_SSAA})")
     parser.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")

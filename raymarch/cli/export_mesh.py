@@ -9,7 +9,7 @@ from typing import Any
 
 from ..model.meshing import MAX_RESOLUTION, MIN_RESOLUTION
 from ..printing.export import DEFAULT_RESOLUTION, export_mesh, report
-from .options import add_scene_options, inputs_of, parse_real, scene_and_camera
+from .options import add_scene_options, inputs_of, parse_name, parse_real, scene_and_camera
 
 
 def run(args: argparse.Namespace) -> int:
@@ -31,7 +31,7 @@ def register_command(commands: Any) -> None:
                     "solid (--solid) gives a closed, consistently oriented 2-manifold with outward normals: the level "
                     "set(s) and the caps on the box faces, with sharp box edges, every vertex on the exact surface or "
                     "box. A bare surface gives an open mesh.")
-    export.add_argument("-o", "--output", required=True, metavar="OUT",
+    export.add_argument("-o", "--output", type=parse_name, required=True, metavar="OUT",
                         help="the mesh file: .stl (binary), .ply (binary), .obj or .3mf (millimetres)")
     export.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION, metavar="N",
                         help=f"grid points per side of the clip box (default {DEFAULT_RESOLUTION}; "
@@ -39,5 +39,5 @@ def register_command(commands: Any) -> None:
     export.add_argument("--cell-size", type=parse_real, metavar="MM",
                         help="the size of one period in millimetres: coordinates are written in mm "
                              "(default: world units as they are)")
-    add_scene_options(export)
+    add_scene_options(export, ("shape", "from-png", "backend"))  # a mesh has no camera, colours or tracing
     export.set_defaults(run=run)

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any, Callable
 
-from ..figures.base import FigureOptions, figure_name
+from ..figures.base import FigureOptions, check_options, figure_name
 from ..figures.gallery import write_figure, write_gallery
 from ..figures.paper import FIGURES, get_figure
 from ..gl.context import BACKENDS
@@ -14,6 +14,8 @@ from ..gl.renderer import MAX_SSAA
 from ..model.errors import ParameterError, UsageError
 from ..model.planes import Plane, parse_angle
 from . import animate
+from .options import parse_name
+from .rules import check_requirements
 
 
 def _list(kind: str) -> Callable[[str], tuple[float, ...]]:
@@ -76,7 +78,7 @@ def register_command(commands: Any) -> None:
     parser = commands.add_parser("figure", help="make one of the paper's figures",
                                    description=f"Make figure N of the paper ({numbers}) as a PNG laid out like it.")
     parser.add_argument("number", metavar="N", help=f"figure number: {numbers}")
-    parser.add_argument("-o", "--output", metavar="PNG", help="output file (default figure_N.png)")
+    parser.add_argument("-o", "--output", type=parse_name, metavar="PNG", help="output file (default figure_N.png)")
     group = parser.add_argument_group("figure options (each figure takes some)")
     group.add_argument("--p", type=_list("number"), metavar="LIST", help="Lamé powers, e.g. 1,1.5,2,inf (figures 5, 8)")
     group.add_argument("--s", type=_list("number"), metavar="LIST", help="squarenesses in [0, 1] (figures 6, 8)")
@@ -103,7 +105,7 @@ def register_command(commands: Any) -> None:
     gallery = commands.add_parser("gallery", help="write every figure and an index.html",
                                     description="Write figure_N.png for every figure and an index.html that shows "
                                                 "them with their captions and the commands that make them.")
-    gallery.add_argument("folder", metavar="FOLDER", help="where to write (made if missing)")
+    gallery.add_argument("folder", type=parse_name, metavar="FOLDER", help="where to write (made if missing)")
     gallery.add_argument("--figures", type=_figures, metavar="LIST", help=f"only these figures (default all: {numbers})")
     gallery.add_argument("--overwrite", action="store_true",
                          help="replace the figures and index.html an earlier gallery wrote in FOLDER (never any "
@@ -129,6 +131,8 @@ def cmd_figure(args: argparse.Namespace) -> int:
     if args.animate:
         if spec.number != 9:
             raise UsageError(f"--animate: only figure 9 has an animated form (figure {spec.number} has none)")
+        check_requirements(args)  # the still figure's options do not shape the sweep
+        check_options(spec, options_from(args))  # --panel-size and --ssaa in range, as for the still figure
         # The animator's default is exactly Figure 9's sweep (triple cos, s = 1, r = pi, h from 0 to 4,
         # as its caption says), drawn as the animator draws it: one sample per pixel unless --ssaa.
         size = (args.panel_size, args.panel_size) if args.panel_size else None

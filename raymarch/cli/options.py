@@ -29,10 +29,11 @@ from ..model.surfaces import PARAMETERS, SURFACES
 from ..model.tracing import TRACERS, Tracing
 from ..model.trigpoly import MAX_TERMS
 from ..model.values import parse_number
+from .rules import GIVEN, check_requirements, given
 
 __all__ = ["UsageError", "Parser", "EXIT_USAGE", "EXIT_ENVIRONMENT", "parse_vector", "parse_size", "parse_real",
            "join_negative_vectors", "add_scene_options", "scene_and_camera", "tracing_from", "check_parameters_read",
-           "inputs_of"]
+           "inputs_of", "parse_name", "parse_path", "SCENE_PARTS"]
 
 EXIT_USAGE = 2
 EXIT_ENVIRONMENT = 1
@@ -42,11 +43,30 @@ _NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|pi\b|inf\b)")
 
 
 class Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line (raised as UsageError), not a usage dump."""
+    """An argument parser whose errors are one line (raised as UsageError), not a usage dump, and
+    which records which options the command line gave (:func:`given`): a value a command fills
+    in later (restored from a ``--from-png`` picture, a keyframe file's) is not one of them."""
 
     def error(self, message: str) -> NoReturn:
         """Raise the message as one line (a UsageError), with no usage dump."""
+        if message.startswith("unrecognized arguments"):  # options of other commands among them
+            message += " (not options of this command: its --help lists those it reads)"
         raise UsageError(" ".join(message.split())[:2000])
+
+    def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
+        """Parse as argparse does, and keep the options given (dest to option string) in the
+        namespace, where :func:`raymarch.cli.rules.given` reads them."""
+        self._taken: dict[str, str] = {}
+        parsed, rest = super().parse_known_args(args, namespace)
+        setattr(parsed, GIVEN, {**given(parsed), **self._taken})
+        return parsed, rest
+
+    def _get_values(self, action: argparse.Action, arg_strings: Any) -> Any:
+        # argparse calls this once for every option (and positional) it takes from the line
+        if action.option_strings:
+            name = next((s for s in action.option_strings if s.startswith("--")), action.option_strings[0])
+            getattr(self, "_taken", {})[action.dest] = name
+        return super()._get_values(action, arg_strings)
 
 
 # -- value parsers ------------------------------------------------------------------------------
@@ -121,6 +141,18 @@ def parse_real(text: str) -> float:
         raise argparse.ArgumentTypeError(str(error)) from None
 
 
+def parse_name(text: str) -> str:
+    """A file or folder name as given: never empty (``-o ''`` is not the default name)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r} is an empty name; give a file or folder name")
+    return text
+
+
+def parse_path(text: str) -> Path:
+    """A file or folder name (:func:`parse_name`) as a Path."""
+    return Path(parse_name(text))
+
+
 def join_negative_vectors(argv: Sequence[str]) -> list[str]:
     """Let ``--c -1e-3`` mean ``--c=-1e-3`` and ``--eye -3,2,1`` mean ``--eye=-3,2,1``: argparse
     would take a value that starts with '-' (other than a plain negative decimal) for an option."""
@@ -140,8 +172,24 @@ def join_negative_vectors(argv: Sequence[str]) -> list[str]:
 
 
 # -- shared options -----------------------------------------------------------------------------
-def add_scene_options(parser: argparse.ArgumentParser) -> None:
-    """Options that describe the picture; every subcommand that draws takes them."""
+#: The parts of the scene options, each what some consumer reads: the geometry (a mesh reads only
+#: it), how it looks, its pattern, the camera, the picture size, a --from-png picture to start
+#: from, the tracing, and the headless GL backend.
+SCENE_PARTS = ("shape", "look", "pattern", "camera", "size", "from-png", "tracing", "backend")
+
+
+def add_scene_options(parser: argparse.ArgumentParser, parts: Sequence[str] = SCENE_PARTS) -> None:
+    """The options that describe what is drawn, of the ``parts`` (:data:`SCENE_PARTS`) that the
+    command reads: a command registers only options it uses, so argparse refuses the others."""
+    unknown = [part for part in parts if part not in _PARTS]
+    if unknown:
+        raise ValueError(f"unknown scene option parts {unknown}; known: {', '.join(SCENE_PARTS)}")
+    for part in SCENE_PARTS:
+        if part in parts:
+            _PARTS[part](parser)
+
+
+def _shape_options(parser: argparse.ArgumentParser) -> None:
     scene = parser.add_argument_group("scene")
     scene.add_argument("--surface", choices=list(SURFACES), help="surface family (default schwarz; formula with --formula)")
     scene.add_argument("--formula", metavar="EXPR",
@@ -152,17 +200,21 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
                        help="a sheet: the solid between f = c - T and f = c + T, capped on the clip box")
     scene.add_argument("--solid", choices=["positive", "negative"],
                        help="the solid f > c (positive) or f < c (negative), capped on the clip box")
+    for name, parameter in PARAMETERS.items():
+        scene.add_argument(f"--{name}", type=parse_real, metavar=name.upper(),
+                           help=f"{parameter.meaning}, in {parameter.describe_range()}")
+    scene.add_argument("--bounds", metavar="B|cell|none",
+                       help="clip to [-B, B]^3; 'cell' (default) is one period cell, 'none' the unbounded lattice")
+
+
+def _look_options(parser: argparse.ArgumentParser) -> None:
+    scene = parser.add_argument_group("colour and light")
     scene.add_argument("--color-by", choices=list(COLOR_BY),
                        help="colour hits by a scalar through the viridis colormap instead of by their side")
     scene.add_argument("--colormap", choices=list(COLORMAPS),
                        help="the colormap of --color-by: viridis (default) or magma, both perceptually uniform, or gray")
     scene.add_argument("--color-range", type=parse_range_pair, metavar="LOW,HIGH",
                        help="the scalar's values at the colormap's ends (default: found from the picture)")
-    for name, parameter in PARAMETERS.items():
-        scene.add_argument(f"--{name}", type=parse_real, metavar=name.upper(),
-                           help=f"{parameter.meaning}, in {parameter.describe_range()}")
-    scene.add_argument("--bounds", metavar="B|cell|none",
-                       help="clip to [-B, B]^3; 'cell' (default) is one period cell, 'none' the unbounded lattice")
     scene.add_argument("--fog", type=parse_real, help="fog density per unit distance (default 0)")
     scene.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
                        help="soft shadows from the key light (default on)")
@@ -175,6 +227,8 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
                        help="colour of the side where f < c (a sheet's face towards f < c - T): #rrggbb or R,G,B in 0..1")
     scene.add_argument("--background", type=parse_background, metavar="COLOR|transparent",
                        help="a flat background colour, or 'transparent' (a PNG with alpha where nothing is hit)")
+
+def _pattern_options(parser: argparse.ArgumentParser) -> None:
     pattern = parser.add_argument_group("pattern (the {4,6} tiling of schwarz, triple-cos, mucube)")
     pattern.add_argument("--texture", metavar="NAME|PATH",
                          help="a built-in pattern (tiling46, triangles246, pinwheel) or an image file (PNG, JPEG, ...; "
@@ -186,25 +240,44 @@ def add_scene_options(parser: argparse.ArgumentParser) -> None:
                          help="chiral keeps the pattern's handedness (default); kaleidoscope mirrors it")
     pattern.add_argument("--colors", type=int, metavar="N",
                          help="recolour the squares in N classes (3 follows each square's plane); 0 for none")
+
+
+def _camera_options(parser: argparse.ArgumentParser) -> None:
     camera = parser.add_argument_group("camera")
     camera.add_argument("--eye", type=parse_vector, metavar="X,Y,Z", help="camera position")
     camera.add_argument("--target", type=parse_vector, metavar="X,Y,Z", help="point looked at")
     camera.add_argument("--up", type=parse_vector, metavar="X,Y,Z", help="vertical direction (default 0,0,1)")
     camera.add_argument("--fov", type=parse_real, metavar="DEG", help="vertical field of view (default 45)")
     camera.add_argument("--far", type=parse_real, help="distance where rays end (default 100)")
+
+
+def _size_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", type=parse_size, default=None, metavar="WxH",
                         help="picture size (default 800x600; at most the GL limit per side, 16384 on Mesa)")
-    parser.add_argument("--from-png", type=Path, metavar="PNG",
+
+
+def _from_png_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--from-png", type=parse_path, metavar="PNG",
                         help="start from the scene and camera stored in a raymarch PNG (its texture is used only if "
                              "--texture names it, or it lies beside the PNG under the stored relative name)")
+
+
+def _tracing_options(parser: argparse.ArgumentParser) -> None:
     tracing = parser.add_argument_group("tracing")
     tracing.add_argument("--tracer", choices=list(TRACERS), default=None, help=f"step rule (default {Tracing.tracer})")
     tracing.add_argument("--max-steps", type=int, default=None,
                          help=f"cap on field evaluations per ray (default {Tracing.max_steps})")
     tracing.add_argument("--tolerance", type=parse_real, default=None,
                          help="hit tolerance relative to distance (default: a quarter of a pixel's footprint)")
+
+
+def _backend_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--backend", choices=list(BACKENDS), default="auto",
                         help="headless GL: egl, osmesa, or auto (EGL, then OSMesa)")
+
+
+_PARTS = {"shape": _shape_options, "look": _look_options, "pattern": _pattern_options, "camera": _camera_options,
+          "size": _size_option, "from-png": _from_png_option, "tracing": _tracing_options, "backend": _backend_option}
 
 
 def stored_texture(png: Path, texture: str) -> str:
@@ -249,9 +322,11 @@ def inputs_of(args: argparse.Namespace, scene: Scene) -> list[tuple[str, Any]]:
 
 def check_parameters_read(args: argparse.Namespace, scene: Scene) -> None:
     """Refuse a surface parameter given on the command line that the scene's surface does not
-    read (``--h 2`` on the sham Schwarz surface would be dropped without a word)."""
+    read (``--h 2`` on the sham Schwarz surface would be dropped without a word); every command
+    that draws checks it, in :func:`scene_and_camera`."""
+    typed = given(args)
     for name in PARAMETERS:
-        if getattr(args, name, None) is not None and name not in scene.family.parameters:
+        if name in typed and name not in scene.family.parameters:
             reads = ", ".join(f"--{p}" for p in scene.family.parameters) or "no parameters"
             raise UsageError(f"--{name}: the {scene.surface} surface does not read {name} (it reads {reads})")
 
@@ -279,19 +354,26 @@ def restore_settings(args: argparse.Namespace, stored: dict[str, Any]) -> None:
 
 
 def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
-    """The scene and camera the options describe, on top of ``--from-png``'s when given."""
+    """The scene and camera the options describe, on top of ``--from-png``'s when given; the
+    options that the scene makes irrelevant are refused (:func:`raymarch.cli.rules.check_requirements`).
+    A command reads only the options it registered (:func:`add_scene_options`)."""
     scene, camera = Scene(), Camera()
-    if args.from_png is not None:
+    from_png = getattr(args, "from_png", None)
+    texture = getattr(args, "texture", None)
+    if from_png is not None:
         try:
-            scene, camera, stored = read_png_metadata(args.from_png)
+            scene, camera, stored = read_png_metadata(from_png)
         except (OSError, ValueError) as error:
             raise UsageError(f"--from-png: {error}") from None
         restore_settings(args, stored)
-        if scene.texture is not None and args.texture is None:
-            scene = scene.replace(texture=stored_texture(args.from_png, scene.texture))
-    names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "texture_kind", "texture_mode", "colors", "light",
-             "color_positive", "color_negative", "formula", "thickness", "solid", "color_by", "color_range", "colormap")
-    scene_changes: dict[str, Any] = {name: getattr(args, name) for name in names if getattr(args, name) is not None}
+        if scene.texture is not None and not hasattr(args, "texture"):
+            scene = scene.replace(texture=None)  # a command that takes no pattern (export-mesh) draws none
+        elif scene.texture is not None and texture is None:
+            scene = scene.replace(texture=stored_texture(from_png, scene.texture))
+    names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "ao_radius", "texture_kind", "texture_mode", "colors", "light",
+             "color_positive", "color_negative", "cap_color", "formula", "thickness", "solid", "color_by", "color_range",
+             "colormap")
+    scene_changes: dict[str, Any] = {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
     if "formula" in scene_changes:
         scene_changes.setdefault("surface", "formula")
     elif scene_changes.get("surface", "formula") != "formula":
@@ -301,26 +383,36 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
         scene_changes["transparent"] = True
     elif background is not None:
         scene_changes.update(sky_top=background, sky_bottom=background, transparent=False)
-    if args.texture is not None:
-        scene_changes["texture"] = None if args.texture.lower() == "none" else args.texture
+    if texture is not None:
+        scene_changes["texture"] = None if texture.lower() == "none" else texture
     camera_changes: dict[str, Any] = {
-        name: getattr(args, name) for name in ("eye", "target", "up", "fov", "far") if getattr(args, name) is not None
+        name: getattr(args, name) for name in ("eye", "target", "up", "fov", "far") if getattr(args, name, None) is not None
     }
     scene, camera = scene.replace(**scene_changes), camera.replace(**camera_changes)
-    if args.from_png is None and args.eye is None and args.target is None:
+    check_parameters_read(args, scene)
+    check_requirements(args, scene)
+    if hasattr(args, "eye") and from_png is None and args.eye is None and getattr(args, "target", None) is None:
         # No viewpoint given: the default camera shows one period cell; a bigger box (several
         # cells) moves it back along the same direction until the whole box is in view.
         half = scene.clip_half_size()
         cell = (scene.period() or 2.0 * math.pi) / 2.0
         if half is not None and half > cell * (1.0 + 1e-9):
-            width, height = args.size or (4, 3)
-            camera = frame_scene(scene, camera, width / height)
+            width, height = getattr(args, "size", None) or (4, 3)
+            camera = kept_far(args, frame_scene(scene, camera, width / height))
     return scene, camera
+
+
+def kept_far(args: argparse.Namespace, camera: Camera) -> Camera:
+    """``camera`` as framing left it, with the ``--far`` given kept: framing lets rays reach past
+    what it shows, but never overrides a far the command line chose."""
+    far = getattr(args, "far", None)
+    return camera if far is None else camera.replace(far=far)
 
 
 def tracing_from(args: argparse.Namespace) -> Tracing:
     """The tracing settings the options describe."""
-    return Tracing(tracer=args.tracer or Tracing.tracer,
-                   max_steps=Tracing.max_steps if args.max_steps is None else args.max_steps, tolerance=args.tolerance)
+    max_steps = getattr(args, "max_steps", None)
+    return Tracing(tracer=getattr(args, "tracer", None) or Tracing.tracer,
+                   max_steps=Tracing.max_steps if max_steps is None else max_steps, tolerance=getattr(args, "tolerance", None))
 
 

@@ -17,7 +17,14 @@ from ..model.budget import MAX_SAMPLES, check_budget
 from ..model.errors import UsageError
 from ..model.planes import describe_curve, matching_curve
 from .cluster import add_device_option
-from .options import add_scene_options, check_parameters_read, inputs_of, parse_section, scene_and_camera, tracing_from
+from .options import (
+    add_scene_options,
+    inputs_of,
+    parse_name,
+    parse_section,
+    scene_and_camera,
+    tracing_from,
+)
 
 #: Supersampling of stills: at 3 x 3 the clip box's rims show no staircase.
 DEFAULT_SSAA = 3
@@ -42,7 +49,6 @@ def default_output(aov: str) -> Path:
 def run(args: argparse.Namespace) -> int:
     """Render the picture or AOV the options describe and write it."""
     scene, camera = scene_and_camera(args)
-    check_parameters_read(args, scene)
     tracing = tracing_from(args)
     args.size = args.size or DEFAULT_SIZE
     args.ssaa = DEFAULT_SSAA if args.ssaa is None else args.ssaa
@@ -104,7 +110,7 @@ def register_command(commands: Any) -> None:
                                              "regular files; the output is never one of them, nor a device, FIFO or folder.")
     add_scene_options(render)
     add_device_option(render)
-    render.add_argument("-o", "--output", metavar="OUT",
+    render.add_argument("-o", "--output", type=parse_name, metavar="OUT",
                         help="output file: .png for color, .npy for the other AOVs, or .exr for any AOVs as named "
                              f"channels ({EXR_EXTRA})")
     render.add_argument("--aov", default="color", metavar="AOV[,AOV...]",

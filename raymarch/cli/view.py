@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from pathlib import Path
 from typing import Any
 
 from ..io.files import OutputError, check_writable
@@ -14,7 +13,7 @@ from ..window.display import NoDisplayError
 from ..window.scheduler import MIN_PREVIEW_SCALE, PREVIEW_BUDGET_S
 from ..window.viewer import Viewer
 from .limits import MAX_FRAMES, whole
-from .options import add_scene_options, inputs_of, parse_section, scene_and_camera, tracing_from
+from .options import SCENE_PARTS, add_scene_options, inputs_of, parse_path, parse_section, scene_and_camera, tracing_from
 
 
 def _preview_scale(text: str) -> float | None:
@@ -40,11 +39,11 @@ def register_command(commands: Any) -> None:
                     "surfaces and bounds, X shows a section plane ([ and ] move it), P saves a screenshot, F11 "
                     "toggles fullscreen, H shows the overlay with the full key list.",
     )
-    add_scene_options(parser)
+    add_scene_options(parser, [part for part in SCENE_PARTS if part != "backend"])  # the window has its own GL
     view = parser.add_argument_group("window")
     view.add_argument("--frames", type=whole(1, MAX_FRAMES), metavar="N",
                       help=f"draw N full-resolution frames (1..{MAX_FRAMES}), then exit")
-    view.add_argument("--screenshot", type=Path, metavar="PNG",
+    view.add_argument("--screenshot", type=parse_path, metavar="PNG",
                       help="write the last frame here (full resolution, as `raymarch render` writes it) when the view ends")
     view.add_argument("--vsync", action=argparse.BooleanOptionalAction, default=True,
                       help="wait for the display's refresh on swap (default on; --no-vsync to measure)")
@@ -81,7 +80,6 @@ def cmd_view(args: argparse.Namespace) -> int:
         if args.screenshot.suffix.lower() != ".png":
             raise OutputError("--screenshot", f"{args.screenshot}: screenshots are written as .png files")
         check_writable(args.screenshot, "--screenshot", inputs=inputs_of(args, scene))  # never a file it reads
-    # --backend picks a headless context for `raymarch render`; the window draws with its own.
     try:
         viewer = Viewer(scene, camera, size, tracing, vsync=args.vsync, overlay=args.overlay,
                         preview_scale=args.preview_scale, section=section)

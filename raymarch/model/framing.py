@@ -17,7 +17,7 @@ from typing import Sequence, Union
 
 import numpy as np
 
-from .camera import Camera
+from .camera import MAX_COORDINATE, Camera
 from .errors import ParameterError
 from .scene import Scene
 
@@ -42,6 +42,29 @@ def _unit(option: str, vector: VectorLike) -> np.ndarray:
     if norm == 0.0:
         raise ParameterError(option, "the zero vector has no direction")
     return v / norm
+
+
+def within_reach(eye: np.ndarray, forward: np.ndarray, pivot: np.ndarray | None = None) -> np.ndarray:
+    """``eye`` moved along the view (``forward``, a unit vector) as little as needed to bring every
+    coordinate within ±:data:`~raymarch.model.camera.MAX_COORDINATE`: what cannot be seen whole
+    from inside the coordinate limits (a box of half-size 1e9) is framed from the farthest eye
+    allowed on the same line, the view no wider. With a ``pivot`` (an orbit about a line through
+    it) every turn of the eye about it stays within the limits too."""
+    limit = MAX_COORDINATE * (1.0 - 1e-12)
+    if pivot is not None:  # the eye's turns keep its distance from the pivot: a ball of that radius
+        offset, radius = eye - pivot, limit - float(np.max(np.abs(pivot)))
+        if float(np.linalg.norm(offset)) <= radius:
+            return eye
+        along = float(np.dot(offset, forward))
+        t = -along - math.sqrt(max(along * along - float(np.dot(offset, offset)) + radius * radius, 0.0))
+        return within_reach(eye + max(t, 0.0) * forward, forward)
+    if np.all(np.abs(eye) <= limit):
+        return eye  # itself
+    # |eye_i + t forward_i| <= limit for every i: the least t >= 0 in all the intervals
+    moving = np.abs(forward) > 0.0
+    ends = np.stack([(-limit - eye[moving]) / forward[moving], (limit - eye[moving]) / forward[moving]])
+    t = max(0.0, float(np.max(ends.min(axis=0))))
+    return np.clip(eye + t * forward, -limit, limit)
 
 
 def fit_distance(half: float, direction: VectorLike, up: VectorLike, fov: float, aspect: float,
@@ -79,7 +102,7 @@ def frame_box(half: float, direction: VectorLike, up: VectorLike = (0.0, 0.0, 1.
     forward = _unit("direction", direction)
     distance = fit_distance(half, forward, up, fov, aspect, margin)
     far = max(Camera().far, distance + FAR_SLACK * math.sqrt(3.0) * half)
-    eye = tuple(float(x) for x in -distance * forward)
+    eye = tuple(float(x) for x in within_reach(-distance * forward, forward))
     return Camera(eye=eye, target=(0.0, 0.0, 0.0), up=tuple(float(x) for x in up), fov=fov, far=far)  # type: ignore[arg-type]
 
 
@@ -110,7 +133,8 @@ def frame_scene(scene: Scene, camera: Camera, aspect: float) -> Camera:
         framed = frame_box(half, forward, camera.up, camera.fov, aspect)
         return camera.replace(eye=framed.eye, target=framed.target, far=max(camera.far, framed.far))
     distance = unbounded_distance(scene)
-    eye = tuple(float(x) for x in -distance * forward / np.linalg.norm(forward))
+    unit = forward / np.linalg.norm(forward)
+    eye = tuple(float(x) for x in within_reach(-distance * unit, unit))
     return camera.replace(eye=eye, target=(0.0, 0.0, 0.0), far=max(camera.far, 2.0 * distance))
 
 

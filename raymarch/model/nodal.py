@@ -188,6 +188,18 @@ def check_nodal(scene: Any) -> None:
         object.__setattr__(scene, "color_range", (to_float(low_high[0]), to_float(low_high[1])))
 
 
+def formula_reach(formula: Any) -> tuple[float, float] | None:
+    """The values a formula's field can take, (constant − Σ|a|, constant + Σ|a|)
+    (:meth:`TrigPoly.value_range`): the range of levels whose level set may not be empty; None
+    for anything that is not a formula that parses."""
+    if not isinstance(formula, str):
+        return None
+    try:
+        return parsed(formula).value_range()
+    except FormulaError:
+        return None
+
+
 def check_tiling(scene: Any) -> None:
     """Refuse a pattern where the symmetry fold does not draw the {4,6} tiling: the triple cos
     surface only at s = 1 with 0 < h < 2, the sham Schwarz surface only for |c| < 1."""

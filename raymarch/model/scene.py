@@ -93,12 +93,14 @@ class Scene:
     def __post_init__(self) -> None:
         get_surface(self.surface)
         for name, parameter in PARAMETERS.items():
-            checked = self.family.level() if name == "c" else parameter
+            checked = self.family.level(self.formula) if name == "c" else parameter
             object.__setattr__(self, name, checked.check(getattr(self, name)))
         check_nodal(self)
         if not isinstance(self.colormap, str) or self.colormap not in COLORMAPS:
             raise ParameterError("colormap", f"{shown(self.colormap)} is not one of {', '.join(COLORMAPS)}")
         object.__setattr__(self, "bounds", _check_bounds(self.bounds))
+        if self.surface == "formula" and self.bounds == CELL:
+            _check_cell(self.period())
         for name in ("color_positive", "color_negative", "sky_top", "sky_bottom", "cap_color"):
             object.__setattr__(self, name, _check_color(name.replace("_", "-"), getattr(self, name)))
         if not is_real(self.fog):
@@ -236,6 +238,15 @@ def _check_light(value: Any) -> tuple[float, float, float]:
     if not norm > 0.0 or not math.isfinite(norm):
         raise ParameterError("light", f"{shown(value)} has no direction")
     return (scaled[0] / norm, scaled[1] / norm, scaled[2] / norm)
+
+
+def _check_cell(period: float | None) -> None:
+    """Refuse a formula's period cell as the clip box where it is larger than any box may be
+    (half-size :data:`MAX_BOUNDS`): the cell, and a mesh sampled over it, would show nothing."""
+    if period is not None and not period / 2.0 <= MAX_BOUNDS:
+        raise ParameterError("formula", f"its period cell is {period:.6g} on a side, past the largest clip box "
+                                        f"(half-size at most {MAX_BOUNDS:g}), so --bounds cell cannot draw it; "
+                                        f"give --bounds B with B in (0, {MAX_BOUNDS:g}], or --bounds none")
 
 
 def _check_bounds(value: Bounds) -> Bounds:

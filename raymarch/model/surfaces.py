@@ -12,7 +12,7 @@ from types import MappingProxyType
 from typing import Mapping
 
 from .errors import ParameterError
-from .nodal import BUILTINS, NODAL_SHADER_ID
+from .nodal import BUILTINS, NODAL_SHADER_ID, formula_reach
 from .values import is_real, shown, to_float
 
 __all__ = ["ParameterError", "Parameter", "Surface", "SURFACES", "PARAMETERS", "get_surface"]
@@ -79,10 +79,16 @@ class Surface:
     title: str
     levels: tuple[float, float] | None = None  # the range of c whose level set is not empty
 
-    def level(self) -> Parameter:
-        """The level c as this surface reads it: its own range (a formula's: any finite c)."""
+    def level(self, formula: object = None) -> Parameter:
+        """The level c as this surface reads it: its own range; a formula's, the values its field
+        can take (its constant ± the sum of its amplitudes: outside them the level set is empty),
+        any finite c for a formula that does not parse (its own check says why)."""
         if self.name == "formula":
-            return Parameter("c", "level c of f = c", -1e9, 1e9)
+            reach = formula_reach(formula)
+            if reach is None:
+                return Parameter("c", "level c of f = c", -1e9, 1e9)
+            return Parameter("c", "level c of f = c: the values the formula's field can take, its constant "
+                                  "± the sum of its amplitudes; beyond them the level set is empty", *reach)
         if self.levels is None or self.name == "schwarz":
             return PARAMETERS["c"]
         return Parameter("c", f"level c of the {self.name} surface", self.levels[0], self.levels[1])

@@ -237,6 +237,12 @@ class TrigPoly:
         b1, b2, b3, b4 = (float(np.sum(self._a * s**n)) for n in (1, 2, 3, 4))
         return b1, b2, b3, b4
 
+    def value_range(self) -> tuple[float, float]:
+        """(constant − Σ|a_k|, constant + Σ|a_k|): every value f takes lies in it, so a level
+        outside it has an empty level set."""
+        reach = math.fsum(t.amplitude for t in self.terms)
+        return self.constant - reach, self.constant + reach
+
     def lipschitz(self) -> float:
         """Σ|a_k||ω_k|, a bound on |∇f| everywhere."""
         return float(np.sum(self._a * np.linalg.norm(self._w, axis=1)))

@@ -18,7 +18,7 @@ from ..io.files import check_writable
 from ..io.meshes import check_mesh_path, write_mesh
 from ..model.errors import UsageError
 from ..model.fields import DrawnField, drawn_field
-from ..model.meshing import MESH_EXTRA, Grid, Mesh, bodies, build_mesh, check_resolution, enclosed_volume
+from ..model.meshing import MAX_RESOLUTION, MESH_EXTRA, Grid, Mesh, bodies, build_mesh, check_resolution, enclosed_volume
 from ..model.scene import Scene
 from ..model.values import is_real, to_float
 
@@ -89,6 +89,29 @@ def mesh_scale(scene: Scene, cell_size: float | None) -> tuple[float, str]:
     return to_float(cell_size) / period, "mm"
 
 
+def check_sampling(scene: Scene, resolution: int) -> None:
+    """Refuse a grid too coarse for the field it samples: a trigonometric polynomial whose highest
+    frequency along an axis is ω needs a step below π/ω there (two samples per wavelength, the
+    Nyquist limit); coarser samples alias, and marching cubes would write a mesh of a field that
+    is not the scene's."""
+    poly = scene.poly()
+    if poly is None or not len(poly):
+        return
+    highest = max(float(abs(c)) for t in poly.terms for c in t.frequency)
+    grid = Grid(mesh_box(scene), resolution)
+    if grid.step * highest < math.pi:
+        return
+    needed = math.floor(2.0 * grid.half * highest / math.pi) + 2  # the least N with step * highest < pi
+    if needed <= MAX_RESOLUTION:
+        raise UsageError(f"--resolution: {resolution} points per side sample the field every {grid.step:.3g}, too coarse for "
+                         f"its frequency {highest:g} (a step below pi/{highest:g} is needed); give --resolution "
+                         f"{needed}..{MAX_RESOLUTION} or a smaller --bounds")
+    largest = math.pi * (MAX_RESOLUTION - 1) / (2.0 * highest) * (1.0 - 1e-9)
+    raise UsageError(f"--bounds: a box of half-size {grid.half:.6g} is too big to mesh the field (frequency {highest:g}) "
+                     f"without aliasing at --resolution {MAX_RESOLUTION} or less; give --bounds B with B at most "
+                     f"{largest:.6g}")
+
+
 def mesh_scene(scene: Scene, resolution: int, sampler: GridSampler) -> tuple[Mesh, Grid, DrawnField, float, float]:
     """The mesh of what ``scene`` draws in its clip box from an N³ grid (N = ``resolution``):
     the mesh, the grid, the field, and the seconds spent sampling and meshing."""
@@ -112,6 +135,7 @@ def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, c
     check_mesh_path(out)
     check_resolution(resolution)
     mesh_box(scene)
+    check_sampling(scene, resolution)
     scale, unit = mesh_scale(scene, cell_size)
     drawn_field(scene)
     check_mesh_support()

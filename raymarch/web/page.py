@@ -100,7 +100,7 @@ def _period(name: str, formula: str | None) -> float | str | None:
     """A surface's period as the page computes it: a number (or None) that no parameter changes,
     or "ratio" for 2 r / s (the triple cos family). Anything else is refused, so that a new
     kind of period is ported to the page's script before it is drawn wrong."""
-    level = SURFACES[name].level()
+    level = SURFACES[name].level(formula)
     c = min(max(0.0, level.low), level.high)
     periods = [Scene(surface=name, formula=formula, c=c, **probe).period() for probe in _PROBES]
     if periods[0] == periods[1]:
@@ -181,7 +181,7 @@ def _rewrite_ternary(line: str, returns_struct: bool, structs: set[str]) -> str:
 def _like(name: str, scene: Scene, as_solid: bool = False, **changes: Any) -> Scene:
     """A scene of surface ``name`` with ``scene``'s formula (for the formula surface) and
     parameters, its level moved into the surface's range, as a sheet-less solid if asked."""
-    level = SURFACES[name].level()
+    level = SURFACES[name].level(scene.formula if name == "formula" else None)
     fields: dict[str, Any] = {key: getattr(scene, key) for key in PARAMETERS}
     fields.update(surface=name, formula=scene.formula if name == "formula" else None,
                   c=min(max(scene.c, level.low), level.high), solid="positive" if as_solid else None)
@@ -194,7 +194,7 @@ def _baked(name: str, scene: Scene) -> list[str]:
     page draws them at the scene's values only."""
     baked = []
     for key in SURFACES[name].parameters:
-        parameter = SURFACES[name].level() if key == "c" else PARAMETERS[key]
+        parameter = SURFACES[name].level(scene.formula if name == "formula" else None) if key == "c" else PARAMETERS[key]
         high = parameter.high if math.isfinite(parameter.high) else parameter.low + 2.0
         values: list[dict[str, Any]] = [{key: parameter.low + f * (high - parameter.low)} for f in (0.3, 0.7)]
         probes = [scene_prelude(_like(name, scene, False, **value)) for value in values]
@@ -211,7 +211,7 @@ def _surface(name: str, scene: Scene, structs: Iterable[str]) -> dict[str, Any]:
                              "textured": name in TEXTURED_SURFACES, "solids": name in SOLID_SURFACES,
                              "curvatures": name in SOLID_SURFACES, "true_distance": name in TRUE_DISTANCE_SURFACES,
                              "formula": formula,
-                             "level": _parameter(surface.level(), 0.0), "period": _period(name, formula),
+                             "level": _parameter(surface.level(formula), 0.0), "period": _period(name, formula),
                              "baked": _baked(name, scene), "shader": {}, "prelude": {}}
     # One program for each way the scene can be drawn: bare or as a solid, coloured by the distance
     # to the true surface or not (the page's programKind picks it).

@@ -334,7 +334,7 @@ class Controller(SectionKeys):
             self.say(f"{self.scene.surface} has no parameters")
             return
         old = getattr(self.scene, name)
-        level = self.scene.family.level() if name == "c" else None
+        level = self.scene.family.level(self.scene.formula) if name == "c" else None
         new = step_parameter(name, old, direction, fine, level)
         if new == old:
             self.say(f"{name} is at the end of {PARAMETERS[name].describe_range()}")
