@@ -75,7 +75,8 @@ def test_frame_count_order_and_metadata(full_sweep: Path):
         assert scene.h == 4 * k / 4  # exactly h = 4k/(N-1)
         assert settings["frame"] == k and settings["frames"] == 5 and settings["size"] == [W, H]
         assert settings["fps"] == DEFAULT_FPS
-        assert camera == Camera()
+        assert camera == build_animation(parse(*SMALL, "--frames", "5"))[0].camera  # the default direction, framed
+        assert np.allclose(camera.basis()[0], Camera().basis()[0])
 
 
 def test_frame_values_are_exact():
@@ -97,7 +98,8 @@ def test_defaults_are_figure_9():
 
 
 def test_h_1_is_the_sham_schwarz_surface(full_sweep: Path, renderer: Renderer):
-    schwarz = renderer.render(Scene(surface="schwarz", c=0.0), Camera(), (W, H))
+    camera = read_png_metadata(full_sweep / "frame_00001.png")[1]
+    schwarz = renderer.render(Scene(surface="schwarz", c=0.0), camera, (W, H))
     frame = pixels(full_sweep / "frame_00001.png")
     assert read_png_metadata(full_sweep / "frame_00001.png")[0].h == 1.0
     assert np.abs(frame.astype(float) - schwarz.astype(float)).mean() < 1.0  # < 1/255 on [0, 1]
@@ -105,7 +107,8 @@ def test_h_1_is_the_sham_schwarz_surface(full_sweep: Path, renderer: Renderer):
 
 def test_frames_equal_single_renders(full_sweep: Path, renderer: Renderer):
     for k in (0, 3):
-        still = renderer.render(Scene(surface="triple-cos", h=float(k)), Camera(), (W, H))
+        camera = read_png_metadata(full_sweep / frame_name(k, 5))[1]
+        still = renderer.render(Scene(surface="triple-cos", h=float(k)), camera, (W, H))
         assert np.array_equal(pixels(full_sweep / frame_name(k, 5)), still)
 
 
@@ -148,10 +151,12 @@ def test_keyframes(tmp_path: Path, full_sweep: Path):
     scene = build_animation(parse("--keyframes", str(layered), "--from-png", str(still), "--bounds", "2"))[0].frame(0)
     assert (scene.scene.fog, scene.scene.bounds, scene.scene.color_positive) == (0.1, 2.0, (1.0, 0.0, 0.0))
     assert scene.camera.fov == 30 and scene.scene.surface == "triple-cos" and scene.scene.h == 2
-    out = tmp_path / "keyed"
-    assert animate(*SMALL, "--keyframes", str(keys), "--range", "0:5", "-o", str(out)) == 0
+    out, swept = tmp_path / "keyed", tmp_path / "swept"
+    # One eye for both: with none, each is framed to what all its own frames draw.
+    assert animate(*SMALL, "--keyframes", str(keys), "--range", "0:5", "--eye=8.2,6.4,5.4", "-o", str(out)) == 0
+    assert animate(*SMALL, "--frames", "5", "--eye=8.2,6.4,5.4", "-o", str(swept)) == 0
     for k in range(5):  # linear keys 0 -> 4 over frames 0..4 are the default sweep of 5 frames
-        assert np.array_equal(pixels(out / frame_name(k, 9)), pixels(full_sweep / frame_name(k, 5)))
+        assert np.array_equal(pixels(out / frame_name(k, 9)), pixels(swept / frame_name(k, 5)))
 
 
 # -- pieces, resume, interruption ---------------------------------------------------------------

@@ -11,7 +11,9 @@ import time
 import numpy as np
 import pytest
 from raymarch import Camera, Scene
-from raymarch.model import framing, navigation
+from raymarch.cli.main import build_parser as raymarch_parser
+from raymarch.cli.main import main as raymarch
+from raymarch.model import animation, extent, fields, framing, navigation
 from raymarch.model.planes import Plane
 from raymarch.window import controller as controls
 from raymarch.window import keys, pointer
@@ -65,18 +67,185 @@ def test_frame_box_refuses_bad_input():
         framing.frame_box(1.0, (1, 0, 0), aspect=0.0)
 
 
-def test_frame_scene_keeps_the_direction_and_frames_the_box_or_the_origin():
+def view_span(camera: Camera, points, aspect: float) -> tuple[float, float, float, float]:
+    """The least and greatest x and y of ``points`` in the view, in [-1, 1] across it."""
+    forward, right, up = camera.basis()
+    d = np.asarray(points, dtype=np.float64) - camera.eye
+    depth, tan = d @ forward, camera.tan_half_fov()
+    x, y = d @ right / (depth * tan * aspect), d @ up / (depth * tan)
+    return float(x.min()), float(x.max()), float(y.min()), float(y.max())
+
+
+@pytest.mark.parametrize("direction", DIRECTIONS)
+@pytest.mark.parametrize("aspect", [4.0 / 3.0, 0.75, 10.0 / 3.0])
+def test_frame_points_centres_the_points_and_fills_the_limiting_axis(direction, aspect):
+    rng = np.random.default_rng(7)
+    points = rng.normal(size=(300, 3)) * (1.0, 2.5, 0.4) + (3.0, -1.0, 2.0)
+    camera = framing.frame_points(points, direction, (0.0, 0.0, 1.0), 45.0, aspect)
+    assert np.allclose(camera.basis()[0], np.asarray(direction) / np.linalg.norm(direction))
+    assert camera.fov == 45.0 and camera.up == (0.0, 0.0, 1.0)
+    x0, x1, y0, y1 = view_span(camera, points, aspect)
+    assert x0 == pytest.approx(-x1, abs=1e-9) and y0 == pytest.approx(-y1, abs=1e-9)  # centred on both axes
+    reach = 1.0 - 2.0 * framing.FRAME_MARGIN  # 5 % of the picture free on each side of the limiting axis
+    assert max(x1, y1) == pytest.approx(reach, rel=1e-9) and min(x1, y1) <= reach + 1e-9
+    assert all(project(camera, p, aspect)[2] > 0 for p in points)
+    assert camera.far > max(np.linalg.norm(points - camera.eye, axis=1))
+    assert framing.frame_points(points[:1], direction) is None  # one point has no size to fit
+
+
+def test_frame_points_with_a_pivot_puts_the_target_on_its_vertical_line():
+    rng = np.random.default_rng(3)
+    points = rng.uniform(-1.0, 1.0, size=(200, 3)) + (0.5, 0.2, -0.3)
+    pivot = np.array([0.5, 0.2, -0.3])
+    camera = framing.frame_points(points, (-8.2, -6.4, -5.4), (0.0, 0.0, 1.0), 45.0, 1.0, pivot=pivot)
+    assert np.allclose(np.asarray(camera.target)[:2], pivot[:2], atol=1e-9)
+    x0, x1, y0, y1 = view_span(camera, points, 1.0)
+    assert max(abs(x0), x1, abs(y0), y1) <= 1.0 - 2.0 * framing.FRAME_MARGIN + 1e-9
+
+
+def test_frame_points_refuses_bad_input():
+    with pytest.raises(framing.ParameterError):
+        framing.frame_points(np.zeros((0, 3)), (1, 0, 0))
+    with pytest.raises(framing.ParameterError):
+        framing.frame_points(np.array([[0.0, 0.0, np.nan], [1.0, 1.0, 1.0]]), (1, 0, 0))
+    with pytest.raises(framing.ParameterError):
+        framing.frame_points(np.eye(3), (1, 0, 0), aspect=0.0)
+    with pytest.raises(framing.ParameterError):
+        framing.frame_points(np.eye(3), (0, 0, 1), up=(0, 0, 1))
+
+
+def test_drawn_points_bound_what_is_drawn():
+    def box(scene):
+        points = extent.drawn_points(scene)
+        return points.min(axis=0), points.max(axis=0)
+
+    for scene in (Scene(), Scene(surface="gyroid"), Scene(surface="iwp", solid="positive", c=-1.0),
+                  Scene(surface="schwarz-d", thickness=0.02), Scene(surface="mucube"), Scene(surface="minimal-p")):
+        low, high = box(scene)  # they fill their cell
+        assert np.allclose(low, -math.pi) and np.allclose(high, math.pi), scene.surface
+    low, high = box(Scene(c=2.5))  # the blob around the origin: cos x = 0.5 on the axes
+    assert np.allclose(low, -math.pi / 3, atol=2e-3) and np.allclose(high, math.pi / 3, atol=2e-3)
+    low, high = box(Scene(surface="lame", r=0.5, bounds=0.6))
+    assert np.allclose(low, -0.5, atol=1e-3) and np.allclose(high, 0.5, atol=1e-3)
+    low, high = box(Scene(surface="lame", r=2.0, p=math.inf))  # no box: the cube [-r, r]^3 itself
+    assert np.allclose(low, -2.0, atol=1e-6) and np.allclose(high, 2.0, atol=1e-6)
+    low, high = box(Scene(c=2.9, bounds=30.0))  # many periods: the corner cubes bound the blobs at 2 pi k
+    blob = math.acos(0.9)
+    assert np.allclose(high, 8 * math.pi + blob, atol=3e-3) and np.allclose(low, -high)
+    # A blob far smaller than a grid step, off the grid: found where the Lipschitz bound says it may be.
+    low, high = box(Scene(surface="formula", formula="cos(x - 0.05) + cos(y) + cos(z)", c=2.9999))
+    assert np.allclose((low + high) / 2, (0.05, 0.0, 0.0), atol=1e-3) and np.all(high - low < 0.05)
+    assert extent.drawn_points(Scene(bounds=0.05)) is None  # f > 0 all over the box: nothing drawn
+    assert extent.drawn_points(Scene(bounds=None)) is None  # the unbounded lattice
+
+
+@pytest.mark.parametrize("scene", [Scene(surface="gyroid", thickness=0.3), Scene(surface="iwp", solid="negative"),
+                                   Scene(surface="minimal-g", c=0.2), Scene(surface="mucube"),
+                                   Scene(surface="triple-cos", h=2.0), Scene(surface="lame", p=1.5)])
+def test_the_grid_field_is_the_drawn_field(scene):
+    axes = tuple(np.linspace(-1.0 - k, 1.3 + k, 6 + k) for k in range(3))
+    values, _ = extent.field_on_grid(scene, fields.drawn_field(scene), axes)
+    points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1)
+    assert np.allclose(values, fields.drawn_field(scene).value(points), atol=1e-12)
+
+
+def test_frame_scene_keeps_the_direction_and_frames_what_is_drawn_or_the_origin():
     camera = Camera(eye=(3.0, -9.0, 2.0), target=(1.0, 1.0, 0.5), fov=40.0)
-    framed = framing.frame_scene(Scene(bounds=2.5), camera, 1.5)
-    assert np.allclose(framed.basis()[0], camera.basis()[0]) and framed.fov == 40.0
-    assert framed == camera.replace(eye=framed.eye, target=(0.0, 0.0, 0.0), far=framed.far)
-    assert framed.distance() == pytest.approx(framing.fit_distance(2.5, camera.basis()[0], camera.up, 40.0, 1.5))
-    cell = framing.frame_scene(Scene(), camera, 1.5)  # the default bounds: one period cell, B = pi
-    assert cell.distance() == pytest.approx(framing.fit_distance(math.pi, camera.basis()[0], camera.up, 40.0, 1.5))
+    for scene in (Scene(bounds=2.5), Scene(), Scene(surface="lame", r=2.0), Scene(c=2.5, bounds=2.0)):
+        framed = framing.frame_scene(scene, camera, 1.5)
+        assert np.allclose(framed.basis()[0], camera.basis()[0]) and framed.fov == 40.0 and framed.up == camera.up
+        x0, x1, y0, y1 = view_span(framed, extent.drawn_points(scene), 1.5)
+        assert x0 == pytest.approx(-x1, abs=1e-6) and y0 == pytest.approx(-y1, abs=1e-6)
+        assert max(x1, y1) == pytest.approx(1.0 - 2.0 * framing.FRAME_MARGIN, rel=1e-6)
     unbounded = framing.frame_scene(Scene(bounds=None), camera, 1.5)
     assert unbounded.distance() == pytest.approx(framing.UNBOUNDED_DISTANCE) == pytest.approx(Camera().distance())
-    lame = framing.frame_scene(Scene(surface="lame", r=2.0), camera, 1.5)  # no period: its box [-r, r]^3
-    assert lame.distance() == pytest.approx(framing.fit_distance(2.0, camera.basis()[0], camera.up, 40.0, 1.5))
+    # Nothing drawn in the box: the whole box is framed, as before.
+    empty = framing.frame_scene(Scene(bounds=0.05), camera, 1.5)
+    assert empty == camera.replace(eye=empty.eye, target=(0.0, 0.0, 0.0), far=empty.far)
+    assert empty.distance() == pytest.approx(framing.fit_distance(0.05, camera.basis()[0], camera.up, 40.0, 1.5))
+    # The default camera: the default direction, framed; the lattice keeps it.
+    default = framing.default_camera(Scene(surface="gyroid"), 4.0 / 3.0)
+    assert np.allclose(default.basis()[0], Camera().basis()[0]) and default != Camera()
+    assert framing.default_camera(Scene(bounds=None), 4.0 / 3.0) == Camera()
+
+
+def test_frame_motion_keeps_every_frame_of_a_sweep_and_an_orbit_in_view():
+    scenes = [Scene(c=c) for c in (2.9, 1.5, 0.0)]
+    camera = framing.frame_motion(scenes, Camera(), 1.0)
+    points = np.concatenate([extent.drawn_points(s) for s in scenes])
+    x0, x1, y0, y1 = view_span(camera, points, 1.0)
+    assert max(abs(x0), x1, abs(y0), y1) == pytest.approx(1.0 - 2.0 * framing.FRAME_MARGIN, abs=2e-3)
+    turns = [0.0, 45.0, 90.0, 180.0, 270.0]
+    orbiting = framing.frame_motion([Scene(surface="gyroid")], Camera(), 4.0 / 3.0, turns)
+    points = extent.drawn_points(Scene(surface="gyroid"))
+    for turn in turns:
+        turned = animation.orbit_camera(orbiting, turn)
+        x0, x1, y0, y1 = view_span(turned, points, 4.0 / 3.0)
+        assert max(abs(x0), x1, abs(y0), y1) <= 1.0 - 2.0 * framing.FRAME_MARGIN + 2e-3, turn
+
+
+def test_the_page_and_the_animator_start_from_the_same_framing():
+    from raymarch.cli.animate import build_animation
+    from raymarch.web.page import page_config
+
+    scene = Scene(surface="gyroid")
+    config = page_config(scene, None, SIZE)  # the page's "reset view" goes back to this camera
+    assert Camera.from_dict(config["camera"]) == framing.default_camera(scene, SIZE[0] / SIZE[1])
+    assert Camera.from_dict(page_config(scene, Camera(eye=(7.0, 6.0, 5.0)), SIZE)["camera"]) == Camera(eye=(7.0, 6.0, 5.0))
+    # A sweep whose surface grows: the camera shows its last frame whole, not only its first.
+    parsed = raymarch_parser().parse_args(["animate", "--surface", "schwarz", "--c", "2.9", "--param", "c",
+                                           "--from", "2.9", "--to", "0", "--frames", "5", "--size", "160x120"])
+    sweep, _ = build_animation(parsed)
+    last = extent.drawn_points(sweep.frame(4).scene)
+    x0, x1, y0, y1 = view_span(sweep.frame(4).camera, last, 4.0 / 3.0)
+    assert max(abs(x0), x1, abs(y0), y1) == pytest.approx(1.0 - 2.0 * framing.FRAME_MARGIN, abs=3e-3)
+
+
+# -- real renders: what is drawn is in frame, centred, with even margins ----------------------------
+def margins(hit: np.ndarray) -> dict[str, float]:
+    """The free fraction of the picture on each side of the hits, and the fraction they cover."""
+    height, width = hit.shape
+    rows, cols = np.nonzero(hit.any(axis=1))[0], np.nonzero(hit.any(axis=0))[0]
+    return {"top": rows[0] / height, "bottom": (height - 1 - rows[-1]) / height, "left": cols[0] / width,
+            "right": (width - 1 - cols[-1]) / width, "cover": float(hit.mean())}
+
+
+FRAMED = [
+    ("schwarz", [], "160x120"),
+    ("gyroid", ["--surface", "gyroid"], "160x120"),
+    ("gyroid portrait", ["--surface", "gyroid"], "120x160"),
+    ("gyroid wide", ["--surface", "gyroid"], "200x60"),
+    ("schwarz-d", ["--surface", "schwarz-d"], "160x120"),
+    ("iwp", ["--surface", "iwp"], "160x120"),
+    ("iwp wide", ["--surface", "iwp"], "200x60"),
+    ("fischer-koch-s", ["--surface", "fischer-koch-s"], "160x120"),
+    ("lidinoid", ["--surface", "lidinoid"], "160x120"),
+    ("split-p", ["--surface", "split-p"], "120x160"),
+    ("minimal-p", ["--surface", "minimal-p"], "160x120"),
+    ("mucube", ["--surface", "mucube"], "160x120"),
+    ("small lame", ["--surface", "lame", "--r", "0.5", "--bounds", "0.6"], "160x120"),
+    ("small lame portrait", ["--surface", "lame", "--r", "0.5", "--bounds", "0.6"], "120x160"),
+    ("solid", ["--surface", "gyroid", "--solid", "positive"], "160x120"),
+    ("sheet", ["--surface", "schwarz-d", "--thickness", "0.2"], "120x160"),
+    ("blob", ["--c", "2.5"], "160x120"),
+    ("two cells", ["--bounds", "6.2832"], "200x60"),
+    ("sham octahedron", ["--surface", "triple-cos", "--r", "2", "--h", "0", "--bounds", "2.2"], "160x120"),
+]
+
+
+@pytest.mark.parametrize("options,size", [case[1:] for case in FRAMED], ids=[case[0] for case in FRAMED])
+def test_a_render_without_eye_frames_what_is_drawn(options, size, tmp_path):
+    out = tmp_path / "depth.npy"
+    assert raymarch(["render", *options, "--size", size, "--aov", "depth", "-o", str(out), "--quiet"]) == 0
+    hit = np.isfinite(np.load(out))
+    assert hit.any()
+    m = margins(hit)
+    assert min(m["top"], m["bottom"], m["left"], m["right"]) >= 0.02, m  # never at the border
+    assert abs(m["top"] - m["bottom"]) <= 0.03 and abs(m["left"] - m["right"]) <= 0.03, m  # centred
+    # The limiting axis keeps its 5 % on each side (to a pixel or two), the other at least that.
+    assert min(m["top"] + m["bottom"], m["left"] + m["right"]) <= 2 * framing.FRAME_MARGIN + 0.035, m
+    width, height = (int(v) for v in size.split("x"))
+    assert m["cover"] >= (0.15 if width / height <= 4 / 3 else 0.08), m
 
 
 # -- the controller, without a window -------------------------------------------------------------

@@ -29,6 +29,7 @@ from raymarch.gl.uniforms import OUTPUT_COLOR, frame_uniforms
 from raymarch.io.files import OutputError
 from raymarch.io.metadata import read_png_metadata
 from raymarch.model import navigation as nav
+from raymarch.model.framing import default_camera
 from raymarch.model.planes import Plane, matching_curve
 from raymarch.model.scene import CELL
 from raymarch.model.text import ascii_text, fit, wrap
@@ -660,7 +661,8 @@ def test_x_events_drive_the_window_like_a_user(display, renderer, tmp_path):
     assert f"saved {shot.resolve()} (160x120)" in out
     scene, camera, _ = read_png_metadata(shot)
     assert scene.c == pytest.approx(0.4)
-    assert np.allclose(camera.eye, nav.orbit(Camera(), -math.pi / 4, 0.0).eye, atol=1e-6)
+    start = default_camera(Scene(c=0.3), SIZE[0] / SIZE[1])  # no --eye: the default direction, framed
+    assert np.allclose(camera.eye, nav.orbit(start, -math.pi / 4, 0.0).eye, atol=1e-6)
     assert_same_picture(np.asarray(Image.open(shot)), renderer.render(scene, camera, SIZE))
 
 

@@ -8,6 +8,7 @@ This module reads the command line: it checks the options, builds the
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 from typing import Any, Sequence
 
@@ -34,6 +35,7 @@ from ..model.animation import (
 )
 from ..model.camera import Camera
 from ..model.errors import ParameterError, UsageError
+from ..model.framing import frame_animation
 from ..model.keyframes import EASINGS, ORBIT, Keyframes
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
@@ -254,6 +256,11 @@ def build_animation(args: argparse.Namespace, default_frames: int = DEFAULT_FRAM
     if section is None and any(sweep.name == SECTION for sweep in sweeps):
         raise UsageError("--param section: give the plane to move with --section PLANE (e.g. z=0 or 1,1,1@0)")
     animation = Animation(scene, camera, frames, sweeps, orbit, tracks, easing, args.pingpong, section)
+    keyed_view = keyframes is not None and bool({"eye", "target"} & (set(keyframes.camera) | keyed))
+    if args.from_png is None and args.eye is None and args.target is None and not keyed_view:
+        # No viewpoint given: the default direction, framed to what every frame draws.
+        width, height = args.size or DEFAULT_SIZE
+        animation = dataclasses.replace(animation, camera=frame_animation(animation, width / height))
     return animation, fps
 
 

@@ -21,7 +21,7 @@ from ..io.textures import BUILTIN, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from ..model.camera import Camera
 from ..model.color import COLORMAPS
 from ..model.errors import ParameterError, UsageError
-from ..model.framing import frame_scene
+from ..model.framing import default_camera
 from ..model.nodal import COLOR_BY
 from ..model.planes import Plane
 from ..model.scene import Scene
@@ -392,13 +392,10 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
     check_parameters_read(args, scene)
     check_requirements(args, scene)
     if hasattr(args, "eye") and from_png is None and args.eye is None and getattr(args, "target", None) is None:
-        # No viewpoint given: the default camera shows one period cell; a bigger box (several
-        # cells) moves it back along the same direction until the whole box is in view.
-        half = scene.clip_half_size()
-        cell = (scene.period() or 2.0 * math.pi) / 2.0
-        if half is not None and half > cell * (1.0 + 1e-9):
-            width, height = getattr(args, "size", None) or (4, 3)
-            camera = kept_far(args, frame_scene(scene, camera, width / height))
+        # No viewpoint given: the default direction, framed to what is drawn (the unbounded
+        # lattice keeps the default camera).
+        width, height = getattr(args, "size", None) or (4, 3)
+        camera = kept_far(args, default_camera(scene, width / height, camera))
     return scene, camera
 
 

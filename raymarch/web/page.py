@@ -38,6 +38,7 @@ from ..model.budget import MAX_SAMPLES
 from ..model.camera import MAX_COORDINATE, Camera
 from ..model.color import COLORMAPS
 from ..model.errors import ParameterError
+from ..model.framing import default_camera
 from ..model.minimal import MINIMAL
 from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES, TRUE_DISTANCE_SURFACES
 from ..model.polys import default_color_range
@@ -346,9 +347,25 @@ def page_scene(scene: Scene) -> Scene:
     return scene
 
 
-def checked_view(scene: Scene | None, camera: Camera | None) -> tuple[Scene, Camera]:
-    """``scene`` and ``camera`` (the defaults for None), or a ParameterError naming the wrong one."""
+def view_aspect(size: Any) -> float | None:
+    """Width / height of ``size``, or None when it is not two positive finite numbers (its own
+    check says what is wrong)."""
+    try:
+        width, height = (float(size[0]), float(size[1]))
+    except (TypeError, ValueError, IndexError, KeyError):
+        return None
+    if not (math.isfinite(width) and math.isfinite(height) and width > 0.0 and height > 0.0):
+        return None
+    return width / height
+
+
+def checked_view(scene: Scene | None, camera: Camera | None, aspect: float | None = None) -> tuple[Scene, Camera]:
+    """``scene`` and ``camera`` (the defaults for None; with ``aspect``, width / height, no camera
+    is the default direction framed to what the scene draws, as ``raymarch render`` without
+    ``--eye``: :func:`raymarch.model.framing.default_camera`), or a ParameterError naming the wrong one."""
     scene = Scene() if scene is None else scene
+    if camera is None and aspect is not None and isinstance(scene, Scene):
+        camera = default_camera(scene, aspect)
     camera = Camera() if camera is None else camera
     if not isinstance(scene, Scene):
         raise ParameterError("scene", f"{type(scene).__name__} is not a raymarch.Scene")
@@ -368,7 +385,7 @@ def page_config(
     """Everything the explorer script reads: shaders, model tables, patterns, the first view
     and Python's uniforms for it."""
     width, height = check_size(size, MAX_PAGE_SIDE)
-    scene, camera = checked_view(scene, camera)
+    scene, camera = checked_view(scene, camera, width / height)
     tracing = Tracing() if tracing is None else tracing
     if not isinstance(tracing, Tracing):
         raise ParameterError("tracing", f"{type(tracing).__name__} is not a raymarch.Tracing")

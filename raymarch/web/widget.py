@@ -31,7 +31,7 @@ from ..model.errors import ParameterError
 from ..model.scene import Scene
 from ..model.tracing import Tracing
 from ..version import __version__
-from .page import checked_view, page_config, page_scene
+from .page import checked_view, page_config, page_scene, view_aspect
 
 __all__ = ["Explorer", "Picture", "show"]
 
@@ -149,10 +149,10 @@ class Explorer(anywidget.AnyWidget):  # type: ignore[misc]
                  ssaa: int = 2, tracing: Tracing | None = None, **kwargs: Any) -> None:
         checked_view(scene, camera)  # a str for a Scene is a ParameterError before anything reads it
         scene = page_scene(Scene() if scene is None else scene)
-        camera = Camera() if camera is None else camera
         self.tracing = Tracing() if tracing is None else tracing
-        config = page_config(scene, camera, size, ssaa, self.tracing)
+        config = page_config(scene, camera, size, ssaa, self.tracing)  # no camera: the default, framed
         size, ssaa = tuple(config["size"]), config["ssaa"]  # as checked: whole numbers in range
+        camera = Camera.from_dict(config["camera"]) if camera is None else camera
         for key in ("scene", "camera", "size", "ssaa"):  # traits of their own
             config.pop(key)
         super().__init__(_config=config, scene=scene, camera=camera, size=list(size), ssaa=ssaa, **kwargs)
@@ -177,7 +177,7 @@ def show(scene: Scene | None = None, camera: Camera | None = None, size: tuple[i
          tracing: Tracing | None = None, interactive: bool = False) -> Picture | Explorer:
     """A notebook's picture of ``scene`` from ``camera`` (the last expression of a cell shows it):
     a :class:`Picture` drawn headless, or with ``interactive`` an :class:`Explorer`."""
-    scene, camera = checked_view(scene, camera)
+    scene, camera = checked_view(scene, camera, view_aspect(size))
     tracing = Tracing() if tracing is None else tracing
     if interactive:
         return Explorer(scene, camera, size, ssaa, tracing)
