@@ -14,8 +14,10 @@ from pathlib import Path
 import moderngl
 import pytest
 from raymarch.gl.context import create_context
-from raymarch.gl.ids import glsl_ids
+from raymarch.gl.ids import OUTPUT_DEPTH, OUTPUT_LINEAR, glsl_ids
+from raymarch.gl.nodal import scene_prelude
 from raymarch.gl.shaders import ENTRY_SHADERS, expand, explain_log, load_source, shader_dir, with_defines
+from raymarch.model.scene import Scene
 from raymarch.model.surfaces import SURFACES
 from raymarch.model.tracing import FLOOR_TRACER, TRACERS
 
@@ -62,6 +64,33 @@ def test_every_specialisation_of_the_tracer_is_valid(dialect: str, tmp_path: Pat
         result = validate(with_defines(load_source("raymarch.frag", dialect), defines), "frag", tmp_path)
         if result.returncode != 0:
             failures.append(f"{defines}: {result.stdout.strip()[:300]}")
+    assert not failures, "\n".join(failures)
+
+
+def path_specialisations() -> list[tuple[dict[str, int], str]]:
+    """The path tracer (shaders/pathtrace.frag) for every surface id, both outputs, patterns on and
+    off, every tracer on one surface, and generated nodal surfaces (one coloured by the distance
+    to the true surface)."""
+    variants: list[tuple[dict[str, int], str]] = [({}, "")]
+    for shader_id, output, texture in itertools.product(sorted({s.shader_id for s in SURFACES.values()}),
+                                                        (OUTPUT_LINEAR, OUTPUT_DEPTH), (0, 1)):
+        variants.append(({"SURFACE_FIXED": shader_id, "OUTPUT_FIXED": output, "TRACER_FIXED": 4,
+                          "TEXTURE_FIXED": texture}, ""))
+    for tracer in TRACERS.values():
+        variants.append(({"SURFACE_FIXED": 0, "OUTPUT_FIXED": OUTPUT_LINEAR, "TRACER_FIXED": tracer, "TEXTURE_FIXED": 0}, ""))
+    for scene in (Scene(surface="gyroid", thickness=0.3), Scene(surface="gyroid", color_by="true-distance")):
+        variants.append(({"SURFACE_FIXED": SURFACES["gyroid"].shader_id, "OUTPUT_FIXED": OUTPUT_LINEAR, "TRACER_FIXED": 4,
+                          "TEXTURE_FIXED": 0}, scene_prelude(scene)))
+    return variants
+
+
+@pytest.mark.parametrize("dialect", ["core", "es"])
+def test_every_specialisation_of_the_path_tracer_is_valid(dialect: str, tmp_path: Path) -> None:
+    failures = []
+    for defines, prelude in path_specialisations():
+        result = validate(with_defines(load_source("pathtrace.frag", dialect), defines, prelude), "frag", tmp_path)
+        if result.returncode != 0:
+            failures.append(f"{defines} {bool(prelude)}: {result.stdout.strip()[:300]}")
     assert not failures, "\n".join(failures)
 
 

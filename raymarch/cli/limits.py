@@ -12,6 +12,8 @@ system's count)                            the least; :func:`raymarch.cli.cluste
 ``animate --repeat``                       1 .. :data:`MAX_BENCH_ROUNDS`
 ``bench --repeats``                        1 .. :data:`MAX_REPEATS`
 ``bench --grid``                           the meshing grid of ``export-mesh --resolution``
+``render --path-samples``                  1 .. :data:`MAX_PATH_SAMPLES` (paths per pixel)
+``render --seed``                          0 .. :data:`MAX_SEED` (2^32 - 1)
 =========================================  ==================================================
 """
 
@@ -22,8 +24,10 @@ from typing import Callable
 
 from ..model.keyframes import MAX_FRAMES
 from ..model.meshing import MAX_RESOLUTION, MIN_RESOLUTION
+from ..model.pathtracing import MAX_PATH_SAMPLES, MAX_SEED
 
-__all__ = ["MAX_FRAMES", "MAX_BENCH_ROUNDS", "MAX_REPEATS", "MIN_RESOLUTION", "MAX_RESOLUTION", "whole"]
+__all__ = ["MAX_FRAMES", "MAX_BENCH_ROUNDS", "MAX_REPEATS", "MIN_RESOLUTION", "MAX_RESOLUTION", "MAX_PATH_SAMPLES",
+           "MAX_SEED", "whole"]
 
 #: Rounds of each mode of ``animate --bench``.
 MAX_BENCH_ROUNDS = 100

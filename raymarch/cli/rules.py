@@ -94,6 +94,14 @@ def _not_benched(facts: Facts) -> bool | None:
     return None if facts.output is None else facts.output != BENCH
 
 
+def _path_traced(facts: Facts) -> bool:
+    return facts.option("path_samples") is not None
+
+
+def _rastered(facts: Facts) -> bool:
+    return facts.option("path_samples") is None
+
+
 def _figure_still(facts: Facts) -> bool | None:
     animated = facts.option("animate")
     return None if animated is None else not animated
@@ -103,6 +111,7 @@ _WRITTEN = "an animation that is written, not --bench (the benchmark times frame
 _TEXTURE = "a pattern: --texture NAME|PATH (or a --from-png picture drawn with one)"
 _COLOR_BY = "a scalar colouring: --color-by NAME (or a --from-png picture drawn with one)"
 _STILL = "the still figure, not --animate (the animated figure 9 is the animator's fixed sweep h = 0..3)"
+_RASTER = "the raster renderer, not --path-samples (a path-traced picture samples its pixels and the sky's light itself)"
 
 REQUIREMENTS: tuple[Requirement, ...] = (
     Requirement("--colors", "colors", _textured, "recolours the squares of a pattern", _TEXTURE),
@@ -119,6 +128,9 @@ REQUIREMENTS: tuple[Requirement, ...] = (
     Requirement("--overwrite", "overwrite", _output_in(FOLDER), "re-renders the frames already in a folder",
                 "a folder of PNG frames: -o FOLDER"),
     Requirement("--repeat", "repeat", _benched, "is the number of benchmark rounds", "--bench"),
+    Requirement("--seed", "seed", _path_traced, "seeds the paths of a path-traced picture", "--path-samples N"),
+    Requirement("--ssaa", "ssaa", _rastered, "is the raster's N x N supersampling", _RASTER),
+    Requirement("--ao-radius", "ao_radius", _rastered, "is the reach of the raster's ambient occlusion", _RASTER),
     Requirement("--output", "output", _not_benched, "names what is written", _WRITTEN),
     Requirement("--range", "range", _not_benched, "picks the frames written", _WRITTEN),
     Requirement("--chunk-index", "chunk_index", _not_benched, "picks the chunk of frames written", _WRITTEN),

@@ -27,7 +27,7 @@ DIALECTS: Mapping[str, str] = {
 
 #: The entry shaders (every other file is a library under lib/).
 ENTRY_SHADERS = ("raymarch.frag", "section.frag", "curves.frag", "blit.frag", "overlay.frag",
-                 "fullscreen.vert", "overlay.vert", "grid.frag")
+                 "fullscreen.vert", "overlay.vert", "grid.frag", "pathtrace.frag")
 
 
 def shader_dir() -> Path:
