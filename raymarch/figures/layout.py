@@ -33,6 +33,7 @@ class Font:
     font: ImageFont.ImageFont | ImageFont.FreeTypeFont
     unicode: bool
     size: int
+    bold: bool = False
 
     def text(self, text: str) -> str:
         """``text`` as this font can draw it."""
@@ -54,7 +55,7 @@ def get_font(size: int, bold: bool = False) -> Font:
     size = max(int(size), 6)
     font = truetype((_BOLD_FILES if bold else ()) + _FONT_FILES, size)
     if font is not None:
-        return Font(font, has_glyph(font, "π"), size)
+        return Font(font, has_glyph(font, "π"), size, bold)
     fallback, scalable = default_font(size)
     if not scalable:  # older Pillow: a fixed bitmap font
         return Font(fallback, False, 11)
@@ -122,12 +123,13 @@ def wrap(font: Font, text: str, width: float) -> list[str]:
     return lines
 
 
-def _legend_rows(font: Font, legend: Sequence[tuple[Color, str]], width: float, swatch: int) -> list[list[tuple[Color, str]]]:
+def _legend_rows(font: Font, legend: Sequence[tuple[Color, str]], width: float, swatch: int, pad: float = 6.0,
+                 space: float = 14.0) -> list[list[tuple[Color, str]]]:
     rows: list[list[tuple[Color, str]]] = []
     row: list[tuple[Color, str]] = []
     used = 0.0
     for color, text in legend:
-        need = swatch + 6 + font.width(text) + 14
+        need = swatch + pad + font.width(text) + space
         if row and used + need > width:
             rows.append(row)
             row, used = [], 0.0
@@ -138,10 +140,92 @@ def _legend_rows(font: Font, legend: Sequence[tuple[Color, str]], width: float, 
     return rows
 
 
+@dataclass
+class Text:
+    """One line of text on a figure at (x, y) figure pixels, anchored as in Pillow ("la": left,
+    ascender), with an optional halo (``stroke_width`` pixels of ``stroke_fill``)."""
+
+    text: str
+    x: float
+    y: float
+    font: Font
+    fill: tuple[int, int, int]
+    anchor: str = "la"
+    stroke_width: int = 0
+    stroke_fill: tuple[int, int, int] | None = None
+
+
+@dataclass
+class Stroke:
+    """A line segment (a legend's swatch) from ``start`` to ``end``, ``width`` pixels wide."""
+
+    start: tuple[float, float]
+    end: tuple[float, float]
+    fill: tuple[int, int, int]
+    width: int
+
+
+@dataclass
+class Sheet:
+    """A laid-out figure: its size in pixels, its background, and what is drawn on it in order
+    (text, legend swatches and the panels' pictures), which the PNG, SVG and PDF all draw."""
+
+    width: int
+    height: int
+    background: tuple[int, int, int]
+    items: list[Text | Stroke | Placement]
+
+    @property
+    def placements(self) -> list[Placement]:
+        """Where each panel's picture went, in the panels' order."""
+        return [item for item in self.items if isinstance(item, Placement)]
+
+
+def font_sizes(unit: float, scale: float = 1.0, text_px: float | None = None) -> tuple[int, int, int]:
+    """Pixel sizes of the panel titles, the body text (captions, subtitles, tick labels and
+    legends) and the figure's title: the body text at ``text_px`` where given (titles 1.25 and
+    1.5 times it), else sized from the panel width ``unit`` (in 1/96-inch units) times ``scale``."""
+    if text_px is not None:
+        return round(1.25 * text_px), round(text_px), round(1.5 * text_px)
+    # Rounded at 96 dpi first, so that a figure at any dpi has the 96-dpi figure's text sizes on paper.
+    return (round(round(min(max(unit * 0.052, 10), 22)) * scale), round(round(min(max(unit * 0.042, 9), 17)) * scale),
+            round(round(min(max(unit * 0.062, 12), 28)) * scale))
+
+
 def compose(panels: Sequence[Panel], columns: int, title: str = "", caption: str = "",
-            background: Color = (1.0, 1.0, 1.0), min_width: int = 0) -> tuple[np.ndarray, list[Placement]]:
+            background: Color = (1.0, 1.0, 1.0), min_width: int = 0, scale: float = 1.0,
+            text_px: float | None = None) -> tuple[np.ndarray, list[Placement]]:
     """Lay ``panels`` out in a grid of ``columns`` (centred in ``min_width`` pixels if the grid is
-    narrower); returns the (H, W, 3) uint8 figure and where each panel's picture went."""
+    narrower); returns the (H, W, 3) uint8 figure and where each panel's picture went.
+    ``scale`` and ``text_px`` are :func:`layout`'s."""
+    sheet = layout(panels, columns, title, caption, background, min_width, scale, text_px)
+    return rasterize(sheet), sheet.placements
+
+
+def rasterize(sheet: Sheet) -> np.ndarray:
+    """The (H, W, 3) uint8 picture of ``sheet``, drawn with Pillow."""
+    canvas = Image.new("RGB", (sheet.width, sheet.height), sheet.background)
+    draw = ImageDraw.Draw(canvas)
+    for item in sheet.items:
+        if isinstance(item, Text):
+            draw.text((item.x, item.y), item.font.text(item.text), font=item.font.font, fill=item.fill,
+                      anchor=item.anchor, stroke_width=item.stroke_width, stroke_fill=item.stroke_fill)
+        elif isinstance(item, Stroke):
+            draw.line([item.start, item.end], fill=item.fill, width=item.width)
+        else:
+            image = item.panel.image
+            canvas.paste(Image.fromarray(np.ascontiguousarray(image[..., :3])), (item.x, item.y))
+    return np.asarray(canvas)
+
+
+def layout(panels: Sequence[Panel], columns: int, title: str = "", caption: str = "",
+           background: Color = (1.0, 1.0, 1.0), min_width: int = 0, scale: float = 1.0,
+           text_px: float | None = None) -> Sheet:
+    """Lay ``panels`` out in a grid of ``columns`` (centred in ``min_width`` pixels if the grid is
+    narrower), the figure's ``title`` above and ``caption`` below (none where empty: no rows are
+    kept for them). Gaps are sized for panels of 1/96-inch pixels times ``scale`` (a figure drawn
+    at D dots per inch has ``scale`` D / 96); the body text is ``text_px`` pixels where given
+    (see :func:`font_sizes`)."""
     panels = list(panels)
     if not panels:
         raise ValueError("a figure needs at least one panel")
@@ -149,17 +233,20 @@ def compose(panels: Sequence[Panel], columns: int, title: str = "", caption: str
     rows = math.ceil(len(panels) / columns)
     cell_w = max(p.image.shape[1] for p in panels)
     cell_h = max(p.image.shape[0] for p in panels)
-    unit = max(cell_w, 120)
-    title_font = get_font(round(min(max(unit * 0.052, 10), 22)))
-    text_font = get_font(round(min(max(unit * 0.042, 9), 17)))
-    head_font = get_font(round(min(max(unit * 0.062, 12), 28)), bold=True)
-    gap = max(8, round(unit * 0.04))
+    unit = max(cell_w / scale, 120)
+    title_px, text_size, head_px = font_sizes(unit, scale, text_px)
+    title_font = get_font(title_px)
+    text_font = get_font(text_size)
+    head_font = get_font(head_px, bold=True)
+    gap = max(1, round(max(8, round(unit * 0.04)) * scale))
     swatch = max(10, round(text_font.size * 1.6))
+    spacing = text_font.size / font_sizes(unit)[1]  # the legend's spacing grows with its text
+    pad, space = 6 * spacing, 14 * spacing
 
     def panel_words(p: Panel) -> tuple[list[str], list[str], list[list[tuple[Color, str]]]]:
         return (wrap(title_font, p.title, cell_w) if p.title else [],
                 wrap(text_font, p.subtitle, cell_w) if p.subtitle else [],
-                _legend_rows(text_font, p.legend, cell_w, swatch))
+                _legend_rows(text_font, p.legend, cell_w, swatch, pad, space))
 
     words = [panel_words(p) for p in panels]
     top = max(len(t) * title_font.line_height + len(s) * text_font.line_height for t, s, _ in words)
@@ -176,47 +263,44 @@ def compose(panels: Sequence[Panel], columns: int, title: str = "", caption: str
     row_h = top + cell_h + bottom
     height = gap + head_h + rows * row_h + (rows - 1) * gap + gap + caption_h
 
-    canvas = Image.new("RGB", (width, height), to_rgb8(background))
-    draw = ImageDraw.Draw(canvas)
     ink, grey = (20, 20, 24), (70, 70, 78)
+    items: list[Text | Stroke | Placement] = []
     y = gap
     for line in head_lines:
-        draw.text((width / 2, y), head_font.text(line), font=head_font.font, fill=ink, anchor="ma")
+        items.append(Text(line, width / 2, y, head_font, ink, "ma"))
         y += head_font.line_height
     y0 = gap + head_h
-    placements: list[Placement] = []
     for index, (panel, (title_lines, sub_lines, legend_rows)) in enumerate(zip(panels, words)):
         r, c = divmod(index, columns)
         x = left + gap + c * (cell_w + gap)
         y = y0 + r * (row_h + gap)
         ty = y
         for line in title_lines:
-            draw.text((x + cell_w / 2, ty), title_font.text(line), font=title_font.font, fill=ink, anchor="ma")
+            items.append(Text(line, x + cell_w / 2, ty, title_font, ink, "ma"))
             ty += title_font.line_height
         for line in sub_lines:
-            draw.text((x + cell_w / 2, ty), text_font.text(line), font=text_font.font, fill=grey, anchor="ma")
+            items.append(Text(line, x + cell_w / 2, ty, text_font, grey, "ma"))
             ty += text_font.line_height
         ph, pw = panel.image.shape[:2]
         ix = x + (cell_w - pw) // 2
         iy = y + top + (cell_h - ph) // 2
-        canvas.paste(Image.fromarray(np.ascontiguousarray(panel.image[..., :3])), (ix, iy))
+        items.append(Placement(panel, ix, iy, pw, ph))
         for label in panel.labels:
-            draw.text((ix + label.x, iy + label.y), text_font.text(label.text), font=text_font.font, fill=ink,
-                      anchor=label.anchor, stroke_width=max(1, text_font.size // 7), stroke_fill=(255, 255, 255))
+            items.append(Text(label.text, ix + label.x, iy + label.y, text_font, ink, label.anchor,
+                              max(1, text_font.size // 7), (255, 255, 255)))
         ly = y + top + cell_h + gap // 2
         for legend_row in legend_rows:
-            total = sum(swatch + 6 + text_font.width(t) + 14 for _, t in legend_row) - 14
+            total = sum(swatch + pad + text_font.width(t) + space for _, t in legend_row) - space
             lx = x + (cell_w - total) / 2
             for color, text in legend_row:
                 mid = ly + text_font.line_height / 2
                 thickness = max(2, text_font.size // 5)
-                draw.line([(lx, mid), (lx + swatch, mid)], fill=to_rgb8(color), width=thickness)
-                draw.text((lx + swatch + 6, mid), text_font.text(text), font=text_font.font, fill=ink, anchor="lm")
-                lx += swatch + 6 + text_font.width(text) + 14
+                items.append(Stroke((lx, mid), (lx + swatch, mid), to_rgb8(color), thickness))
+                items.append(Text(text, lx + swatch + pad, mid, text_font, ink, "lm"))
+                lx += swatch + pad + text_font.width(text) + space
             ly += text_font.line_height
-        placements.append(Placement(panel, ix, iy, pw, ph))
     cy = height - caption_h
     for line in caption_lines:
-        draw.text((gap, cy), text_font.text(line), font=text_font.font, fill=grey)
+        items.append(Text(line, gap, cy, text_font, grey))
         cy += text_font.line_height
-    return np.asarray(canvas), placements
+    return Sheet(width, height, to_rgb8(background), items)

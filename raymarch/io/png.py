@@ -30,8 +30,16 @@ def text_chunk(key: str, value: str) -> bytes:
         return png_chunk(b"iTXt", key.encode("latin-1") + b"\0\0\0\0\0" + value.encode("utf-8"))
 
 
-def encode_png(rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6) -> bytes:
-    """An 8-bit RGB (or RGBA: (H, W, 4)) PNG with text chunks. Rendered pictures compress well
+def physical_chunk(dpi: float) -> bytes:
+    """A pHYs chunk saying the picture has ``dpi`` pixels per inch both ways (stored in pixels per
+    metre, as PNG counts them), which print and layout software size the picture by."""
+    per_metre = max(1, round(float(dpi) / 0.0254))
+    return png_chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1))
+
+
+def encode_png(rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6, dpi: float | None = None) -> bytes:
+    """An 8-bit RGB (or RGBA: (H, W, 4)) PNG with text chunks (and, with ``dpi``, a pHYs chunk
+    of that resolution). Rendered pictures compress well
     with the Sub filter (each byte less the one a pixel to its left) and zlib's run-length
     strategy; this takes about half of Pillow's time for its fastest level, which matters when
     frames stream out."""
@@ -47,7 +55,7 @@ def encode_png(rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6
     compressor = zlib.compressobj(max(0, min(9, compress_level)), zlib.DEFLATED, 15, 9, zlib.Z_RLE)
     data = compressor.compress(scanlines.tobytes()) + compressor.flush()
     header = struct.pack(">IIBBBBB", width, height, 8, 2 if channels == 3 else 6, 0, 0, 0)
-    parts = [SIGNATURE, png_chunk(b"IHDR", header)]
+    parts = [SIGNATURE, png_chunk(b"IHDR", header)] + ([physical_chunk(dpi)] if dpi is not None else [])
     parts += [text_chunk(key, value) for key, value in text.items()]
     parts += [png_chunk(b"IDAT", data), png_chunk(b"IEND", b"")]
     return b"".join(parts)
@@ -77,9 +85,10 @@ def decoded_pixels(path: Path, size: tuple[int, int] | None = None, digest: str 
     return pixels if digest is None or pixel_digest(pixels) == digest else None
 
 
-def write_png(path: Path, rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6) -> Path:
-    """Encode ``rgb`` with ``text`` and write it to ``path`` atomically."""
-    payload = encode_png(np.asarray(rgb), text, compress_level)
+def write_png(path: Path, rgb: np.ndarray, text: Mapping[str, str], compress_level: int = 6,
+              dpi: float | None = None) -> Path:
+    """Encode ``rgb`` with ``text`` (and ``dpi``'s pHYs chunk) and write it to ``path`` atomically."""
+    payload = encode_png(np.asarray(rgb), text, compress_level, dpi)
     with atomic_path(path) as temporary:
         with open(temporary, "wb") as handle:
             handle.write(payload)
