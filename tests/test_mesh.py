@@ -13,7 +13,7 @@ import pytest
 from raymarch.cli.main import main as raymarch
 from raymarch.gl.grid import GridSampler
 from raymarch.model.fields import drawn_field
-from raymarch.model.meshing import Grid, build_mesh, closed_and_oriented
+from raymarch.model.meshing import EDGE_MARGIN, Grid, build_mesh, closed_and_oriented
 from raymarch.model.scene import Scene
 
 from reference_nodal import BUILTINS as REFERENCE
@@ -96,11 +96,15 @@ def test_every_vertex_is_on_a_level_set_or_on_a_box_face(sampler) -> None:
     off_level = np.minimum(np.abs(f - 0.2 - 0.25), np.abs(f - 0.2 + 0.25)) / slope
     off_box = np.abs(np.abs(p).max(axis=1) - half)
     assert np.all(np.abs(p) <= half)
-    assert np.all(np.minimum(off_level, off_box) < 1e-9 * half), max(np.minimum(off_level, off_box))
+    # On the exact geometry, but where the surface passes within the margin of a grid point: there
+    # the vertex keeps the margin from it, off the surface by at most that much.
+    off = np.minimum(off_level, off_box)
+    assert off.max() <= EDGE_MARGIN * grid.step, off.max() / grid.step
+    assert np.mean(off < 1e-9 * half) > 0.99
     # Caps are flat and box edges sharp: the corners of the box, where the sheet covers them, are vertices.
     on_two_faces = np.sum(np.isclose(np.abs(p), half, rtol=0, atol=0), axis=1) >= 2
     assert on_two_faces.any()
-    assert mesh.distances(field, half).max() < 1e-9 * grid.step
+    assert mesh.distances(field, half).max() <= EDGE_MARGIN * grid.step
 
 
 def test_every_format_reads_back_as_the_same_closed_mesh(tmp_path: Path, capsys) -> None:

@@ -30,7 +30,8 @@ def register_command(commands: Any) -> None:
         description="Write what the scene draws inside its clip box as a triangle mesh. A sheet (--thickness) or a "
                     "solid (--solid) gives a closed, consistently oriented 2-manifold with outward normals: the level "
                     "set(s) and the caps on the box faces, with sharp box edges, every vertex on the exact surface or "
-                    "box. A bare surface gives an open mesh.")
+                    "box (within 0.001 grid steps), checked as written: no coincident vertices, zero-area or "
+                    "intersecting triangles. A bare surface gives an open mesh.")
     export.add_argument("-o", "--output", type=parse_name, required=True, metavar="OUT",
                         help="the mesh file: .stl (binary), .ply (binary), .obj or .3mf (millimetres)")
     export.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION, metavar="N",

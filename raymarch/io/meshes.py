@@ -2,7 +2,10 @@
 
 Every writer takes float vertices (V, 3) and triangles (F, 3) of vertex indices, counter-clockwise
 seen from outside (outward normals). The format comes from the file's extension;
-:func:`check_mesh_path` refuses any other extension before any work is done.
+:func:`check_mesh_path` refuses any other extension before any work is done. :func:`write_mesh`
+rounds the vertices to float32 first, so every format holds the same positions: STL and PLY
+store them, OBJ and 3MF print them to 9 significant digits, which read back as exactly those
+float32 values (and STL's normals are those of the float32 triangles).
 
 - STL: the 80-byte header, the triangle count, and per triangle its unit normal, three corners
   (float32) and a zero attribute word. STL has no shared vertices and no unit (slicers assume mm).
@@ -131,8 +134,10 @@ def check_mesh_path(path: Path, option: str = "-o") -> str:
 
 
 def write_mesh(path: Path, vertices: np.ndarray, faces: np.ndarray, title: str = "raymarch") -> None:
-    """Write the mesh in the format of ``path``'s extension, atomically (a temporary renamed into place)."""
+    """Write the mesh in the format of ``path``'s extension, atomically (a temporary renamed into
+    place), its vertices rounded to float32 in every format."""
     writer = MESH_FORMATS[check_mesh_path(path)]
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    positions = np.asarray(vertices, dtype=np.float32).astype(np.float64)
     with atomic_path(Path(path)) as temporary:
-        writer(temporary, np.asarray(vertices, dtype=np.float64), faces, title)
+        writer(temporary, positions, faces, title)

@@ -1,5 +1,6 @@
 """Triangle meshes of what raymarch draws inside its clip box: marching cubes of the sampled drawn
-field, caps on the box faces, and every vertex moved onto the exact geometry in float64.
+field, caps on the box faces, and every vertex moved onto the exact geometry in float64 along its
+grid edge.
 
 The solid of a sheet or a solid scene is S = {g > 0} ∩ [−B, B]³, g the drawn field
 (:mod:`raymarch.model.fields`). Its boundary has two kinds of pieces: the level set g = 0 inside
@@ -13,14 +14,18 @@ g on a grid of N points per side whose outer layer lies on the box faces:
    cubes split it: its chords are read from the level-set mesh). The caps share the crossings with
    the level set, and the grid points on the box edges and corners with each other, so the mesh is
    closed, and the box edges and corners are exactly sharp.
-3. Every vertex is moved onto the exact geometry: level-set vertices by Newton steps on the float64
-   field with its exact gradient; those on a box face within the face plane, those on a box edge
-   along the edge; cap corners are grid points of the faces, exactly on them.
+3. Every level-set vertex is moved to the root of the float64 field on its own grid edge (a
+   safeguarded Newton iteration inside the edge), at least EDGE_MARGIN of the edge from its ends:
+   those on a box face stay in the face plane, those on a box edge on the edge; cap corners are
+   grid points of the faces, exactly on them.
 
 Samples whose magnitude is below a small fraction of a grid step's change of g are moved off zero
-(keeping their sign), so no crossing falls on a grid point and no two vertices coincide.
-The result is a closed, consistently oriented 2-manifold with outward normals, which
-:func:`closed_and_oriented` checks edge by edge. A bare surface gives step 1 and 3 only: an open mesh.
+(keeping their sign, or taking their neighbours' where all six have the other). Every vertex stays
+inside its grid edge, so every triangle lies in one grid cube, no two vertices coincide (in float32
+either) and no triangle has zero area; triangles of different cubes meet only in shared corners
+and edges. The result is a closed, consistently oriented 2-manifold with outward normals, which
+:func:`closed_and_oriented` checks edge by edge here and :mod:`raymarch.model.meshcheck` in full as
+written. A bare surface gives step 1 and 3 only: an open mesh.
 """
 
 from __future__ import annotations
@@ -32,8 +37,8 @@ import numpy as np
 from .errors import UsageError, install_hint
 from .fields import DrawnField
 
-__all__ = ["MAX_RESOLUTION", "MIN_RESOLUTION", "MESH_EXTRA", "Grid", "Mesh", "check_resolution", "build_mesh",
-           "bodies", "closed_and_oriented", "enclosed_volume", "project"]
+__all__ = ["EDGE_MARGIN", "MAX_RESOLUTION", "MIN_RESOLUTION", "MESH_EXTRA", "Grid", "Mesh", "check_resolution",
+           "build_mesh", "bodies", "closed_and_oriented", "enclosed_volume"]
 
 #: Most grid points per side: the samples are N³ float32, 512 MiB at N = 512 (the budget is 1 GiB).
 MAX_RESOLUTION = 512
@@ -43,7 +48,13 @@ MIN_RESOLUTION = 8
 MESH_EXTRA = install_hint("mesh", "scikit-image")
 #: Samples are kept at least this fraction of L·h away from zero (L: the field's Lipschitz bound).
 _OFF_ZERO = 1e-3
+#: Level-set vertices stay at least this fraction of a grid step inside their grid edge (or cube):
+#: far enough from the grid points and from each other that float32 keeps them apart and their
+#: triangles of positive area, at every resolution up to 512 (a grid step is 2B/511 there, a
+#: float32 step about 2B/2^24: a thousandth of a grid step is some 30 of them).
+EDGE_MARGIN = 1e-3
 _NEWTON_STEPS = 12
+_ROOT_STEPS = 60
 
 
 def check_resolution(value: object) -> int:
@@ -84,13 +95,19 @@ class Grid:
 @dataclass(frozen=True)
 class Mesh:
     """Triangles (``faces``, indices into ``vertices``, float64) with what each vertex lies on:
-    ``on_level`` the level set g = 0, ``on_box`` (V, 3) which box face planes (per axis)."""
+    ``on_level`` the level set g = 0, ``on_box`` (V, 3) which box face planes (per axis), and
+    where it is in the grid: ``grid_axis`` 0, 1 or 2 for a vertex inside the grid edge from the
+    grid point ``grid_index`` (V, 3) along that axis, −1 for a vertex at the grid point itself
+    (a cap corner), 3 for a vertex inside the cube from that grid point (a centre of
+    marching cubes' tunnels)."""
 
     vertices: np.ndarray
     faces: np.ndarray
     on_level: np.ndarray
     on_box: np.ndarray
     closed: bool
+    grid_index: np.ndarray
+    grid_axis: np.ndarray
 
     def distances(self, field: DrawnField, half: float) -> np.ndarray:
         """Per vertex, the first-order distance from the exact geometry: for a closed mesh from
@@ -146,11 +163,33 @@ def enclosed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
 
 
 def _off_zero(values: np.ndarray, field: DrawnField, step: float) -> None:
-    """Move samples within a small margin of zero to the margin, keeping the sign (in place)."""
+    """Move samples within a small margin of zero to the margin, keeping the sign (in place);
+    one whose neighbours in the grid all have the other sign takes theirs. The surface passes
+    within a thousandth of a grid step of such a point, and its sign (float32 rounding) would
+    make a speck of a body or a pinhole a thousandth of a grid step across, nothing a grid
+    resolves (a gyroid solid through a corner of the box had one)."""
     margin = np.float32(_OFF_ZERO * step * max(field.lipschitz, 1e-6))
-    for slab in values:  # slab by slab: no full-size temporaries
+    found = []
+    for i, slab in enumerate(values):  # slab by slab: no full-size temporaries
         near = np.abs(slab) < margin
         slab[near] = np.where(slab[near] < 0, -margin, margin)
+        u, v = np.nonzero(near)
+        found.append(np.stack([np.full(len(u), i), u, v], axis=1))
+    points = np.concatenate(found)
+    if len(points) == 0:
+        return
+    n = values.shape[0]
+    sign = values[points[:, 0], points[:, 1], points[:, 2]] > 0
+    lonely = np.ones(len(points), dtype=bool)
+    for axis in range(3):
+        for offset in (-1, 1):
+            other = points.copy()
+            other[:, axis] += offset
+            inside = (other[:, axis] >= 0) & (other[:, axis] < n)
+            other = np.clip(other, 0, n - 1)
+            lonely &= ~inside | ((values[other[:, 0], other[:, 1], other[:, 2]] > 0) != sign)
+    flip = points[lonely]
+    values[flip[:, 0], flip[:, 1], flip[:, 2]] *= -1
 
 
 def _marching_cubes(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -328,34 +367,99 @@ def _caps(values: np.ndarray, mc_vertices: np.ndarray, mc_faces: np.ndarray,
     return faces, np.stack([keys // (n * n), (keys // n) % n, keys % n], axis=-1)
 
 
-# -- projection ---------------------------------------------------------------------------------------
-def project(points: np.ndarray, fixed: np.ndarray, field: DrawnField, half: float, step: float) -> np.ndarray:
-    """``points`` moved onto g = 0 by Newton steps along ∇g with the ``fixed`` coordinates (V, 3)
-    held; a point that leaves the box is put back on the face it crossed and that coordinate held
-    too. Steps are at most half a grid step."""
-    p = np.array(points, dtype=np.float64)
-    held = np.array(fixed, dtype=bool)
-    for _ in range(3):
-        active = np.logical_not(np.all(held, axis=1))
-        for _ in range(_NEWTON_STEPS):
-            if not active.any():
-                break
-            value, grad = field.evaluate(p[active])
-            grad = np.where(held[active], 0.0, grad)
-            norm2 = np.sum(grad * grad, axis=-1)
-            move = -(value / np.maximum(norm2, 1e-300))[:, None] * grad
-            length = np.linalg.norm(move, axis=-1)
-            move *= np.minimum(1.0, 0.5 * step / np.maximum(length, 1e-300))[:, None]
-            p[active] += move
-            done = length < 1e-13 * max(half, 1.0)
-            rows = np.nonzero(active)[0]
-            active[rows[done]] = False
-        outside = np.abs(p) > half
-        if not outside.any():
+# -- exact vertices -----------------------------------------------------------------------------------
+def _vertex_edges(mc_vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per marching-cubes vertex (grid coordinates), its grid edge: the lower grid point (V, 3)
+    and the axis (V,); axis 3 and the cube's lowest grid point for a tunnel's centre vertex."""
+    whole = mc_vertices == np.round(mc_vertices)
+    count = whole.sum(axis=1)
+    if np.any(count == 3):  # the samples are kept off zero, so interpolation never reaches a grid point
+        raise RuntimeError("a marching-cubes vertex fell on a grid point")
+    axis = np.where(count == 2, np.argmin(whole, axis=1), 3)
+    return np.floor(mc_vertices).astype(np.int64), axis
+
+
+def _edge_roots(lower: np.ndarray, axis: np.ndarray, guess: np.ndarray, values: np.ndarray, grid: Grid,
+                field: DrawnField) -> np.ndarray:
+    """The vertices on grid edges (``lower``, ``axis`` < 3) at the root of the exact g on their
+    edge, as a fraction t of the edge from ``lower``, kept in [m, 1 − m] (m: EDGE_MARGIN).
+
+    The samples at the two ends have opposite signs; where the exact g at the ends agrees, a
+    safeguarded Newton iteration inside the bracket finds the root to float64 precision. An end
+    where the exact g is zero or of the other sign (a field within the float32 samples' error
+    of zero there: the surface passes through or just by that grid point) is the root, which the
+    margin keeps the vertex off; where both ends disagree, the vertex stays at marching cubes'
+    interpolation ``guess``."""
+    coords = grid.axis()
+    rows = np.arange(len(lower))
+    upper = lower.copy()
+    upper[rows, axis] += 1
+    start, end = coords[lower], coords[upper]  # (V, 3): equal but along the axis
+    length = end[rows, axis] - start[rows, axis]
+    positive = values[lower[:, 0], lower[:, 1], lower[:, 2]] > 0
+    g0, g1 = field.value(start), field.value(end)
+    at0 = (g0 == 0) | ((g0 > 0) != positive)  # the end is on (or past) the exact surface
+    at1 = (g1 == 0) | ((g1 > 0) == positive)
+    t = np.clip(np.asarray(guess, dtype=np.float64), 0.0, 1.0)
+    t[at0 & ~at1] = 0.0
+    t[at1 & ~at0] = 1.0
+    lo, hi = np.zeros(len(t)), np.ones(len(t))
+    active = np.nonzero(~at0 & ~at1)[0]
+    sign0 = np.sign(g0)
+    # Converged when the vertex moves by less than the float64 noise of the field's value allows.
+    tolerance = 1e-13 * max(grid.half, 1.0) / length
+    for _ in range(_ROOT_STEPS):
+        if len(active) == 0:
             break
-        p = np.clip(p, -half, half)
-        held |= outside
+        ax = axis[active]
+        point = start[active].copy()
+        point[np.arange(len(active)), ax] = start[active, ax] + t[active] * length[active]
+        value, grad = field.evaluate(point)
+        same = np.sign(value) == sign0[active]
+        lo[active] = np.where(same, t[active], lo[active])
+        hi[active] = np.where(same, hi[active], t[active])
+        slope = grad[np.arange(len(active)), ax] * length[active]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = t[active] - value / slope
+        inside = np.isfinite(step) & (step >= lo[active]) & (step <= hi[active])
+        new = np.where(inside, step, 0.5 * (lo[active] + hi[active]))
+        done = (value == 0) | (np.abs(new - t[active]) <= tolerance[active]) | (hi[active] - lo[active] <= tolerance[active])
+        t[active] = np.where(value == 0, t[active], new)
+        active = active[~done]
+    t = np.clip(t, EDGE_MARGIN, 1.0 - EDGE_MARGIN)
+    points = start.copy()
+    points[rows, axis] = start[rows, axis] + t * length
+    return points
+
+
+def _centres(points: np.ndarray, lower: np.ndarray, field: DrawnField, grid: Grid) -> np.ndarray:
+    """Tunnel centre vertices moved towards g = 0 by Newton steps, each kept inside its cube by
+    the margin (they need not reach the level set: they are the tunnels' inner points)."""
+    coords = grid.axis()
+    margin = EDGE_MARGIN * grid.step
+    low, high = coords[lower] + margin, coords[lower + 1] - margin
+    p = np.clip(points, low, high)
+    for _ in range(_NEWTON_STEPS):
+        value, grad = field.evaluate(p)
+        norm2 = np.maximum(np.sum(grad * grad, axis=-1), 1e-300)
+        p = np.clip(p - (value / norm2)[:, None] * grad, low, high)
     return p
+
+
+def _level_vertices(mc_vertices: np.ndarray, values: np.ndarray, grid: Grid,
+                    field: DrawnField) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The marching-cubes vertices on the exact geometry, each on its own grid edge (or in its
+    cube), with their grid edges: points (V, 3), lower grid points (V, 3), axes (V,)."""
+    lower, axis = _vertex_edges(mc_vertices)
+    points = grid.positions(mc_vertices)
+    on_edge = np.nonzero(axis < 3)[0]
+    if len(on_edge):
+        guess = mc_vertices[on_edge, axis[on_edge]] - lower[on_edge, axis[on_edge]]
+        points[on_edge] = _edge_roots(lower[on_edge], axis[on_edge], guess, values, grid, field)
+    centre = np.nonzero(axis == 3)[0]
+    if len(centre):
+        points[centre] = _centres(points[centre], lower[centre], field, grid)
+    return points, lower, axis
 
 
 def build_mesh(values: np.ndarray, grid: Grid, field: DrawnField, closed: bool) -> Mesh:
@@ -377,15 +481,16 @@ def build_mesh(values: np.ndarray, grid: Grid, field: DrawnField, closed: bool) 
     else:  # the whole box is inside: only caps
         mc_vertices, mc_faces = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
     last = grid.n - 1
-    on_box = (mc_vertices == 0) | (mc_vertices == last)
-    level_points = project(grid.positions(mc_vertices), on_box, field, grid.half, grid.step)
-    on_box = on_box | (np.abs(level_points) == grid.half)
+    level_points, lower, axis = _level_vertices(mc_vertices, values, grid, field)
+    on_box = np.abs(level_points) == grid.half
     if not closed:
-        return Mesh(level_points, mc_faces, np.ones(len(level_points), bool), on_box, False)
+        return Mesh(level_points, mc_faces, np.ones(len(level_points), bool), on_box, False, lower, axis)
     cap_faces, corner_index = _caps(values, mc_vertices, mc_faces, len(mc_vertices))
     corner_points = grid.positions(corner_index)
     vertices = np.concatenate([level_points, corner_points])
     faces = np.concatenate([mc_faces, cap_faces])
     on_level = np.concatenate([np.ones(len(level_points), bool), np.zeros(len(corner_points), bool)])
     on_box = np.concatenate([on_box, (corner_index == 0) | (corner_index == last)])
-    return Mesh(vertices, faces, on_level, on_box, closed_and_oriented(faces))
+    grid_index = np.concatenate([lower, corner_index]).astype(np.int64)
+    grid_axis = np.concatenate([axis, np.full(len(corner_index), -1, dtype=np.int64)])
+    return Mesh(vertices, faces, on_level, on_box, closed_and_oriented(faces), grid_index, grid_axis)

@@ -18,6 +18,7 @@ from ..io.files import check_writable
 from ..io.meshes import check_mesh_path, write_mesh
 from ..model.errors import UsageError
 from ..model.fields import DrawnField, drawn_field
+from ..model.meshcheck import MeshCheck, check_mesh, float32_positions
 from ..model.meshing import MAX_RESOLUTION, MESH_EXTRA, Grid, Mesh, bodies, build_mesh, check_resolution, enclosed_volume
 from ..model.scene import Scene
 from ..model.values import is_real, to_float
@@ -45,6 +46,8 @@ class MeshExport:
     sample_seconds: float
     mesh_seconds: float
     renderer_name: str
+    check: MeshCheck
+    check_seconds: float
 
     @property
     def triangles(self) -> int:
@@ -143,11 +146,20 @@ def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, c
     with GridSampler(backend=backend) as sampler:
         mesh, grid, field, sample_seconds, mesh_seconds = mesh_scene(scene, resolution, sampler)
         renderer_name = sampler.renderer_name
+    started = time.perf_counter()
+    points = float32_positions(mesh.vertices, scale)  # what every format writes
+    checked = check_mesh(points, mesh.faces, mesh.closed, mesh.grid_index, mesh.grid_axis,
+                         float32_positions(grid.axis(), scale))
+    if mesh.closed and not checked.valid:
+        raise UsageError(f"the mesh at --resolution {resolution} is not a valid solid as written "
+                         f"({', '.join(checked.problems())}); try another resolution")
+    check_seconds = time.perf_counter() - started
     distance = float(mesh.distances(field, grid.half).max()) if len(mesh.vertices) else 0.0
     volume = enclosed_volume(mesh.vertices, mesh.faces) if mesh.closed else None
-    write_mesh(out, mesh.vertices * scale, mesh.faces, title=_title(scene))
+    write_mesh(out, points, mesh.faces, title=_title(scene))
     pieces = bodies(mesh.faces, len(mesh.vertices))
-    return MeshExport(mesh, grid, field, scale, unit, distance, volume, pieces, sample_seconds, mesh_seconds, renderer_name)
+    return MeshExport(mesh, grid, field, scale, unit, distance, volume, pieces, sample_seconds, mesh_seconds, renderer_name,
+                      checked, check_seconds)
 
 
 def _title(scene: Scene) -> str:
@@ -168,12 +180,16 @@ def report(result: MeshExport, out: Path) -> list[str]:
     volume_unit = " mm^3" if mm else ""
     pieces = "1 body" if result.bodies == 1 else f"{result.bodies} separate bodies"
     lines = [f"wrote {out} ({result.triangles} triangles, {len(mesh.vertices)} vertices, {pieces})"]
-    if mesh.closed:
+    if mesh.closed and result.check.valid:
         lines.append("closed, consistently oriented 2-manifold (outward normals): the sheet or solid with its caps "
                      "on the clip box")
+        lines.append("checked as written (float32, vertices merged by position): every edge on two triangles running "
+                     "opposite ways, one fan around every vertex, no zero-area or intersecting triangles")
     else:
         lines.append("open surface: to print it, give it a thickness (--thickness T) or make it a solid "
                      "(--solid positive|negative)")
+        if result.check.problems():
+            lines.append(f"as written: {', '.join(result.check.problems())}")
     lines.append(f"largest vertex distance from the exact surface or box: {result.max_distance * scale:.3g}{length} "
                  f"({result.max_distance / grid.step:.3g} grid steps)")
     if result.volume is not None:
@@ -182,5 +198,5 @@ def report(result: MeshExport, out: Path) -> list[str]:
     side = 2.0 * grid.half * scale
     units = "" if mm else " (world units; --cell-size MM writes millimetres)"
     lines.append(f"grid {grid.n}^3 over a box {side:.6g}{length} on a side{units}; sampled in {result.sample_seconds:.2f} s "
-                 f"on {result.renderer_name}, meshed in {result.mesh_seconds:.2f} s")
+                 f"on {result.renderer_name}, meshed in {result.mesh_seconds:.2f} s, checked in {result.check_seconds:.2f} s")
     return lines
