@@ -136,7 +136,7 @@ def test_every_sheet_and_solid_is_valid_as_read_back(tmp_path_factory, case: dic
     judge("admesh", found)
 
 
-@pytest.mark.parametrize("case", [CASES[0], dict(surface="schwarz-d", thickness=0.3, c=0.0, resolution=33, cell_size=20.0)],
+@pytest.mark.parametrize("case", [dict(CASES[0], cell_size=20.0), dict(surface="schwarz-d", thickness=0.3, c=0.0, resolution=33, cell_size=20.0)],
                          ids=name)
 def test_every_format_reads_back_as_the_same_valid_mesh(tmp_path_factory, case: dict) -> None:
     meshes = {}

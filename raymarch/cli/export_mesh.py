@@ -17,7 +17,8 @@ def run(args: argparse.Namespace) -> int:
     scene, _ = scene_and_camera(args)
     out = Path(args.output)
     inputs = inputs_of(args, scene)
-    result = export_mesh(scene, out, args.resolution, args.cell_size, args.backend, inputs=inputs)
+    result = export_mesh(scene, out, args.resolution, args.cell_size, args.backend, inputs=inputs, nozzle=args.nozzle,
+                         min_body=args.min_body, report_path=None if args.report is None else Path(args.report))
     for line in report(result, out):
         print(line)
     return 0
@@ -39,6 +40,14 @@ def register_command(commands: Any) -> None:
                              f"{MIN_RESOLUTION}..{MAX_RESOLUTION}: the samples take N^3 x 4 bytes)")
     export.add_argument("--cell-size", type=parse_real, metavar="MM",
                         help="the size of one period in millimetres: coordinates are written in mm "
-                             "(default: world units as they are)")
+                             "(default: world units as they are; a .3mf needs it)")
+    export.add_argument("--report", type=parse_name, metavar="FILE.json",
+                        help="also write the printability report (volume, area, density with error bars, thinnest "
+                             "wall, narrowest channel, bodies) as JSON")
+    export.add_argument("--nozzle", type=parse_real, metavar="MM",
+                        help="refuse a design whose thinnest wall is thinner than this nozzle (needs --cell-size)")
+    export.add_argument("--min-body", type=parse_real, metavar="MM3",
+                        help="drop bodies smaller than this volume (mm^3 with --cell-size, else cubic world units): "
+                             "slivers the box cuts off")
     add_scene_options(export, ("shape", "from-png", "backend"))  # a mesh has no camera, colours or tracing
     export.set_defaults(run=run)

@@ -7,6 +7,7 @@ writes it (:mod:`raymarch.io.meshes`), scaled to millimetres when a cell size is
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass
@@ -14,7 +15,7 @@ from pathlib import Path
 from typing import Any, Iterable
 
 from ..gl.grid import GridSampler
-from ..io.files import check_writable
+from ..io.files import OutputError, atomic_path, check_writable, same_file
 from ..io.meshes import check_mesh_path, write_mesh
 from ..model.errors import UsageError
 from ..model.fields import DrawnField, drawn_field
@@ -22,9 +23,10 @@ from ..model.meshcheck import MeshCheck, check_mesh, float32_positions
 from ..model.meshing import MAX_RESOLUTION, MESH_EXTRA, Grid, Mesh, bodies, build_mesh, check_resolution, enclosed_volume
 from ..model.scene import Scene
 from ..model.values import is_real, to_float
+from .measure import Feature, Measures, drop_small_bodies, measure
 
 __all__ = ["DEFAULT_RESOLUTION", "MeshExport", "check_mesh_support", "mesh_box", "mesh_scale", "mesh_scene",
-           "export_mesh", "report"]
+           "export_mesh", "report", "report_json"]
 
 #: Grid points per side of the box when none is asked for.
 DEFAULT_RESOLUTION = 128
@@ -48,6 +50,9 @@ class MeshExport:
     renderer_name: str
     check: MeshCheck
     check_seconds: float
+    measures: Measures | None = None
+    measure_seconds: float = 0.0
+    min_body: float | None = None
 
     @property
     def triangles(self) -> int:
@@ -130,22 +135,58 @@ def mesh_scene(scene: Scene, resolution: int, sampler: GridSampler) -> tuple[Mes
     return mesh, grid, field, sampled - started, time.perf_counter() - sampled
 
 
+def _positive(option: str, value: float | None, unit: str) -> float | None:
+    if value is None:
+        return None
+    if not is_real(value) or not math.isfinite(to_float(value)) or to_float(value) <= 0.0:
+        raise UsageError(f"{option}: {value!r} is not a positive number of {unit}")
+    return to_float(value)
+
+
+def check_print_options(scene: Scene, out: Path, cell_size: float | None, nozzle: float | None,
+                        min_body: float | None, report_path: Path | None, inputs: Iterable[Any]) -> None:
+    """Refuse, before any work, a 3MF without a cell size (3MF is in millimetres), ``--nozzle``
+    without ``--cell-size``, either of ``--nozzle``/``--min-body`` for a bare surface, and a
+    ``--report`` that is the mesh or an input."""
+    if check_mesh_path(out) == ".3mf" and cell_size is None:
+        raise UsageError(f"-o: {out}: 3MF is in millimetres; give --cell-size MM (the length of one period)")
+    if nozzle is not None and cell_size is None:
+        raise UsageError("--nozzle: the nozzle is in millimetres; give --cell-size MM too")
+    _positive("--nozzle", nozzle, "millimetres")
+    _positive("--min-body", min_body, "mm^3" if cell_size is not None else "cubic world units")
+    if (nozzle is not None or min_body is not None) and drawn_field(scene).kind == "surface":
+        option = "--nozzle" if nozzle is not None else "--min-body"
+        raise UsageError(f"{option}: a bare surface has no walls or bodies; give --thickness T or --solid")
+    if report_path is not None:
+        if Path(report_path) == Path(out) or same_file(report_path, out):
+            raise OutputError("--report", f"{report_path} is the -o mesh; write the report to another file")
+        check_writable(report_path, "--report", inputs=[*inputs, ("-o", out)])
+
+
 def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, cell_size: float | None = None,
-                backend: str = "auto", inputs: Iterable[Any] = ()) -> MeshExport:
-    """Mesh ``scene`` and write it to ``out`` (.stl, .ply, .obj or .3mf). Every check that can
-    fail on the input runs before any work; nothing is written when one fails, and ``out`` is
-    never one of ``inputs`` (paths, or (option, path) pairs, the command read)."""
+                backend: str = "auto", inputs: Iterable[Any] = (), nozzle: float | None = None,
+                min_body: float | None = None, report_path: Path | None = None) -> MeshExport:
+    """Mesh ``scene`` and write it to ``out`` (.stl, .ply, .obj or .3mf), and its printability
+    report as JSON to ``report_path`` if given. Every check that can fail on the input runs before
+    any work; nothing is written when one fails, and no output is one of ``inputs`` (paths, or
+    (option, path) pairs, the command read). ``nozzle`` (mm) refuses a design whose thinnest wall
+    is thinner; ``min_body`` (mm³, or cubic world units without a cell size) drops smaller bodies."""
+    inputs = list(inputs)
     check_mesh_path(out)
     check_resolution(resolution)
     mesh_box(scene)
     check_sampling(scene, resolution)
     scale, unit = mesh_scale(scene, cell_size)
     drawn_field(scene)
+    check_print_options(scene, out, cell_size, nozzle, min_body, report_path, inputs)
     check_mesh_support()
     check_writable(out, inputs=inputs)
     with GridSampler(backend=backend) as sampler:
         mesh, grid, field, sample_seconds, mesh_seconds = mesh_scene(scene, resolution, sampler)
         renderer_name = sampler.renderer_name
+    dropped, dropped_volume = 0, 0.0
+    if min_body is not None and mesh.closed:
+        mesh, dropped, dropped_volume = drop_small_bodies(mesh, min_body / scale ** 3)
     started = time.perf_counter()
     points = float32_positions(mesh.vertices, scale)  # what every format writes
     checked = check_mesh(points, mesh.faces, mesh.closed, mesh.grid_index, mesh.grid_axis,
@@ -156,10 +197,28 @@ def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, c
     check_seconds = time.perf_counter() - started
     distance = float(mesh.distances(field, grid.half).max()) if len(mesh.vertices) else 0.0
     volume = enclosed_volume(mesh.vertices, mesh.faces) if mesh.closed else None
-    write_mesh(out, points, mesh.faces, title=_title(scene))
+    started = time.perf_counter()
+    measures = (measure(mesh, grid, field, dropped, dropped_volume, 0.0 if min_body is None else min_body / scale ** 3)
+                if mesh.closed else None)
+    measure_seconds = time.perf_counter() - started
+    if nozzle is not None and measures is not None:
+        wall = measures.wall
+        if wall is None:
+            raise UsageError(f"--nozzle: no wall of the design could be measured inside the box at --resolution "
+                             f"{resolution}, so it cannot be checked against the {nozzle:g} mm nozzle")
+        if wall.length * scale < nozzle:
+            where = ", ".join(f"{x * scale:.3g}" for x in wall.start)
+            raise UsageError(f"--nozzle: the thinnest wall is {wall.length * scale:.3g} mm (at {where} mm), thinner "
+                             f"than the {nozzle:g} mm nozzle; give a larger --thickness or --cell-size")
     pieces = bodies(mesh.faces, len(mesh.vertices))
-    return MeshExport(mesh, grid, field, scale, unit, distance, volume, pieces, sample_seconds, mesh_seconds, renderer_name,
-                      checked, check_seconds)
+    result = MeshExport(mesh, grid, field, scale, unit, distance, volume, pieces, sample_seconds, mesh_seconds,
+                        renderer_name, checked, check_seconds, measures, measure_seconds, min_body)
+    write_mesh(out, points, mesh.faces, title=_title(scene))
+    if report_path is not None:
+        text = json.dumps(report_json(result, out, scene), indent=2) + "\n"
+        with atomic_path(Path(report_path)) as temporary:
+            temporary.write_text(text, encoding="utf-8")
+    return result
 
 
 def _title(scene: Scene) -> str:
@@ -177,7 +236,6 @@ def report(result: MeshExport, out: Path) -> list[str]:
     mesh, grid, scale = result.mesh, result.grid, result.scale
     mm = result.unit == "mm"
     length = " mm" if mm else ""
-    volume_unit = " mm^3" if mm else ""
     pieces = "1 body" if result.bodies == 1 else f"{result.bodies} separate bodies"
     lines = [f"wrote {out} ({result.triangles} triangles, {len(mesh.vertices)} vertices, {pieces})"]
     if mesh.closed and result.check.valid:
@@ -192,11 +250,88 @@ def report(result: MeshExport, out: Path) -> list[str]:
             lines.append(f"as written: {', '.join(result.check.problems())}")
     lines.append(f"largest vertex distance from the exact surface or box: {result.max_distance * scale:.3g}{length} "
                  f"({result.max_distance / grid.step:.3g} grid steps)")
-    if result.volume is not None:
-        share = 100.0 * result.volume / (2.0 * grid.half) ** 3
-        lines.append(f"enclosed volume: {result.volume * scale ** 3:.6g}{volume_unit} ({share:.2f}% of the box)")
+    lines.extend(_measure_lines(result))
     side = 2.0 * grid.half * scale
     units = "" if mm else " (world units; --cell-size MM writes millimetres)"
     lines.append(f"grid {grid.n}^3 over a box {side:.6g}{length} on a side{units}; sampled in {result.sample_seconds:.2f} s "
-                 f"on {result.renderer_name}, meshed in {result.mesh_seconds:.2f} s, checked in {result.check_seconds:.2f} s")
+                 f"on {result.renderer_name}, meshed in {result.mesh_seconds:.2f} s, checked in {result.check_seconds:.2f} s, "
+                 f"measured in {result.measure_seconds:.2f} s")
     return lines
+
+
+def _units(result: MeshExport) -> tuple[str, str, str]:
+    if result.unit == "mm":
+        return "mm", "mm^2", "mm^3"
+    return "units", "units^2", "units^3"
+
+
+def _point(point: tuple[float, float, float], scale: float) -> str:
+    return "(" + ", ".join(f"{x * scale:.4g}" for x in point) + ")"
+
+
+def _feature_line(name: str, feature: Feature | None, scale: float, length: str, none: str) -> str:
+    if feature is None:
+        return f"{name}: {none}"
+    return (f"{name}: {feature.length * scale:.4g} {length} along the normal from {_point(feature.start, scale)} to "
+            f"{_point(feature.end, scale)} {length} (the least of {feature.rays} rays from surface vertices)")
+
+
+def _measure_lines(result: MeshExport) -> list[str]:
+    measures, scale = result.measures, result.scale
+    if measures is None:
+        if result.volume is None:
+            return []
+        return [f"enclosed volume: {result.volume * scale ** 3:.6g}"]
+    length, area, volume = _units(result)
+    said = "" if result.unit == "mm" else " (model units: give --cell-size MM for millimetres)"
+    lines = [f"enclosed volume: {measures.volume * scale ** 3:.6g} ± {measures.volume_error * scale ** 3:.2g} {volume}"
+             f"{said} (the exact solid by quadrature: {measures.exact_volume * scale ** 3:.6g})",
+             f"relative density: {100.0 * measures.density:.2f}% ± {100.0 * measures.density_error:.2f}% of the box",
+             "surface area: " + (f"{measures.area * scale ** 2:.6g} ± {measures.area_error * scale ** 2:.2g} {area}"
+                                 if measures.area_error is not None else f"{measures.area * scale ** 2:.6g} {area}"),
+             _feature_line("thinnest wall", measures.wall, scale, length, "none closes inside the box"),
+             _feature_line("narrowest channel", measures.channel, scale, length,
+                           "none closes inside the box (every channel runs out of it)")]
+    if measures.dropped:
+        lines.append(f"dropped {measures.dropped} {'body' if measures.dropped == 1 else 'bodies'} smaller than "
+                     f"--min-body {result.min_body:g} {volume} ({measures.dropped_volume * scale ** 3:.3g} {volume} in all)")
+    if measures.bodies > 1:
+        shown = ", ".join(f"{v * scale ** 3:.4g}" for v in measures.body_volumes[:6])
+        more = ", ..." if measures.bodies > 6 else ""
+        lines.append(f"bodies: {measures.bodies}, volumes {shown}{more} {volume}")
+    return lines
+
+
+def report_json(result: MeshExport, out: Path, scene: Scene) -> dict[str, Any]:
+    """The printability report that ``--report`` writes, in the mesh file's units."""
+    scale, measures = result.scale, result.measures
+    length, area, volume = _units(result)
+    data: dict[str, Any] = {
+        "mesh": str(out), "title": _title(scene), "units": {"length": length, "area": area, "volume": volume},
+        "unit_note": "millimetres (--cell-size)" if result.unit == "mm" else "model units (no --cell-size given)",
+        "resolution": result.grid.n, "box_side": 2.0 * result.grid.half * scale,
+        "triangles": result.triangles, "vertices": int(len(result.mesh.vertices)), "closed": result.mesh.closed,
+        "valid": bool(result.mesh.closed and result.check.valid), "bodies": result.bodies,
+        "max_vertex_distance": result.max_distance * scale,
+    }
+    if measures is None:
+        return data
+
+    def feature(f: Feature | None) -> dict[str, Any] | None:
+        if f is None:
+            return None
+        return {"length": f.length * scale, "start": [x * scale for x in f.start], "end": [x * scale for x in f.end],
+                "rays": f.rays}
+
+    data.update({
+        "volume": {"value": measures.volume * scale ** 3, "error": measures.volume_error * scale ** 3,
+                   "exact_estimate": measures.exact_volume * scale ** 3},
+        "relative_density": {"value": measures.density, "error": measures.density_error},
+        "area": {"value": measures.area * scale ** 2,
+                 "error": None if measures.area_error is None else measures.area_error * scale ** 2},
+        "thinnest_wall": feature(measures.wall), "narrowest_channel": feature(measures.channel),
+        "body_volumes": [v * scale ** 3 for v in measures.body_volumes],
+        "dropped_bodies": {"count": measures.dropped, "volume": measures.dropped_volume * scale ** 3,
+                           "min_body": result.min_body},
+    })
+    return data

@@ -1,0 +1,264 @@
+"""What a printer needs to know of a closed mesh and of the exact solid it bounds: volume, area and
+relative density with error bars, the thinnest wall and the narrowest channel, and the bodies.
+
+All in world units and float64 here; :mod:`raymarch.printing.export` scales them to the file's.
+
+- **Volume.** The mesh's enclosed volume against a quadrature of the exact solid
+  S = {g > 0} ∩ [−B, B]³ on a fine midpoint grid (each cell counts the share
+  clip(1/2 + g/(|∇g| h), 0, 1), first-order exact across a smooth boundary): the error bar is their
+  difference plus the quadrature's own error, estimated from the same quadrature at half the points
+  (second order: |Q(h) − Q(2h)| / 3).
+- **Area.** The mesh's area against the area of the mesh of the same solid from a grid of half the
+  points (sampled here in float64): chords converge as h², so the error bar is |A(h) − A(2h)| / 3.
+- **Walls and channels.** From every level-set vertex (exact on the surface) a ray along the inward
+  normal ∇g/|∇g| is sphere-traced through the exact field (steps g/L, L the field's Lipschitz
+  bound: no crossing is skipped) to where g returns to 0; its length is the wall there. The same
+  outward through {g < 0} gives the channel. Rays whose far end leaves the box are not counted (the
+  box cuts that wall or channel; the pieces it cuts off are bodies, see ``min_body``).
+- **Bodies.** Connected pieces of the mesh, each with its own enclosed volume; pieces smaller than
+  a volume can be dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.fields import DrawnField
+from ..model.meshing import Grid, Mesh, build_mesh, enclosed_volume
+
+__all__ = ["Feature", "Measures", "body_labels", "drop_small_bodies", "exact_volume", "mesh_area", "area_error",
+           "thinnest", "measure"]
+
+#: Most points per side of the volume quadrature (the cost is M³ evaluations of g and ∇g).
+QUADRATURE_POINTS = 160
+#: Most surface points a wall or channel is measured from.
+RAY_POINTS = 20_000
+_MARCH_STEPS = 400
+
+
+@dataclass(frozen=True)
+class Feature:
+    """The shortest wall or channel found: its length, where it starts (on the surface) and ends."""
+
+    length: float
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+    rays: int
+
+
+@dataclass(frozen=True)
+class Measures:
+    """A closed mesh's measures in world units (see the module's description)."""
+
+    volume: float
+    volume_error: float
+    exact_volume: float
+    area: float
+    area_error: float | None
+    box_volume: float
+    wall: Feature | None
+    channel: Feature | None
+    bodies: int
+    body_volumes: tuple[float, ...]
+    dropped: int
+    dropped_volume: float
+    tolerance: float
+
+    @property
+    def density(self) -> float:
+        """Volume over the box's volume."""
+        return self.volume / self.box_volume
+
+    @property
+    def density_error(self) -> float:
+        """The density's error bar."""
+        return self.volume_error / self.box_volume
+
+
+def body_labels(faces: np.ndarray, vertex_count: int) -> np.ndarray:
+    """Per face, the index (0, 1, ...) of its connected piece (triangles sharing vertices)."""
+    if len(faces) == 0:
+        return np.zeros(0, dtype=np.int64)
+    from scipy.sparse import coo_matrix  # installed with scikit-image, the mesh extra
+    from scipy.sparse.csgraph import connected_components
+
+    rows = np.concatenate([faces[:, 0], faces[:, 1]])
+    cols = np.concatenate([faces[:, 1], faces[:, 2]])
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(vertex_count, vertex_count))
+    _, labels = connected_components(graph, directed=False)
+    _, face_labels = np.unique(labels[faces[:, 0]], return_inverse=True)
+    return np.asarray(face_labels, dtype=np.int64).reshape(-1)
+
+
+def _face_volumes(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    return np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+
+
+def body_volumes(vertices: np.ndarray, faces: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """The enclosed volume of each piece (negative for the shell of a cavity)."""
+    if len(faces) == 0:
+        return np.zeros(0)
+    return np.bincount(labels, weights=_face_volumes(vertices, faces), minlength=int(labels.max()) + 1)
+
+
+def drop_small_bodies(mesh: Mesh, min_volume: float) -> tuple[Mesh, int, float]:
+    """``mesh`` without the pieces whose volume is positive and below ``min_volume`` (slivers the box
+    cuts off; cavity shells are kept), the number dropped and their volume."""
+    labels = body_labels(mesh.faces, len(mesh.vertices))
+    volumes = body_volumes(mesh.vertices, mesh.faces, labels)
+    small = (volumes > 0.0) & (volumes < min_volume)
+    if not small.any():
+        return mesh, 0, 0.0
+    faces = mesh.faces[~small[labels]]
+    used = np.zeros(len(mesh.vertices), dtype=bool)
+    used[faces.ravel()] = True
+    renumber = np.cumsum(used) - 1
+    kept = Mesh(mesh.vertices[used], renumber[faces].astype(mesh.faces.dtype), mesh.on_level[used], mesh.on_box[used],
+                mesh.closed, mesh.grid_index[used], mesh.grid_axis[used])
+    return kept, int(small.sum()), float(volumes[small].sum())
+
+
+def mesh_area(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """The total area of the triangles."""
+    if len(faces) == 0:
+        return 0.0
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    return float(0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum())
+
+
+def _quadrature(field: DrawnField, half: float, m: int) -> float:
+    h = 2.0 * half / m
+    axis = -half + h * (np.arange(m) + 0.5)
+    y, x = np.meshgrid(axis, axis, indexing="ij")
+    plane = np.stack([x, y, np.zeros_like(x)], axis=-1)
+    total = 0.0
+    for z in axis:
+        plane[..., 2] = z
+        g, grad = field.evaluate(plane)
+        norm = np.maximum(np.linalg.norm(grad, axis=-1), 1e-300)
+        total += float(np.clip(0.5 + g / (norm * h), 0.0, 1.0).sum())
+    return total * h ** 3
+
+
+def exact_volume(field: DrawnField, half: float, points: int = QUADRATURE_POINTS) -> tuple[float, float]:
+    """The volume of {g > 0} ∩ [−half, half]³ by quadrature on ``points``³ cells, and its error
+    estimated from ``points``/2 (second-order convergence)."""
+    fine = _quadrature(field, half, points)
+    coarse = _quadrature(field, half, max(points // 2, 4))
+    return fine, abs(fine - coarse) / 3.0
+
+
+def area_error(field: DrawnField, grid: Grid, area: float, dropped: float) -> float | None:
+    """|A(h) − A(2h)| / 3 from a mesh of half the points per side sampled in float64; None when
+    that mesh cannot be made (too coarse to close). Pieces of the coarse mesh below ``dropped``
+    volume are dropped as they were from the fine one."""
+    n = max((grid.n + 1) // 2, 8)
+    if n >= grid.n:
+        return None
+    coarse_grid = Grid(grid.half, n)
+    axis = coarse_grid.axis()
+    points = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1)
+    values = field.value(points).astype(np.float32)
+    try:
+        coarse = build_mesh(values, coarse_grid, field, closed=True)
+    except Exception:  # a grid this coarse may fail where the fine one did not: no estimate then
+        return None
+    if not coarse.closed:
+        return None
+    if dropped > 0.0:
+        coarse, _, _ = drop_small_bodies(coarse, dropped)
+    return abs(area - mesh_area(coarse.vertices, coarse.faces)) / 3.0
+
+
+def _spread(points: np.ndarray, count: int) -> np.ndarray:
+    if len(points) <= count:
+        return points
+    return points[np.linspace(0, len(points) - 1, count).round().astype(np.int64)]
+
+
+def thinnest(field: DrawnField, half: float, starts: np.ndarray, inward: bool, tolerance: float) -> Feature | None:
+    """The shortest chord along the normal from ``starts`` (points on g = 0) through {g > 0}
+    (``inward``) or {g < 0} to where g is 0 again, with its far end inside the box; None if no
+    ray gives one."""
+    if len(starts) == 0:
+        return None
+    sign = 1.0 if inward else -1.0
+    lipschitz = max(field.lipschitz, 1e-300)
+    _, grad = field.evaluate(starts)
+    norm = np.linalg.norm(grad, axis=-1)
+    ok = norm > 1e-3 * lipschitz  # a clear normal
+    starts, norm, direction = starts[ok], norm[ok], sign * grad[ok] / norm[ok, None]
+    limit = 2.0 * np.sqrt(3.0) * half
+    stop = tolerance * lipschitz
+    near = 1e3 * stop  # the march stops this close (in g) on the way down; bisection does the rest
+    t = 4.0 * stop / norm  # off the start's own surface: g is about 4 stop there
+    previous = np.zeros(len(starts))
+    active = np.ones(len(starts), dtype=bool)
+    hit = np.zeros(len(starts), dtype=bool)
+    for step in range(_MARCH_STEPS):
+        index = np.nonzero(active)[0]
+        if not len(index):
+            break
+        g = sign * field.value(starts[index] + t[index, None] * direction[index])
+        if step == 0:
+            done = g <= stop
+            active[index[done]] = False  # the start's own surface curves back: no wall measured there
+        else:
+            done = (g <= near) & (g < previous[index])
+            hit[index[done]] = True
+            active[index[done]] = False
+        moving = index[~done]
+        previous[moving] = g[~done]
+        t[moving] += g[~done] / lipschitz
+        active[moving[t[moving] > limit]] = False
+    index = np.nonzero(hit)[0]
+    if not len(index):
+        return None
+    # At t, 0 <= g <= near (a sphere tracer never crosses): bracket the root ahead, then bisect.
+    origin, ray = starts[index], direction[index]
+    low, high = t[index].copy(), t[index] + tolerance
+    for _ in range(40):
+        beyond = sign * field.value(origin + high[:, None] * ray) <= 0.0
+        if beyond.all():
+            break
+        low = np.where(beyond, low, high)
+        high = np.where(beyond, high, high + 2.0 * (high - t[index]))
+    for _ in range(40):
+        mid = 0.5 * (low + high)
+        inside = sign * field.value(origin + mid[:, None] * ray) > 0.0
+        low = np.where(inside, mid, low)
+        high = np.where(inside, high, mid)
+    length = 0.5 * (low + high)
+    ends = starts[index] + length[:, None] * direction[index]
+    in_box = np.all(np.abs(ends) <= half, axis=1)
+    if not in_box.any():
+        return None
+    length, begin, ends = length[in_box], starts[index][in_box], ends[in_box]
+    best = int(np.argmin(length))
+    return Feature(float(length[best]), tuple(map(float, begin[best])), tuple(map(float, ends[best])),  # type: ignore[arg-type]
+                   int(len(length)))
+
+
+def measure(mesh: Mesh, grid: Grid, field: DrawnField, dropped: int = 0, dropped_volume: float = 0.0,
+            min_body: float = 0.0) -> Measures:
+    """The measures of a closed ``mesh`` of ``field``'s solid on ``grid`` (after ``dropped`` pieces
+    of ``dropped_volume`` in all were dropped, those below ``min_body``)."""
+    half = grid.half
+    volume = enclosed_volume(mesh.vertices, mesh.faces)
+    exact, quadrature_error = exact_volume(field, half, min(QUADRATURE_POINTS, max(64, 2 * (grid.n - 1))))
+    exact -= dropped_volume  # the pieces dropped from the mesh are not in the exact solid either
+    area = mesh_area(mesh.vertices, mesh.faces)
+    labels = body_labels(mesh.faces, len(mesh.vertices))
+    volumes = body_volumes(mesh.vertices, mesh.faces, labels)
+    tolerance = 1e-6 * grid.step
+    inside = np.all(np.abs(mesh.vertices) < half, axis=1)
+    starts = _spread(mesh.vertices[mesh.on_level & inside], RAY_POINTS)
+    return Measures(
+        volume=volume, volume_error=abs(volume - exact) + quadrature_error, exact_volume=exact,
+        area=area, area_error=area_error(field, grid, area, min_body), box_volume=(2.0 * half) ** 3,
+        wall=thinnest(field, half, starts, True, tolerance), channel=thinnest(field, half, starts, False, tolerance),
+        bodies=int(len(volumes)), body_volumes=tuple(sorted(map(float, volumes), reverse=True)),
+        dropped=dropped, dropped_volume=dropped_volume, tolerance=tolerance)
