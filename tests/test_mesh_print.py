@@ -93,7 +93,9 @@ def test_the_solid_report_and_model_units_without_a_cell_size(tmp_path: Path, ca
     assert data is not None and data["units"]["length"] == "units" and "model units" in data["unit_note"]
     assert "model units" in said and " mm" not in said
     wall = data["thinnest_wall"]
-    assert wall is not None and wall["length"] > 1.0
+    # The narrowest neck of f > 0.5 lies in the cell's face x = pi: cos y + cos z > 1.5, widest
+    # across its diagonal, 2 sqrt(2) acos(0.75), which the refined rays find.
+    assert wall is not None and wall["length"] == pytest.approx(2 * np.sqrt(2) * np.arccos(0.75), rel=1e-4)
     start, end = np.array(wall["start"]), np.array(wall["end"])
     assert np.allclose(REFERENCE["schwarz"](*np.stack([start, end]).T), 0.5, atol=1e-6)
     # The void between the solid's lobes runs out of the period cell: no channel closes inside it.
@@ -140,6 +142,12 @@ def test_3mf_needs_a_cell_size_and_the_report_is_never_the_mesh_or_an_input(tmp_
     capsys.readouterr()
     err = refused(tmp_path, capsys, "-o", str(tmp_path / "y.stl"), "--from-png", str(picture), "--report", str(picture))
     assert "--report" in err
+
+
+def test_the_report_of_a_bare_surface_gives_its_area_only(tmp_path: Path, capsys) -> None:
+    _, said, data = export(tmp_path, capsys, "open.stl", "--surface", "gyroid")
+    assert data is not None and not data["closed"] and "volume" not in data and "thinnest_wall" not in data
+    assert data["area"]["value"] > 0 and "open surface" in said
 
 
 def _slicer() -> str | None:

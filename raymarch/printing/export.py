@@ -23,7 +23,7 @@ from ..model.meshcheck import MeshCheck, check_mesh, float32_positions
 from ..model.meshing import MAX_RESOLUTION, MESH_EXTRA, Grid, Mesh, bodies, build_mesh, check_resolution, enclosed_volume
 from ..model.scene import Scene
 from ..model.values import is_real, to_float
-from .measure import Feature, Measures, drop_small_bodies, measure
+from .measure import Feature, Measures, drop_small_bodies, measure, mesh_area
 
 __all__ = ["DEFAULT_RESOLUTION", "MeshExport", "check_mesh_support", "mesh_box", "mesh_scale", "mesh_scene",
            "export_mesh", "report", "report_json"]
@@ -273,7 +273,7 @@ def _feature_line(name: str, feature: Feature | None, scale: float, length: str,
     if feature is None:
         return f"{name}: {none}"
     return (f"{name}: {feature.length * scale:.4g} {length} along the normal from {_point(feature.start, scale)} to "
-            f"{_point(feature.end, scale)} {length} (the least of {feature.rays} rays from surface vertices)")
+            f"{_point(feature.end, scale)} {length} (the least of {feature.rays} rays from surface vertices, refined)")
 
 
 def _measure_lines(result: MeshExport) -> list[str]:
@@ -314,7 +314,8 @@ def report_json(result: MeshExport, out: Path, scene: Scene) -> dict[str, Any]:
         "valid": bool(result.mesh.closed and result.check.valid), "bodies": result.bodies,
         "max_vertex_distance": result.max_distance * scale,
     }
-    if measures is None:
+    if measures is None:  # an open surface: its area only
+        data["area"] = {"value": mesh_area(result.mesh.vertices, result.mesh.faces) * scale ** 2, "error": None}
         return data
 
     def feature(f: Feature | None) -> dict[str, Any] | None:

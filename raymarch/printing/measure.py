@@ -36,6 +36,8 @@ QUADRATURE_POINTS = 160
 #: Most surface points a wall or channel is measured from.
 RAY_POINTS = 20_000
 _MARCH_STEPS = 400
+#: How many of the shortest chords are refined around their starts.
+REFINED = 16
 
 
 @dataclass(frozen=True)
@@ -179,13 +181,13 @@ def _spread(points: np.ndarray, count: int) -> np.ndarray:
     return points[np.linspace(0, len(points) - 1, count).round().astype(np.int64)]
 
 
-def thinnest(field: DrawnField, half: float, starts: np.ndarray, inward: bool, tolerance: float) -> Feature | None:
-    """The shortest chord along the normal from ``starts`` (points on g = 0) through {g > 0}
-    (``inward``) or {g < 0} to where g is 0 again, with its far end inside the box; None if no
-    ray gives one."""
+def _chords(field: DrawnField, half: float, starts: np.ndarray, sign: float,
+            tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The chords along the normal from ``starts`` (points on g = 0) through {sign g > 0} to where
+    g is 0 again, their far ends inside the box: (starts, lengths, ends) of those found."""
+    nothing = (np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)))
     if len(starts) == 0:
-        return None
-    sign = 1.0 if inward else -1.0
+        return nothing
     lipschitz = max(field.lipschitz, 1e-300)
     _, grad = field.evaluate(starts)
     norm = np.linalg.norm(grad, axis=-1)
@@ -216,7 +218,7 @@ def thinnest(field: DrawnField, half: float, starts: np.ndarray, inward: bool, t
         active[moving[t[moving] > limit]] = False
     index = np.nonzero(hit)[0]
     if not len(index):
-        return None
+        return nothing
     # At t, 0 <= g <= near (a sphere tracer never crosses): bracket the root ahead, then bisect.
     origin, ray = starts[index], direction[index]
     low, high = t[index].copy(), t[index] + tolerance
@@ -234,12 +236,57 @@ def thinnest(field: DrawnField, half: float, starts: np.ndarray, inward: bool, t
     length = 0.5 * (low + high)
     ends = starts[index] + length[:, None] * direction[index]
     in_box = np.all(np.abs(ends) <= half, axis=1)
-    if not in_box.any():
+    return starts[index][in_box], length[in_box], ends[in_box]
+
+
+def _onto_surface(field: DrawnField, points: np.ndarray) -> np.ndarray:
+    """``points`` moved onto g = 0 by Newton steps along the gradient (float64)."""
+    for _ in range(8):
+        g, grad = field.evaluate(points)
+        points = points - (g / np.maximum(np.einsum("ij,ij->i", grad, grad), 1e-300))[:, None] * grad
+    return points
+
+
+def thinnest(field: DrawnField, half: float, starts: np.ndarray, inward: bool, tolerance: float,
+             spacing: float = 0.0) -> Feature | None:
+    """The shortest chord along the normal from ``starts`` (points on g = 0) through {g > 0}
+    (``inward``) or {g < 0} to where g is 0 again, with its far end inside the box; None if no
+    ray gives one. With a ``spacing`` (of the starts), the best few are then refined: starts
+    around each, from ``spacing`` / 2 down, moved onto the surface and traced, keep the least."""
+    sign = 1.0 if inward else -1.0
+    begin, length, ends = _chords(field, half, starts, sign, tolerance)
+    if not len(length):
         return None
-    length, begin, ends = length[in_box], starts[index][in_box], ends[in_box]
+    rays = int(len(length))
+    if spacing > 0.0:
+        keep = np.argsort(length)[:REFINED]
+        begin, length, ends = begin[keep], length[keep], ends[keep]
+        radius = 0.5 * spacing
+        angles = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
+        while radius > 1e-4 * spacing:
+            _, grad = field.evaluate(begin)
+            normal = grad / np.maximum(np.linalg.norm(grad, axis=-1), 1e-300)[:, None]
+            helper = np.where(np.abs(normal[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
+            u = np.cross(normal, helper)
+            u /= np.linalg.norm(u, axis=-1)[:, None]
+            v = np.cross(normal, u)
+            offsets = radius * (np.cos(angles)[None, :, None] * u[:, None] + np.sin(angles)[None, :, None] * v[:, None])
+            candidates = _onto_surface(field, (begin[:, None] + offsets).reshape(-1, 3))
+            owner = np.repeat(np.arange(len(begin)), len(angles))
+            fine = np.all(np.abs(candidates) < half, axis=1)
+            candidates, owner = candidates[fine], owner[fine]
+            starts_found, found, far = _chords(field, half, candidates, sign, tolerance)
+            if len(found):
+                # Map each chord found back to its owner by its start (the chords keep their order).
+                index = {tuple(p): o for p, o in zip(candidates.tolist(), owner.tolist())}
+                for p, n, e in zip(starts_found, found, far):
+                    o = index[tuple(p.tolist())]
+                    if n < length[o]:
+                        begin[o], length[o], ends[o] = p, n, e
+            radius *= 0.5
     best = int(np.argmin(length))
     return Feature(float(length[best]), tuple(map(float, begin[best])), tuple(map(float, ends[best])),  # type: ignore[arg-type]
-                   int(len(length)))
+                   rays)
 
 
 def measure(mesh: Mesh, grid: Grid, field: DrawnField, dropped: int = 0, dropped_volume: float = 0.0,
@@ -259,6 +306,7 @@ def measure(mesh: Mesh, grid: Grid, field: DrawnField, dropped: int = 0, dropped
     return Measures(
         volume=volume, volume_error=abs(volume - exact) + quadrature_error, exact_volume=exact,
         area=area, area_error=area_error(field, grid, area, min_body), box_volume=(2.0 * half) ** 3,
-        wall=thinnest(field, half, starts, True, tolerance), channel=thinnest(field, half, starts, False, tolerance),
+        wall=thinnest(field, half, starts, True, tolerance, grid.step),
+        channel=thinnest(field, half, starts, False, tolerance, grid.step),
         bodies=int(len(volumes)), body_volumes=tuple(sorted(map(float, volumes), reverse=True)),
         dropped=dropped, dropped_volume=dropped_volume, tolerance=tolerance)
