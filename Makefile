@@ -14,7 +14,7 @@ TEST_STAMP := $(VENV)/.test-installed
 PIP := $(BIN)/python -m pip install -q --constraint $(LOCK)
 
 DEMO_PACKAGES := libegl1 libgl1
-TEST_PACKAGES := $(DEMO_PACKAGES) libosmesa6 xvfb xauth glslang-tools parallel chromium admesh
+TEST_PACKAGES := $(DEMO_PACKAGES) libosmesa6 xvfb xauth glslang-tools parallel chromium admesh prusa-slicer
 
 .PHONY: demo test lock docs-images system-demo system-test bench clean
 
