@@ -27,6 +27,8 @@ uniform int   u_output;
 uniform vec2  u_subpixel;     // where in the pixel this pass samples, in pixels from its centre
 uniform float u_feature_scale; // size of the surface's features (a quarter period, or r)
 uniform float u_pixel_angle;   // a pixel's width per unit distance, for texture filtering
+uniform int   u_ao_pass;       // this pass among the picture's u_ao_passes (supersamples): its share of
+uniform int   u_ao_passes;     // each pixel's occlusion directions
 
 out vec4 frag;
 
@@ -86,6 +88,9 @@ vec4 radiance(vec3 rd) {
 
 void main() {
     vec2 pixel = gl_FragCoord.xy + u_pixel_offset;
+    g_ao_pixel = pixel;
+    g_ao_pass = u_ao_pass;
+    g_ao_passes = u_ao_passes;
     // One sample per pixel: supersampling is passes at sub-pixel offsets averaged by the host in
     // linear light, because llvmpipe runs a trace nested in a sample loop about 2.5 times slower.
     if (u_output == OUTPUT_COLOR || u_output == OUTPUT_LINEAR) {

@@ -108,6 +108,7 @@ vec3 cut_color(vec2 pixel) {
             float towards = dot(u_plane_normal, u_light_dir);
             if (towards > 0.0) reach = max((offset - dot(u_plane_normal, p)) / towards, 0.0);
             vec3 base = seen_side(p, hit.side) > 0.0 ? u_color_positive : u_color_negative;
+            g_cut = vec4(u_plane_normal, offset);  // nor does it occlude
             color = shade(rd, n, base, u_up, light_at(p, rd, n, u_feature_scale, reach));
         }
     }
@@ -131,8 +132,11 @@ void main() {
         return;
     }
     vec3 sum = vec3(0.0);
+    g_ao_pixel = gl_FragCoord.xy;
+    g_ao_passes = u_ssaa * u_ssaa;  // the samples share the pixel's occlusion directions
     for (int a = 0; a < u_ssaa; ++a)
         for (int b = 0; b < u_ssaa; ++b) {
+            g_ao_pass = a * u_ssaa + b;
             vec2 pixel = gl_FragCoord.xy + (vec2(a, b) + 0.5) / float(u_ssaa) - 0.5;
             sum += u_mode == MODE_CUT ? cut_color(pixel) : plane_color(pixel);
         }

@@ -23,7 +23,7 @@ SIZE = (48, 36)
 # Scenes that between them move every field (a pattern and a solid do not go together).
 PATTERNED = Scene(surface="schwarz", c=0.3, bounds=2.5, color_positive=(0.9, 0.2, 0.3), color_negative=(0.1, 0.7, 0.4),
                   sky_top=(0.05, 0.1, 0.3), sky_bottom=(0.8, 0.6, 0.4), fog=0.02, shadows=False, texture="pinwheel",
-                  texture_kind="disk", texture_mode="kaleidoscope", colors=3, light=(0.3, -0.4, 0.85))
+                  texture_kind="disk", texture_mode="kaleidoscope", colors=3, light=(0.3, -0.4, 0.85), ao_radius=1.25)
 SOLID = Scene(surface="gyroid", c=0.2, thickness=0.35, bounds=2.0, cap_color=(0.3, 0.3, 0.9), color_by="z",
               color_range=(-1.5, 1.25), colormap="magma", transparent=True, s=0.75, r=2.5, h=0.5, p=3.0, blend=0.5)
 CARVED = Scene(surface="schwarz-d", c=-0.25, solid="negative", cap_color=(0.9, 0.9, 0.1), sky_top=(0.5, 0.5, 0.5),
@@ -88,3 +88,12 @@ def test_bad_colours_and_steps_are_refused(option, tmp_path: Path, capsys):
     assert raymarch(["render", "--size", "8x6", "-q", option, "-o", str(out)]) == 2 and not out.exists()
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and option.split("=")[0] in err[0], err
+
+
+@pytest.mark.parametrize("tiny,unit", [("--up=0,0,1e-200", "--up=0,0,1"), ("--light=1e-200,0,0", "--light=1,0,0"),
+                                       ("--up=0,1e-300,1e-300", "--up=0,1,1")])
+def test_a_tiny_direction_is_a_direction(tiny, unit, tmp_path: Path):
+    a, b = tmp_path / "tiny.png", tmp_path / "unit.png"
+    common = ["render", "--size", "16x12", "--ssaa", "1", "-q"]
+    assert raymarch([*common, tiny, "-o", str(a)]) == 0 and raymarch([*common, unit, "-o", str(b)]) == 0
+    assert np.array_equal(pixels(a), pixels(b))

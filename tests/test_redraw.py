@@ -20,6 +20,8 @@ MATRIX = [
     ["--size", "32x24", "--surface", "gyroid", "--thickness", "0.25", "--c", "0.1"],
     ["--size", "32x24", "--formula", "cos 2x + cos y + cos z", "--solid", "positive", "--bounds", "2pi"],
     ["--size", "32x24", "--surface", "neovius", "--color-by", "mean-curvature"],
+    ["--size", "40x30", "--surface", "gyroid", "--color-by", "z", "--colorbar", "bottom", "--ao-radius", "2.5"],
+    ["--size", "32x24", "--color-by", "x", "--colorbar", "none", "--ssaa", "3"],
     ["--size", "32x24", "--texture", "pinwheel", "--texture-mode", "kaleidoscope", "--colors", "3", "--eye=pi,4.2,0",
      "--target=pi,pi/2,0", "--fov", "60"],
 ]

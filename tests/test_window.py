@@ -39,6 +39,7 @@ from raymarch.window import settings as stepping
 from raymarch.window import viewer as window
 from raymarch.window.controller import Controller
 from raymarch.window.hud import window_title
+from raymarch.window.viewer import SCREENSHOT_SSAA as SHOT  # screenshots are stills at 2 x 2
 
 glfw = pytest.importorskip("glfw")
 
@@ -182,7 +183,7 @@ def test_screenshot_equals_headless_render(open_viewer, renderer, tmp_path, scen
     assert viewer.renderer.tracing == renderer.tracing
     shot = np.asarray(Image.open(out))
     assert shot.shape == (SIZE[1], SIZE[0], 3)
-    assert_same_picture(shot, renderer.render(scene, camera, SIZE))
+    assert_same_picture(shot, renderer.render(scene, camera, SIZE, ssaa=SHOT))
     stored_scene, stored_camera, settings = read_png_metadata(out)
     assert stored_scene == scene and stored_camera == camera and settings["size"] == list(SIZE)
 
@@ -194,7 +195,7 @@ def test_cli_view_screenshot_equals_render(display, renderer, tmp_path):
                             cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert str(out.resolve()) in result.stdout and "drew 3 frames" in result.stdout
-    expected = renderer.render(Scene(surface="lame", p=1.5, r=2.0), Camera(eye=(-5.0, 4.0, 3.0)), SIZE)
+    expected = renderer.render(Scene(surface="lame", p=1.5, r=2.0), Camera(eye=(-5.0, 4.0, 3.0)), SIZE, ssaa=SHOT)
     assert_same_picture(np.asarray(Image.open(out)), expected)
     assert [p.name for p in tmp_path.iterdir()] == ["view.png"]
 
@@ -218,8 +219,9 @@ def test_view_takes_the_scene_options_of_render():
     def options(name):
         return {s for action in commands[name]._actions for s in action.option_strings}
 
-    assert options("render") - {"-o", "--output", "--aov", "--ssaa", "--egl-device", "--backend"} <= options("view")  # headless only
-    assert {"--frames", "--screenshot", "--no-vsync", "--preview-scale"} <= options("view")
+    headless = {"-o", "--output", "--aov", "--egl-device", "--backend", "--colorbar"}  # a PNG's strip, not the window's
+    assert options("render") - headless - {"--seed", "--path-samples"} <= options("view")
+    assert {"--frames", "--screenshot", "--ssaa", "--no-vsync", "--preview-scale"} <= options("view")
 
 
 def test_bad_view_options_are_one_line(display, tmp_path, capsys):
@@ -326,7 +328,7 @@ def test_parameter_keys_change_scene_and_uniforms(open_viewer, renderer, tmp_pat
     out = tmp_path / "triple-cos.png"
     viewer.step(capture=out)
     assert uniform(viewer, "u_overshoot") == pytest.approx(1.1)
-    assert_same_picture(np.asarray(Image.open(out)), renderer.render(c.scene, c.camera, SIZE))
+    assert_same_picture(np.asarray(Image.open(out)), renderer.render(c.scene, c.camera, SIZE, ssaa=SHOT))
 
     period = c.scene.period()
     bounds = []
@@ -455,8 +457,8 @@ def test_preview_while_moving_then_refine_to_full(open_viewer, renderer, tmp_pat
     assert strips == SIZE[1] and viewer.stats.kind == "full" and viewer.stats.size == SIZE
     assert not viewer._needs_work()  # nothing left to draw: the loop waits for input
     out = tmp_path / "refined.png"
-    viewer.step(capture=out)  # the refined frame, not traced again
-    assert_same_picture(np.asarray(Image.open(out)), renderer.render(c.scene, c.camera, SIZE))
+    viewer.step(capture=out)  # the refined frame, traced again as a still
+    assert_same_picture(np.asarray(Image.open(out)), renderer.render(c.scene, c.camera, SIZE, ssaa=SHOT))
     assert c.scene.c == pytest.approx(0.4)
 
 
@@ -471,7 +473,7 @@ def test_p_saves_a_screenshot_and_prints_its_path(open_viewer, renderer, tmp_pat
     assert printed == [f"saved {shot.resolve()} (160x120)"]
     scene, camera, _ = read_png_metadata(shot)
     assert scene.h == pytest.approx(1.1) and camera == viewer.camera
-    assert_same_picture(np.asarray(Image.open(shot)), renderer.render(scene, camera, SIZE))
+    assert_same_picture(np.asarray(Image.open(shot)), renderer.render(scene, camera, SIZE, ssaa=SHOT))
 
 
 def test_overlay_draws_on_the_window_only(open_viewer, renderer, tmp_path, monkeypatch):
@@ -482,7 +484,7 @@ def test_overlay_draws_on_the_window_only(open_viewer, renderer, tmp_path, monke
     out = tmp_path / "shot.png"
     viewer.step(full=True, capture=out)
     expected = renderer.render(Scene(), Camera(), SIZE)
-    assert_same_picture(np.asarray(Image.open(out)), expected)
+    assert_same_picture(np.asarray(Image.open(out)), renderer.render(Scene(), Camera(), SIZE, ssaa=SHOT))
     corner = (slice(0, 30), slice(0, 80))
     assert mean_difference(frames[-1][corner], expected[corner]).max() > 5  # text and panel on screen
     press(viewer, glfw.KEY_H)
@@ -503,10 +505,10 @@ def test_resize_follows_the_framebuffer(open_viewer, renderer, tmp_path, monkeyp
     press(viewer, glfw.KEY_P)  # P saves what the window shows, at the window's size
     viewer.step()
     (shot,) = tmp_path.glob("raymarch-view-*.png")
-    assert_same_picture(np.asarray(Image.open(shot)), renderer.render(Scene(), Camera(), (200, 150)))
+    assert_same_picture(np.asarray(Image.open(shot)), renderer.render(Scene(), Camera(), (200, 150), ssaa=SHOT))
     out = tmp_path / "as-rendered.png"  # --screenshot keeps its promise: the picture at --size
     viewer.step(capture=out)
-    assert_same_picture(np.asarray(Image.open(out)), renderer.render(Scene(), Camera(), SIZE))
+    assert_same_picture(np.asarray(Image.open(out)), renderer.render(Scene(), Camera(), SIZE, ssaa=SHOT))
 
 
 def test_close_and_escape_end_the_view(open_viewer, tmp_path):
@@ -663,7 +665,7 @@ def test_x_events_drive_the_window_like_a_user(display, renderer, tmp_path):
     assert scene.c == pytest.approx(0.4)
     start = default_camera(Scene(c=0.3), SIZE[0] / SIZE[1])  # no --eye: the default direction, framed
     assert np.allclose(camera.eye, nav.orbit(start, -math.pi / 4, 0.0).eye, atol=1e-6)
-    assert_same_picture(np.asarray(Image.open(shot)), renderer.render(scene, camera, SIZE))
+    assert_same_picture(np.asarray(Image.open(shot)), renderer.render(scene, camera, SIZE, ssaa=SHOT))
 
 
 # -- faults ---------------------------------------------------------------------------------------
@@ -758,7 +760,7 @@ def test_t_cycles_patterns_and_shift_t_the_mode(open_viewer, renderer, tmp_path)
     out = tmp_path / "pattern.png"
     viewer.step(capture=out)
     assert viewer.renderer._key["TEXTURE_FIXED"] == 1 and uniform(viewer, "u_texture_mode") == 0  # the pattern's program
-    assert_same_picture(np.asarray(Image.open(out)), renderer.render(c.scene, c.camera, SIZE))
+    assert_same_picture(np.asarray(Image.open(out)), renderer.render(c.scene, c.camera, SIZE, ssaa=SHOT))
     visited = set()
     for _ in range(len(SURFACES)):  # with a pattern on, surfaces that cannot carry it are skipped
         press(viewer, glfw.KEY_N)
@@ -859,7 +861,7 @@ def test_section_frames_equal_the_cut_view(open_viewer, sections, tmp_path, monk
     assert strips > 1 and viewer.stats.kind == "full"
 
     def expected(size=SIZE):
-        return sections.cut(c.scene, c.camera, c.section, size, c.section_match, ssaa=1, tracing=viewer.renderer.tracing)
+        return sections.cut(c.scene, c.camera, c.section, size, c.section_match, ssaa=SHOT, tracing=viewer.renderer.tracing)
 
     press(viewer, glfw.KEY_P)  # what the window shows: the refined frame, without the overlay
     assert viewer.step()

@@ -14,7 +14,7 @@ from ..gl.glpass import GLResource
 from ..gl.renderer import Renderer
 from ..model.camera import Camera
 from ..model.errors import UsageError, install_hint
-from ..model.lighting import camera_light
+from ..model.lighting import AO_SAMPLES_MOVING, camera_light
 from ..model.scene import Scene
 
 MESH_EXTRA = install_hint("bench", "scikit-image")
@@ -193,11 +193,11 @@ def bench_sweep(size: tuple[int, int], frames: int, resolution: int, backend: st
             route.release()
         scene = Scene(surface="triple-cos", s=1.0, r=math.pi, h=0.0)
 
-        def sweep_ms(base: Scene) -> float:
-            renderer.render(base.replace(h=1.0), camera, size)  # warm-up
+        def sweep_ms(base: Scene) -> float:  # frames as a moving slider draws them (few occlusion directions)
+            renderer.color(base.replace(h=1.0), camera, size, 1, AO_SAMPLES_MOVING)  # warm-up
             started = time.perf_counter()
             for h in sweep:
-                renderer.render(base.replace(h=float(h)), camera, size)
+                renderer.color(base.replace(h=float(h)), camera, size, 1, AO_SAMPLES_MOVING)
             return 1000.0 * (time.perf_counter() - started) / frames
 
         march_ms = sweep_ms(scene)

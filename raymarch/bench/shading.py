@@ -10,6 +10,7 @@ import numpy as np
 
 from ..gl.renderer import Renderer
 from ..model.camera import Camera
+from ..model.lighting import AO_SAMPLES_MOVING, AO_SAMPLES_STILL
 from ..model.nodal import BUILTINS
 from ..model.scene import Scene
 from .tracers import SCENES, median_ms
@@ -17,11 +18,13 @@ from .tracers import SCENES, median_ms
 
 @dataclass
 class ShadingResult:
-    """One scene's frame times: tracing alone, shaded, and shaded without shadows."""
+    """One scene's frame times: tracing alone, shaded, and shaded without shadows (moving frames,
+    with few directions of occlusion), and shaded as a still (AO_SAMPLES_STILL directions)."""
     scene: str
     trace_ms: float
     shaded_ms: float
     no_shadows_ms: float
+    still_ms: float
 
 
 @dataclass
@@ -52,14 +55,17 @@ def random_formula(terms: int = 20, seed: int = 20261215) -> str:
 
 
 def bench_shading(size: tuple[int, int], repeats: int, backend: str) -> list[ShadingResult]:
-    """Trace-only and shaded frame times of the standard scenes, default tracer."""
+    """Trace-only and shaded frame times of the standard scenes, default tracer: moving frames,
+    and a still's (one sample per pixel, all its occlusion directions)."""
     results = []
     with Renderer(backend=backend) as renderer:
         for name, (scene, camera) in SCENES.items():
             trace = median_ms(partial(renderer.render, scene, camera, size, "depth"), repeats)
-            shaded = median_ms(partial(renderer.render, scene, camera, size), repeats)
-            plain = median_ms(partial(renderer.render, scene.replace(shadows=False), camera, size), repeats)
-            results.append(ShadingResult(name, trace, shaded, plain))
+            shaded = median_ms(partial(renderer.color, scene, camera, size, 1, AO_SAMPLES_MOVING), repeats)
+            plain = median_ms(partial(renderer.color, scene.replace(shadows=False), camera, size, 1, AO_SAMPLES_MOVING),
+                              repeats)
+            still = median_ms(partial(renderer.color, scene, camera, size, 1), repeats)
+            results.append(ShadingResult(name, trace, shaded, plain, still))
     return results
 
 
@@ -90,12 +96,13 @@ def bench_nodal(size: tuple[int, int], backend: str) -> list[NodalResult]:
 
 def report_shading(shading: list[ShadingResult], nodal: list[NodalResult]) -> str:
     """Both tables as Markdown."""
-    lines = ["", "Shading beside tracing (default tracer):", "",
-             "| scene | trace only ms | shaded ms | shaded, no shadows ms | shading share |",
-             "| --- | ---: | ---: | ---: | ---: |"]
+    lines = ["", f"Shading beside tracing (default tracer; moving frames take {AO_SAMPLES_MOVING} directions of "
+             f"occlusion a pixel, a still {AO_SAMPLES_STILL}):", "",
+             "| scene | trace only ms | shaded ms | shaded, no shadows ms | shading share | still ms |",
+             "| --- | ---: | ---: | ---: | ---: | ---: |"]
     for r in shading:
         lines.append(f"| {r.scene} | {r.trace_ms:.1f} | {r.shaded_ms:.1f} | {r.no_shadows_ms:.1f} | "
-                     f"{100 * (1 - r.trace_ms / r.shaded_ms):.0f}% |")
+                     f"{100 * (1 - r.trace_ms / r.shaded_ms):.0f}% | {r.still_ms:.1f} |")
     lines += ["", "Nodal surfaces (default tracer, standard level, one cell):", "",
               "| surface | terms | mean steps | p99 steps | capped | median depth error |",
               "| --- | ---: | ---: | ---: | ---: | ---: |"]

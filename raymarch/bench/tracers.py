@@ -15,6 +15,7 @@ import numpy as np
 
 from ..gl.renderer import Renderer
 from ..model.camera import Camera
+from ..model.lighting import AO_SAMPLES_MOVING
 from ..model.scene import Scene
 from ..model.tracing import TRACERS, Tracing
 
@@ -69,7 +70,7 @@ def bench_tracers(size: tuple[int, int], repeats: int, backend: str) -> tuple[li
         info = machine(renderer)
         for scene_name, (scene, camera) in SCENES.items():
             renderer.tracing = Tracing(tracer="floor")
-            draw = partial(renderer.render, scene, camera, size)
+            draw = partial(renderer.color, scene, camera, size, 1, AO_SAMPLES_MOVING)  # a moving frame
             floor_ms = median_ms(draw, repeats)
             results.append(TracerResult(scene_name, "floor", 1.0, 1.0, 1.0, 0.0, floor_ms, 1.0))
             for tracer in TRACERS:

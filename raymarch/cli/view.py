@@ -7,11 +7,12 @@ import math
 import time
 from typing import Any
 
+from ..gl.renderer import MAX_SSAA
 from ..io.files import OutputError, check_writable
 from ..model.errors import ParameterError, UsageError
 from ..window.display import NoDisplayError
 from ..window.scheduler import MIN_PREVIEW_SCALE, PREVIEW_BUDGET_S
-from ..window.viewer import Viewer
+from ..window.viewer import SCREENSHOT_SSAA, Viewer
 from .limits import MAX_FRAMES, whole
 from .options import SCENE_PARTS, add_scene_options, inputs_of, parse_path, parse_section, scene_and_camera, tracing_from
 
@@ -45,6 +46,9 @@ def register_command(commands: Any) -> None:
                       help=f"draw N full-resolution frames (1..{MAX_FRAMES}), then exit")
     view.add_argument("--screenshot", type=parse_path, metavar="PNG",
                       help="write the last frame here (full resolution, as `raymarch render` writes it) when the view ends")
+    view.add_argument("--ssaa", type=whole(1, MAX_SSAA), default=SCREENSHOT_SSAA, metavar="N",
+                      help=f"N x N samples per pixel of screenshots (--screenshot and the P key), 1..{MAX_SSAA} "
+                           f"(default {SCREENSHOT_SSAA}; 1: the frame on the window as it is)")
     view.add_argument("--vsync", action=argparse.BooleanOptionalAction, default=True,
                       help="wait for the display's refresh on swap (default on; --no-vsync to measure)")
     view.add_argument("--overlay", action=argparse.BooleanOptionalAction, default=False,
@@ -82,7 +86,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         check_writable(args.screenshot, "--screenshot", inputs=inputs_of(args, scene))  # never a file it reads
     try:
         viewer = Viewer(scene, camera, size, tracing, vsync=args.vsync, overlay=args.overlay,
-                        preview_scale=args.preview_scale, section=section)
+                        preview_scale=args.preview_scale, section=section, screenshot_ssaa=args.ssaa)
     except NoDisplayError as error:
         raise UsageError(f"no display to open a window on ({error}); `raymarch render` draws pictures without one") from None
     with viewer:

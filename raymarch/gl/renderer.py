@@ -18,6 +18,8 @@ from ..model.budget import check_budget
 from ..model.camera import Camera
 from ..model.color import linear_to_srgb8
 from ..model.errors import ParameterError
+from ..model.lighting import AO_SAMPLES_AOV
+from ..model.lighting import ao_samples as still_ao_samples
 from ..model.nodal import SOLID_SURFACES
 from ..model.polys import default_color_range
 from ..model.scene import TEXTURED_SURFACES, Scene
@@ -82,10 +84,15 @@ class Renderer(GLPass):
         self._color_ranges: dict[str, tuple[float, float]] = {}
 
     # -- programs ---------------------------------------------------------------------------
-    def _variant(self, scene: Scene, output: int) -> dict[str, int]:
-        """What a program is specialised for: surface family, output, tracer, pattern on/off."""
-        return {"SURFACE_FIXED": shader_surface(scene), "OUTPUT_FIXED": output,
-                "TRACER_FIXED": self.tracing.shader_id, "TEXTURE_FIXED": int(scene.texture is not None)}
+    def _variant(self, scene: Scene, output: int, ao_samples: int | None = None) -> dict[str, int]:
+        """What a program is specialised for: surface family, output, tracer, pattern on/off, and
+        no occlusion at all (moving frames: ``ao_samples`` 0, which llvmpipe only skips when the
+        program is compiled for it)."""
+        variant = {"SURFACE_FIXED": shader_surface(scene), "OUTPUT_FIXED": output,
+                   "TRACER_FIXED": self.tracing.shader_id, "TEXTURE_FIXED": int(scene.texture is not None)}
+        if ao_samples == 0:
+            variant["AO_SAMPLES_FIXED"] = 0
+        return variant
 
     def _color_range(self, scene: Scene) -> tuple[float, float]:
         """The colormap's range for a scene coloured by a scalar, found once per scene."""
@@ -135,23 +142,31 @@ class Renderer(GLPass):
         output: int = OUTPUT_COLOR,
         offset: tuple[int, int] = (0, 0),
         subpixel: tuple[float, float] = (0.0, 0.0),
+        ao_samples: int | None = None,
+        ao_pass: tuple[int, int] = (0, 1),
     ) -> None:
         """Draw the image of ``size`` (or the part of it at ``offset``, in GL pixel coordinates
         from the bottom left) into ``framebuffer``'s whole viewport, one sample per pixel at
-        ``subpixel`` from each pixel's centre."""
+        ``subpixel`` from each pixel's centre, with ``ao_samples`` directions of ambient occlusion
+        per pixel (None: a still's, :func:`~raymarch.model.lighting.ao_samples`; a moving frame
+        takes :data:`~raymarch.model.lighting.AO_SAMPLES_MOVING`). ``ao_pass`` = (i, n): this is
+        pass i of the n that share each pixel's directions (the supersamples of a still)."""
         if scene.color_by != "side" and scene.color_range is None:
             scene = scene.replace(color_range=self._color_range(scene))
-        uniforms = frame_uniforms(scene, camera, size, self.tracing, output)
+        uniforms = frame_uniforms(scene, camera, size, self.tracing, output,
+                                  ao_samples=still_ao_samples() if ao_samples is None else ao_samples)
         uniforms["u_pixel_offset"] = (float(offset[0]), float(offset[1]))
         uniforms["u_subpixel"] = (float(subpixel[0]), float(subpixel[1]))
+        uniforms["u_ao_pass"], uniforms["u_ao_passes"] = int(ao_pass[0]), int(ao_pass[1])
         with self.current():
             texture = self._texture_for(scene)
             texture.use(location=0)
             uniforms["u_texture_size"] = float(texture.width)
-            self.draw_program(self._variant(scene, output), uniforms, framebuffer, scene_prelude(scene))
+            self.draw_program(self._variant(scene, output, ao_samples), uniforms, framebuffer, scene_prelude(scene))
 
     def _pass(self, scene: Scene, camera: Camera, size: tuple[int, int], output: int,
-              subpixel: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+              subpixel: tuple[float, float] = (0.0, 0.0), ao_samples: int | None = None,
+              ao_pass: tuple[int, int] = (0, 1)) -> np.ndarray:
         """One pass over the whole picture in tiles: (H, W, 4), row 0 at the top."""
         width, height = self.check_size(size)
         kind = "color" if output == OUTPUT_COLOR else "data"
@@ -161,7 +176,8 @@ class Renderer(GLPass):
                 for x0 in range(0, width, TILE):
                     tw, th = min(TILE, width - x0), min(TILE, height - y0)
                     target = self.target(tw, th, kind)
-                    self.draw(target, scene, camera, (width, height), output, offset=(x0, y0), subpixel=subpixel)
+                    self.draw(target, scene, camera, (width, height), output, offset=(x0, y0), subpixel=subpixel,
+                              ao_samples=ao_samples, ao_pass=ao_pass)
                     raw = target.read(components=4, dtype="f1" if kind == "color" else "f4")
                     image[y0 : y0 + th, x0 : x0 + tw] = np.frombuffer(raw, image.dtype).reshape(th, tw, 4)
         return image[::-1]  # GL rows run bottom to top
@@ -179,15 +195,19 @@ class Renderer(GLPass):
             data = np.frombuffer(target.read(components=4, dtype="f4"), np.float32)
         return float(data[0]) if data[3] > 0.5 else math.inf
 
-    def linear_color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1) -> np.ndarray:
+    def linear_color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1,
+                     ao_samples: int | None = None) -> np.ndarray:
         """The shaded picture in linear light, (H, W, 4) float64: colour (straight, not
-        premultiplied) and coverage, the fraction of the N x N samples that meet the surface."""
+        premultiplied) and coverage, the fraction of the N x N samples that meet the surface.
+        Each pass takes ``ao_samples`` directions of occlusion (None: its share of a still's)."""
         check_ssaa(ssaa)
+        ao_samples = still_ao_samples(ssaa) if ao_samples is None else ao_samples
         colour, coverage = None, None
         for a in range(ssaa):
             for b in range(ssaa):
                 offset = ((a + 0.5) / ssaa - 0.5, (b + 0.5) / ssaa - 0.5)
-                sample = self._pass(scene, camera, size, OUTPUT_LINEAR, offset).astype(np.float64)
+                sample = self._pass(scene, camera, size, OUTPUT_LINEAR, offset, ao_samples,
+                                    (a * ssaa + b, ssaa * ssaa)).astype(np.float64)
                 weight = sample[..., 3:4] if scene.transparent else 1.0
                 colour = sample[..., :3] * weight if colour is None else colour + sample[..., :3] * weight
                 coverage = sample[..., 3:4] if coverage is None else coverage + sample[..., 3:4]
@@ -196,14 +216,17 @@ class Renderer(GLPass):
         rgb = colour / np.maximum(coverage * ssaa * ssaa, 1e-12) if scene.transparent else colour / (ssaa * ssaa)
         return np.concatenate([rgb, coverage], axis=-1)
 
-    def color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1) -> np.ndarray:
+    def color(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int = 1,
+              ao_samples: int | None = None) -> np.ndarray:
         """The shaded picture: (H, W, 3) uint8 sRGB, or (H, W, 4) with straight alpha (the
         fraction of samples that meet the surface) for a scene with a transparent background.
-        Supersampling averages an N x N grid of samples in each pixel in linear light."""
+        Supersampling averages an N x N grid of samples in each pixel in linear light; the
+        ambient occlusion of a still takes :data:`~raymarch.model.lighting.AO_SAMPLES_STILL`
+        directions per pixel over all of them (``ao_samples``: that many in each pass instead)."""
         channels = 4 if scene.transparent else 3
         if check_ssaa(ssaa) == 1:
-            return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR)[..., :channels])
-        linear = self.linear_color(scene, camera, size, ssaa)
+            return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR, ao_samples=ao_samples)[..., :channels])
+        linear = self.linear_color(scene, camera, size, ssaa, ao_samples)
         rgb = linear_to_srgb8(linear[..., :3])
         if not scene.transparent:
             return rgb
@@ -224,8 +247,9 @@ class Renderer(GLPass):
     def light(self, scene: Scene, camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
         """The key light's visibility and the ambient occlusion at each pixel's hit, each (H, W)
         float32 in [0, 1] (1: fully lit, unoccluded), NaN on a miss. Shadows are computed
-        whether or not the scene draws them."""
-        data = self._pass(scene.replace(shadows=True), camera, size, OUTPUT_LIGHT)
+        whether or not the scene draws them. Occlusion takes
+        :data:`~raymarch.model.lighting.AO_SAMPLES_AOV` directions per pixel."""
+        data = self._pass(scene.replace(shadows=True), camera, size, OUTPUT_LIGHT, ao_samples=AO_SAMPLES_AOV)
         hit = data[..., 3] > 0.5
         nan = np.float32(np.nan)
         return (np.where(hit, data[..., 0], nan).astype(np.float32), np.where(hit, data[..., 1], nan).astype(np.float32))

@@ -13,6 +13,7 @@ from ..model.camera import Camera
 from ..model.color import srgb_to_linear
 from ..model.curves import KINDS, Curve, View2D
 from ..model.framing import scene_extent
+from ..model.lighting import ao_samples
 from ..model.planes import Plane, SectionStyle
 from ..model.scene import CELL, Scene
 from ..model.tracing import Tracing
@@ -100,17 +101,23 @@ class SectionRenderer(GLPass):
 
     def draw_cut(self, framebuffer: Any, scene: Scene, camera: Camera, plane: Plane, size: tuple[int, int],
                  match: Curve | None = None, style: SectionStyle | None = None, ssaa: int = 2,
-                 tracing: Tracing | None = None) -> None:
+                 tracing: Tracing | None = None, ao_samples: int | None = None) -> None:
         """What :meth:`cut` draws, into ``framebuffer``'s viewport (a window's canvas) instead of a
         fresh framebuffer read back. ``size`` is the whole picture's: pixels come from gl_FragCoord,
         which counts the viewport's offset, so a viewport over some rows of a framebuffer of
-        ``size`` draws those rows of the picture. Only uniforms change from one call to the next."""
+        ``size`` draws those rows of the picture. Only uniforms change from one call to the next.
+        ``ao_samples``: directions of occlusion per sample (None: a still's share)."""
         size = self.check_size(size)
         uniforms = self._cut_uniforms(scene, camera, plane, size, match, style, ssaa, tracing)
-        self.draw_program(self._variant(scene, tracing_of(uniforms)), uniforms, framebuffer, scene_prelude(scene))
+        defines = self._variant(scene, tracing_of(uniforms))
+        if ao_samples is not None:
+            uniforms["u_ao_samples"] = int(ao_samples)
+            if ao_samples == 0:  # a moving frame: compiled without occlusion (see Renderer._variant)
+                defines["AO_SAMPLES_FIXED"] = 0
+        self.draw_program(defines, uniforms, framebuffer, scene_prelude(scene))
 
     def _cut_uniforms(self, scene, camera, plane, size, match, style, ssaa, tracing) -> dict[str, Any]:
-        uniforms = frame_uniforms(scene, camera, size, tracing or Tracing(), OUTPUT_COLOR, ssaa)
+        uniforms = frame_uniforms(scene, camera, size, tracing or Tracing(), OUTPUT_COLOR, ssaa, ao_samples(ssaa))
         uniforms.update(self._uniforms(scene, plane, match, style or SectionStyle(), ssaa))
         uniforms["u_mode"] = MODE_CUT
         if uniforms["u_bounds"] < 0.0 and scene.bounds == CELL:

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..model.camera import Camera
 from ..model.color import COLORMAPS, srgb_to_linear
-from ..model.lighting import camera_light
+from ..model.lighting import AO_SAMPLES_STILL, camera_light
 from ..model.minimal import MINIMAL, blend_weights
 from ..model.nodal import COLOR_BY, NODAL_SHADER_ID
 from ..model.scene import TEXTURE_KINDS, TEXTURE_MODES, Scene
@@ -22,7 +22,7 @@ from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPU
 
 __all__ = ["TRACERS", "Tracing", "OUTPUT_COLOR", "OUTPUT_DEPTH", "OUTPUT_NORMAL", "OUTPUT_UV", "OUTPUT_LINEAR",
            "shader_surface", "shader_eye", "feature_scale", "scene_uniforms", "camera_uniforms", "tracing_uniforms",
-           "frame_uniforms"]
+           "frame_uniforms", "ao_radius"]
 
 
 
@@ -48,6 +48,11 @@ def feature_scale(scene: Scene) -> float:
     """Size of the surface's features, for the reach of occlusion and shadows."""
     period = scene.period()
     return period / 4.0 if period is not None else scene.r
+
+
+def ao_radius(scene: Scene) -> float:
+    """Reach of ambient occlusion: the scene's ``ao_radius``, or the feature scale (a quarter period)."""
+    return feature_scale(scene) if scene.ao_radius is None else float(scene.ao_radius)
 
 
 def scene_uniforms(scene: Scene) -> dict[str, Any]:
@@ -78,6 +83,7 @@ def scene_uniforms(scene: Scene) -> dict[str, Any]:
         "u_fog": scene.fog,
         "u_feature_scale": feature_scale(scene),
         "u_shadows": bool(scene.shadows),
+        "u_ao_radius": ao_radius(scene),
         "u_texture_on": scene.texture is not None,
         "u_texture_mode": TEXTURE_MODES.index(scene.texture_mode),
         "u_texture_kind": TEXTURE_KINDS.index(scene.texture_kind),
@@ -116,15 +122,20 @@ def tracing_uniforms(tracing: Tracing, camera: Camera, size: tuple[int, int]) ->
 
 
 def frame_uniforms(
-    scene: Scene, camera: Camera, size: tuple[int, int], tracing: Tracing, output: int, ssaa: int = 1
+    scene: Scene, camera: Camera, size: tuple[int, int], tracing: Tracing, output: int, ssaa: int = 1,
+    ao_samples: int = AO_SAMPLES_STILL,
 ) -> dict[str, Any]:
-    """All uniforms for one pass over an image of ``size`` = (width, height) pixels."""
+    """All uniforms for one pass over an image of ``size`` = (width, height) pixels, with
+    ``ao_samples`` directions of ambient occlusion per pixel."""
     return {
         **scene_uniforms(scene),
         **camera_uniforms(scene, camera, size),
         **tracing_uniforms(tracing, camera, size),
         "u_output": output,
         "u_ssaa": int(ssaa),  # the 2D curve and section shaders supersample in the shader
+        "u_ao_samples": int(ao_samples),
+        "u_ao_pass": 0,  # which of the pixel's passes this is: its share of the occlusion directions
+        "u_ao_passes": 1,
         "u_pixel_offset": (0.0, 0.0),
         "u_subpixel": (0.0, 0.0),
     }

@@ -149,9 +149,9 @@ class FolderSink(Sink):
                                "pixels": pixel_digest(rgb)}}
         command = None
         section = getattr(frame, "section", None)
-        if section is not None:  # a cut view, which `raymarch view --section` draws (at one sample per pixel)
+        if section is not None:  # a cut view, which `raymarch view --section` draws (its --ssaa: the screenshot's)
             extra["section"] = section.spec()
-            command = reproduce_command(frame.scene, frame.camera, size, ssaa=None).replace(
+            command = reproduce_command(frame.scene, frame.camera, size, ssaa=self.ssaa).replace(
                 "raymarch render", "raymarch view", 1) + f" --section={section.spec()} --frames 1 --screenshot frame.png"
         return write_picture(self.frame_path(frame.index), rgb, frame.scene, frame.camera, ssaa=self.ssaa,
                              tracing=self.tracing, renderer_name=self.renderer_name, extra=extra,

@@ -24,11 +24,14 @@ from .planes import Plane
 from .scene import Scene
 from .surfaces import PARAMETERS
 
-#: The paper's Figure 9: the overshoot h of the triple cos surface (s = 1, r = pi) from 0 to 4.
-DEFAULT_SWEEP = ("h", 0.0, 4.0)
+#: The paper's Figure 9: the overshoot h of the triple cos surface (s = 1, r = pi) from 0 to 3. Its
+#: surface, cos x + cos y + cos z = 1 - h, shrinks to the cell's corners and vanishes at h = 4, so
+#: the sweep stops at 3, where the blobs around the corners are still of radius sqrt 2: every frame
+#: shows the surface (at h = 4 nothing is left to draw).
+DEFAULT_SWEEP = ("h", 0.0, 3.0)
 DEFAULT_SURFACE = "triple-cos"
-DEFAULT_FRAMES = 101           # h in steps of 0.04; frame 25 is h = 1, the sham Schwarz surface
-DEFAULT_FPS = 25.0             # 4 s; GIF delays are whole 1/100 s, so 25 fps is exact there
+DEFAULT_FRAMES = 76            # h in steps of 0.04; frame 25 is h = 1, the sham Schwarz surface
+DEFAULT_FPS = 25.0             # 3 s; GIF delays are whole 1/100 s, so 25 fps is exact there
 DEFAULT_SIZE = (512, 512)
 MAX_FPS = 1000.0
 #: Slowest frame rate: a GIF delay is at most 65535/100 s, an APNG one 65535 s; below 0.01 frames

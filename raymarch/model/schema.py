@@ -281,6 +281,7 @@ SCENE_FIELDS: Mapping[str, Spec] = {
     "color_range": Optional(Vector(2, Number(), "two numbers [low, high]")),
     "colormap": Choice(COLORMAPS),
     "cap_color": _color(),
+    "ao_radius": Optional(Number(0.0, 1e9, low_open=True)),
 }
 
 #: The fields of :class:`raymarch.Camera`.

@@ -87,7 +87,8 @@ class Scheduler:
     def __init__(self, preview_scale: float | None = None) -> None:
         self.preview_scale = preview_scale
         self.stats = FrameStats()
-        self.cost_per_pixel: float | None = None  # seconds per traced pixel, smoothed
+        self.cost_per_pixel: float | None = None  # seconds per traced pixel of a moving frame, smoothed
+        self.refine_cost: float | None = None     # the same for the still frame (more occlusion directions)
         self.full_key: Any = None      # the key the full canvas holds
         self.preview_key: Any = None   # the key the preview canvas holds
         self.preview_extent = (1, 1)   # the corner of the preview canvas it fills
@@ -172,19 +173,23 @@ class Scheduler:
         width, height = size
         if self.refine_key != key:
             self.refine_key, self.refine_rows, self.refine_ms = key, 0, 0.0
-        cost = self.cost_per_pixel or 1e-6
+        cost = self.refine_cost or self.cost_per_pixel or 1e-6
         rows = int(min(max(REFINE_BUDGET_S / (cost * width), 1), height - self.refine_rows))
         return Work("strip", size, (0, height - self.refine_rows - rows, width, rows))
 
     # -- after drawing ---------------------------------------------------------------------------
     def finished(self, frame: Frame, elapsed: float) -> None:
         """``frame``'s work was drawn in ``elapsed`` seconds (the GPU done): record what the
-        canvases now hold and what a pixel costs."""
+        canvases now hold and what a pixel costs, a moving frame's and a still one's apart (the
+        still one traces more directions of occlusion)."""
         work = frame.work
         if work is None:
             return
         cost = elapsed / max(work.pixels, 1)
-        self.cost_per_pixel = cost if self.cost_per_pixel is None else 0.7 * self.cost_per_pixel + 0.3 * cost
+        if frame.kind == "preview":
+            self.cost_per_pixel = cost if self.cost_per_pixel is None else 0.7 * self.cost_per_pixel + 0.3 * cost
+        else:
+            self.refine_cost = cost if self.refine_cost is None else 0.7 * self.refine_cost + 0.3 * cost
         if work.kind == "full":
             self.full_key = self.refine_key = frame.key
             self.refine_rows = work.size[1]

@@ -33,13 +33,14 @@ import numpy as np
 
 from ..gl.glpass import GLResource
 from ..gl.overlay import Overlay
-from ..gl.renderer import Renderer
+from ..gl.renderer import Renderer, check_ssaa
 from ..gl.sections import SectionRenderer
 from ..gl.uniforms import OUTPUT_COLOR
 from ..io.files import OutputError
 from ..io.interrupts import SIGNALS, Interrupted
 from ..io.metadata import reproduce_command, write_picture
 from ..model.camera import Camera
+from ..model.lighting import AO_SAMPLES_MOVING, AO_SAMPLES_REFINE
 from ..model.planes import Plane, describe_curve
 from ..model.scene import Scene
 from ..model.tracing import Tracing
@@ -58,6 +59,9 @@ __all__ = ["NoDisplayError", "Viewer"]
 MAX_DT = 0.25
 IDLE_WAIT_S = 0.1  # wait for input this long at most when there is nothing to draw
 OVERLAY_PIXELS = 13  # font size at content scale 1
+#: Supersampling of screenshots (--screenshot and the P key): traced again off screen, N x N
+#: samples a pixel, with a still's occlusion, as ``raymarch render --ssaa 2`` draws it.
+SCREENSHOT_SSAA = 2
 
 
 class Viewer(GLResource):
@@ -68,6 +72,7 @@ class Viewer(GLResource):
     :meth:`release`. ``callbacks`` are exactly the functions handed to GLFW. ``overlay`` starts
     with the overlay shown; hidden (the default), a hint "H: keys" shows for a few seconds.
     ``title`` fixes the window's title; None (the default) names the scene and follows it.
+    ``screenshot_ssaa`` supersamples screenshots (1: the frame on the window as it is).
     """
 
     def __init__(
@@ -85,8 +90,10 @@ class Viewer(GLResource):
         screenshot_folder: Path | None = None,
         out: Callable[[str], None] | None = None,
         section: Plane | None = None,
+        screenshot_ssaa: int = SCREENSHOT_SSAA,
     ):
         self.requested_size = (int(size[0]), int(size[1]))
+        self.screenshot_ssaa = check_ssaa(screenshot_ssaa)
         self.screenshot_folder = screenshot_folder
         self.out = out or (lambda line: print(line, flush=True))
         self.scheduler = Scheduler(preview_scale)
@@ -351,16 +358,16 @@ class Viewer(GLResource):
                 self._sections = SectionRenderer(self.ctx)
         return self._sections
 
-    def _draw(self, framebuffer: moderngl.Framebuffer, size: tuple[int, int]) -> None:
+    def _draw(self, framebuffer: moderngl.Framebuffer, size: tuple[int, int], ao_samples: int = AO_SAMPLES_REFINE) -> None:
         """The frame of ``size`` into ``framebuffer``'s viewport: the scene, or the scene cut by
-        the section plane."""
+        the section plane, with ``ao_samples`` directions of occlusion per pixel."""
         c = self.controller
         assert self.renderer is not None
         if c.section is None:
-            self.renderer.draw(framebuffer, self.scene, self.camera, size, output=OUTPUT_COLOR)
+            self.renderer.draw(framebuffer, self.scene, self.camera, size, output=OUTPUT_COLOR, ao_samples=ao_samples)
         else:
             self.sections.draw_cut(framebuffer, self.scene, self.camera, c.section, size, c.section_match,
-                                   ssaa=1, tracing=self.renderer.tracing)
+                                   ssaa=1, tracing=self.renderer.tracing, ao_samples=ao_samples)
 
     def _show(self, frame: Frame, capture: Path | None = None, option: str = "--screenshot") -> bool:
         """Trace ``frame``'s work, if any (timed, the GPU done before input is read again), and
@@ -371,7 +378,8 @@ class Viewer(GLResource):
             assert canvas is not None and self.ctx is not None
             canvas.framebuffer.viewport = work.viewport
             started = time.perf_counter()
-            self._draw(canvas.framebuffer, work.size)
+            # Moving frames take few directions of occlusion; the still frame, strips and all, many.
+            self._draw(canvas.framebuffer, work.size, AO_SAMPLES_MOVING if frame.kind == "preview" else AO_SAMPLES_REFINE)
             self.ctx.finish()
             self.scheduler.finished(frame, time.perf_counter() - started)
         return self._present(self.scheduler.rows_shown(frame, self.fb_size[1]), capture, option)
@@ -424,23 +432,25 @@ class Viewer(GLResource):
 
     # -- screenshots ----------------------------------------------------------------------------------
     def _save(self, path: Path, option: str = "--screenshot") -> None:
-        """Write the frame on the back buffer to ``path``. ``--screenshot`` promises the picture
-        ``raymarch render`` makes with the same options: where the window's framebuffer is not
-        the --size (resized, or a window manager's choice), that size is traced off screen."""
+        """Write the frame being looked at to ``path``, traced again off screen at the window's
+        size (``--screenshot``: at --size, where the window's framebuffer is not that size,
+        resized or by a window manager's choice). ``--screenshot`` promises the picture
+        ``raymarch render`` makes with the same options, --ssaa included."""
         c = self.controller
         assert self.renderer is not None and self.ctx is not None
-        if option == "--screenshot" and self.fb_size != self.requested_size:
-            if c.section is None:
-                rgb = self.renderer.color(self.scene, self.camera, self.requested_size)
-            else:
-                rgb = self.sections.cut(self.scene, self.camera, c.section, self.requested_size, c.section_match,
-                                        ssaa=1, tracing=self.renderer.tracing)
-            self.ctx.screen.use()
+        ssaa = self.screenshot_ssaa
+        # Traced again off screen as a still, supersampled and with a still's occlusion, as
+        # `raymarch render --ssaa` draws it (the frame on the window has fewer directions).
+        size = self.requested_size if option == "--screenshot" else self.fb_size
+        if c.section is None:
+            rgb = self.renderer.color(self.scene, self.camera, size, ssaa)
         else:
-            rgb = self.read_screen()
+            rgb = self.sections.cut(self.scene, self.camera, c.section, size, c.section_match,
+                                    ssaa=ssaa, tracing=self.renderer.tracing)
+        self.ctx.screen.use()
         try:
             if c.section is None:
-                write_picture(path, rgb, self.scene, self.camera, ssaa=1, tracing=self.renderer.tracing,
+                write_picture(path, rgb, self.scene, self.camera, ssaa=ssaa, tracing=self.renderer.tracing,
                               renderer_name=self.renderer.renderer_name)
             else:
                 self._write_section_picture(path, rgb)
@@ -460,9 +470,10 @@ class Viewer(GLResource):
         size = (int(rgb.shape[1]), int(rgb.shape[0]))
         match = c.section_match
         spec = plane_spec(c.section)
-        command = reproduce_command(self.scene, self.camera, size, ssaa=None).replace("raymarch render", "raymarch view", 1)
+        ssaa = self.screenshot_ssaa
+        command = reproduce_command(self.scene, self.camera, size, ssaa=ssaa).replace("raymarch render", "raymarch view", 1)
         command += f" --section={spec} --frames 1 --screenshot {shlex.quote(Path(path).name)}"
-        write_picture(Path(path), rgb, self.scene, self.camera, tracing=self.renderer.tracing,
+        write_picture(Path(path), rgb, self.scene, self.camera, ssaa=ssaa, tracing=self.renderer.tracing,
                       renderer_name=self.renderer.renderer_name, command=command,
                       extra={"section": spec, "section_curve": describe_curve(match) if match is not None else None})
 

@@ -10,23 +10,111 @@ uniform vec3  u_sky_bottom;
 uniform vec3  u_light_dir;       // towards the key light, world space, unit
 uniform float u_fog;             // extinction per unit distance; 0 for none
 uniform bool  u_shadows;         // shadows from the key light
+uniform float u_ao_radius;       // reach of ambient occlusion: geometry farther off occludes nothing
+// Directions of the occlusion estimate: many for stills, none while the view moves. Moving frames
+// fix it at 0 (AO_SAMPLES_FIXED): llvmpipe runs a loop's body once even when no pixel enters it.
+#ifdef AO_SAMPLES_FIXED
+const int     u_ao_samples = AO_SAMPLES_FIXED;
+#else
+uniform int   u_ao_samples;
+#endif
 
 // Radians of clearance that a shadow ray needs to see the full light: the penumbra's width.
 const float SHADOW_SOFTNESS = 8.0;
 
-// Ambient occlusion from a few distance probes along the normal (Quilez's five-tap estimate),
-// with distances to the drawn surface only (drawn_distance).
-float occlusion(vec3 p, vec3 n, float scale) {
-    float occluded = 0.0, weight = 1.0;
-    for (int i = 1; i <= 5; ++i) {
-        float h = scale * 0.16 * float(i);
-        vec3 q = p + n * h;
-        vec3 folded = fold(q);
-        float d = drawn_distance(q, field(folded), gradient(folded));
-        occluded += weight * max(h - d, 0.0);
-        weight *= 0.6;
+// Ambient occlusion (docs/math.md §6): the fraction of the cosine-weighted hemisphere around the
+// normal n that is open, no drawn geometry within u_ao_radius. Each of u_ao_samples directions is
+// marched with the camera rays' safe steps over its part inside the clip box (and before a cut,
+// g_cut); a crossing there is a drawn surface point, and the direction is closed.
+
+// Drawn geometry beyond a cut plane (where dot(xyz, p) > w) occludes nothing; xyz = 0: no cut.
+vec4 g_cut = vec4(0.0);
+// Which share of its pixel's directions a sample takes: the entry shader sets the pixel (whose
+// hash shifts the pattern) and the sample's pass among the pixel's passes (supersamples).
+vec2 g_ao_pixel = vec2(0.0);
+int  g_ao_pass = 0;
+int  g_ao_passes = 1;
+
+// Most evaluations of the field one occlusion ray takes; the last looks at its end.
+const int AO_MAX_EVALS = 24;
+
+// An integer hash with good avalanche (Wellons' lowbias32).
+uint hash32(uint x) {
+    x ^= x >> 16; x *= 0x7feb352du;
+    x ^= x >> 15; x *= 0x846ca68bu;
+    x ^= x >> 16;
+    return x;
+}
+
+// Whether the ray ro + t rd, 0 < t <= t_end, meets drawn geometry: a sign change of the drawn
+// field after a safe step (no refinement: only whether, not where, matters). A ray about to run
+// out of steps (crawling along a wall) jumps to its end: closed if the field's sign there differs.
+// `here` is the field at ro, where the ray starts (t = 0).
+bool meets_drawn(vec3 ro, vec3 rd, float t_end, Sample here) {
+    float t = 0.0;
+    float side = here.value >= 0.0 ? 1.0 : -1.0;
+    for (int i = 1; i < AO_MAX_EVALS; ++i) {
+        float reach = t + safe_step(fold(ro + t * rd), rd, here);
+        float t_next = i == AO_MAX_EVALS - 1 ? t_end : min(reach + u_tolerance * max(t, 1e-3), t_end);
+        Sample next = sample_for_tracer(fold(ro + t_next * rd));
+        if (next.value * side <= 0.0) return true;
+        if (t_next >= t_end) return false;
+        t = t_next;
+        here = next;
     }
-    return clamp(1.0 - 1.5 * occluded / scale, 0.0, 1.0);
+    return false;
+}
+
+// The open fraction from p (already lifted off the surface) around the unit normal n facing the
+// eye. A pixel's directions are one Fibonacci lattice of M = N x passes points on the unit square,
+// ((j + 1/2) / M, j / golden), mapped to the cosine-weighted hemisphere by Malley's method, so ao
+// is the plain mean of the directions' visibility; pass i of the pixel's passes takes the points
+// j = i, i + passes, ..., so supersampling averages one stratified set. The lattice is shifted
+// (Cranley-Patterson) by the pixel's place in a 4 x 4 ordered dither plus a hash of the pixel, so
+// neighbouring pixels do not share a pattern and a 4 x 4 block's shifts are stratified too.
+float occlusion(vec3 p, vec3 n) {
+    int count = u_ao_samples;
+    int passes = max(g_ao_passes, 1);
+    float total = float(count * passes);
+    uvec2 bits = uvec2(ivec2(floor(g_ao_pixel)) + 65536);
+    uint h = hash32(bits.x ^ hash32(bits.y + 0x9e3779b9u));
+    uint x = bits.x ^ bits.y, y = bits.y;
+    float bayer = float(((x & 1u) << 3) | ((y & 1u) << 2) | ((x & 2u)) | ((y >> 1) & 1u));
+    vec2 shift = vec2((bayer + float(h >> 8) / 16777216.0) / 16.0, float(hash32(h) >> 8) / 16777216.0);
+    // An orthonormal frame around n (Duff et al. 2017).
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float b = n.x * n.y * a;
+    vec3 t1 = vec3(1.0 + s * n.x * n.x * a, s * b, -s * n.x);
+    vec3 t2 = vec3(b, s + n.y * n.y * a, -n.y);
+#ifndef NODAL_SURFACE
+    // The field at p is the same for every direction (a nodal sample holds derivatives along its
+    // ray); sampled only where there are directions.
+    Sample start = Sample(0.0, vec3(0.0), vec3(0.0));
+    for (int i = 0; i < min(count, 1); ++i) start = sample_for_tracer(fold(p));
+#endif
+    float open = 0.0;
+    for (int k = 0; k < count; ++k) {
+        float j = float(g_ao_pass + k * passes);
+        float u1 = fract((j + 0.5) / total + shift.x);
+        float phi = TAU * fract(j * 0.6180339887498949 + shift.y);
+        float r = sqrt(u1);
+        vec3 w = normalize(r * cos(phi) * t1 + r * sin(phi) * t2 + sqrt(max(1.0 - u1, 0.0)) * n);
+        vec2 span = clip_span(p, w, u_ao_radius);
+        float towards_cut = dot(g_cut.xyz, w);
+        if (towards_cut > 0.0) span.y = min(span.y, max((g_cut.w - dot(g_cut.xyz, p)) / towards_cut, 0.0));
+        if (span.x >= span.y) { open += 1.0; continue; }
+        vec3 ro = p + span.x * w;
+        g_ray_dir = w;
+#ifdef NODAL_SURFACE
+        g_nodal_bounds = nodal_bounds(w);
+        Sample here = sample_for_tracer(fold(ro));
+#else
+        Sample here = start;  // ro is p: p lies in the box (span.x is 0 up to rounding)
+#endif
+        if (!meets_drawn(ro, w, span.y - span.x, here)) open += 1.0;
+    }
+    return count > 0 ? open / float(count) : 1.0;  // no directions: nothing occludes
 }
 
 // Visibility of the key light from p, in [0, 1]. The ray towards the light is traced with the
@@ -53,12 +141,12 @@ struct Light {
     float ambient;     // ambient occlusion: the factor of the ambient light
 };
 
-// scale: the size of the scene's features, which sets the reach of occlusion; shadow_reach:
+// scale: the size of the scene's features, which sets the lift off the surface; shadow_reach:
 // how far towards the light geometry is drawn (the clip box, or a cut, ends shadows too).
 Light light_at(vec3 p, vec3 rd, vec3 n, float scale, float shadow_reach) {
     vec3 nf = dot(n, rd) > 0.0 ? -n : n;
     vec3 lift = lift_off(p, nf, scale);
-    Light light = Light(1.0, occlusion(lift, nf, scale));
+    Light light = Light(1.0, occlusion(lift, nf));
     if (!u_shadows) return light;
     // Facing clearly away from the light, the ray towards it enters the surface within about
     // 20 lifts (it drops 0.1 lift per lift travelled, the surface bends away by far less over
@@ -80,6 +168,9 @@ vec3 shade(vec3 rd, vec3 n, vec3 base, vec3 up, Light light) {
     // Wrapped diffuse reads as a broad, soft key light rather than a point.
     float wrap = 0.25;
     float diffuse = max((dot(nf, u_light_dir) + wrap) / (1.0 + wrap), 0.0) * light.visibility;
+    // The fill light comes from the whole sky, so the open fraction of the hemisphere scales it;
+    // the key light is broad (wrapped), so occlusion dims it too, by up to 40%: creases and
+    // tunnels darken. Its own visibility (the shadow) is the factor for the light's centre.
     vec3 ambient = mix(u_sky_bottom, u_sky_top, 0.5 + 0.5 * dot(nf, up)) * 0.7 * ao;
     vec3 halfway = normalize(u_light_dir - rd);
     float specular = pow(max(dot(nf, halfway), 0.0), 48.0) * 0.25 * diffuse;
