@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from PIL import Image
-from raymarch import Camera, Scene, cli
+from raymarch import Scene, cli
 from raymarch.gl.sections import SectionRenderer
 from raymarch.io.metadata import read_png_metadata
 from raymarch.model.planes import Plane, matching_curve
@@ -38,7 +38,7 @@ def test_section_sweep_frames_are_the_cut_view(tmp_path, sections, plane, offset
         offset = start + (stop - start) * k / 2
         cut = Plane.parse(plane).moved(offset)
         scene, camera, settings = read_png_metadata(out / f"frame_{k:05d}.png")  # the default view, framed
-        assert scene == Scene() and camera.target == Camera().target
+        assert scene == Scene() and camera == read_png_metadata(out / "frame_00000.png")[1]  # one framing for the sweep
         expected = sections.cut(scene, camera, cut, SIZE, matching_curve(scene, cut), ssaa=2, tracing=Tracing())
         assert np.array_equal(frame(out, k), expected), k
         stored = Plane.parse(settings["section"])

@@ -58,7 +58,7 @@ def gif_durations(path: Path) -> tuple[int, list[int]]:
 
 @pytest.fixture(scope="module")
 def full_sweep(tmp_path_factory) -> Path:
-    """The default sweep, 5 frames: h = 0, 1, 2, 3, 4."""
+    """The default sweep, 5 frames: h = 0, 0.75, 1.5, 2.25, 3."""
     folder = tmp_path_factory.mktemp("full") / "frames"
     assert animate(*SMALL, "--frames", "5", "-o", str(folder)) == 0
     return folder
@@ -72,9 +72,9 @@ def test_frame_count_order_and_metadata(full_sweep: Path):
     for k, path in enumerate(files):
         scene, camera, settings = read_png_metadata(path)
         assert scene.surface == "triple-cos" and scene.s == 1.0 and scene.r == math.pi and scene.bounds == "cell"
-        assert scene.h == 4 * k / 4  # exactly h = 4k/(N-1)
+        assert scene.h == 3 * k / 4  # exactly h = 3k/(N-1)
         assert settings["frame"] == k and settings["frames"] == 5 and settings["size"] == [W, H]
-        assert settings["fps"] == DEFAULT_FPS
+        assert settings["fps"] == DEFAULT_FPS and settings["animation"]["ssaa"] == 2  # supersampled by default
         assert camera == build_animation(parse(*SMALL, "--frames", "5"))[0].camera  # the default direction, framed
         assert np.allclose(camera.basis()[0], Camera().basis()[0])
 
@@ -92,24 +92,39 @@ def test_defaults_are_figure_9():
     animation, fps = build_animation(parse())
     assert animation.frames == DEFAULT_FRAMES and fps == DEFAULT_FPS
     assert animation.scene.surface == "triple-cos" and (animation.scene.s, animation.scene.r) == (1.0, math.pi)
-    assert animation.sweeps == (Sweep("h", 0.0, 4.0),)
-    assert animation.frame(0).scene.h == 0.0 and animation.frame(animation.frames - 1).scene.h == 4.0
+    assert animation.sweeps == (Sweep("h", 0.0, 3.0),)
+    assert animation.frame(0).scene.h == 0.0 and animation.frame(animation.frames - 1).scene.h == 3.0
+    assert animation.frame(25).scene.h == 1.0  # the sham Schwarz surface
     assert parse().size is None  # animate picks its own default size
 
 
-def test_h_1_is_the_sham_schwarz_surface(full_sweep: Path, renderer: Renderer):
-    camera = read_png_metadata(full_sweep / "frame_00001.png")[1]
-    schwarz = renderer.render(Scene(surface="schwarz", c=0.0), camera, (W, H))
-    frame = pixels(full_sweep / "frame_00001.png")
-    assert read_png_metadata(full_sweep / "frame_00001.png")[0].h == 1.0
+def test_h_1_is_the_sham_schwarz_surface(tmp_path: Path, renderer: Renderer):
+    assert animate(*SMALL, "--frames", "4", "--range", "1:2", "-o", str(tmp_path)) == 0  # h = 0, 1, 2, 3
+    camera = read_png_metadata(tmp_path / "frame_00001.png")[1]
+    schwarz = renderer.render(Scene(surface="schwarz", c=0.0), camera, (W, H), ssaa=2)
+    frame = pixels(tmp_path / "frame_00001.png")
+    assert read_png_metadata(tmp_path / "frame_00001.png")[0].h == 1.0
     assert np.abs(frame.astype(float) - schwarz.astype(float)).mean() < 1.0  # < 1/255 on [0, 1]
 
 
 def test_frames_equal_single_renders(full_sweep: Path, renderer: Renderer):
     for k in (0, 3):
         camera = read_png_metadata(full_sweep / frame_name(k, 5))[1]
-        still = renderer.render(Scene(surface="triple-cos", h=float(k)), camera, (W, H))
+        still = renderer.render(Scene(surface="triple-cos", h=0.75 * k), camera, (W, H), ssaa=2)
         assert np.array_equal(pixels(full_sweep / frame_name(k, 5)), still)
+
+
+def test_the_default_sweep_shows_the_surface_in_every_frame(tmp_path: Path, renderer: Renderer):
+    """Its first and last frames (h = 0 and h = 3) both draw a good part of the picture; h = 4,
+    where the old sweep ended, draws nothing at all."""
+    first, last = tmp_path / "first", tmp_path / "last"
+    assert animate("--size", "64x64", "--ssaa", "1", "--range", "0:1", "-o", str(first)) == 0
+    assert animate("--size", "64x64", "--ssaa", "1", "--range", f"{DEFAULT_FRAMES - 1}:{DEFAULT_FRAMES}", "-o", str(last)) == 0
+    for path in (first / frame_name(0, DEFAULT_FRAMES), last / frame_name(DEFAULT_FRAMES - 1, DEFAULT_FRAMES)):
+        scene, camera, _ = read_png_metadata(path)
+        hit = np.isfinite(renderer.render(scene, camera, (64, 64), "depth"))
+        assert hit.mean() > 0.08, (scene.h, hit.mean())
+    assert scene.h == 3.0 and not np.isfinite(renderer.render(scene.replace(h=4.0), camera, (64, 64), "depth")).any()
 
 
 def test_easing_pingpong_and_orbit():
@@ -154,8 +169,9 @@ def test_keyframes(tmp_path: Path, full_sweep: Path):
     out, swept = tmp_path / "keyed", tmp_path / "swept"
     # One eye for both: with none, each is framed to what all its own frames draw.
     assert animate(*SMALL, "--keyframes", str(keys), "--range", "0:5", "--eye=8.2,6.4,5.4", "-o", str(out)) == 0
-    assert animate(*SMALL, "--frames", "5", "--eye=8.2,6.4,5.4", "-o", str(swept)) == 0
-    for k in range(5):  # linear keys 0 -> 4 over frames 0..4 are the default sweep of 5 frames
+    assert animate(*SMALL, "--frames", "5", "--param", "h", "--from", "0", "--to", "4", "--eye=8.2,6.4,5.4",
+                   "-o", str(swept)) == 0
+    for k in range(5):  # linear keys 0 -> 4 over frames 0..4 are the sweep of h from 0 to 4 in 5 frames
         assert np.array_equal(pixels(out / frame_name(k, 9)), pixels(swept / frame_name(k, 5)))
 
 
@@ -349,7 +365,7 @@ def test_mp4_without_the_video_extra(tmp_path: Path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # import fails
     assert animate(*SMALL, "--frames", "3", "-o", str(tmp_path / "x.mp4")) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "raymarch[video]" in err and "imageio-ffmpeg" in err, err
+    assert err.count("\n") == 1 and ".[video]" in err and "imageio-ffmpeg" in err, err
     assert list(tmp_path.iterdir()) == []
 
 

@@ -313,11 +313,12 @@ def test_layout_falls_back_to_pillows_font(monkeypatch):
 def test_figure_9_animated_form_is_the_overshoot_sweep(tmp_path, capsys):
     from PIL import Image
     from raymarch import cli
+    from raymarch.model.animation import DEFAULT_FRAMES
 
     out = tmp_path / "fig9.gif"
     assert cli.main(["figure", "9", "--animate", "-o", str(out), "--ssaa", "1", "--panel-size", "48", "-q"]) == 0
     with Image.open(out) as gif:
-        assert gif.n_frames == 101 and gif.size == (48, 48)
+        assert gif.n_frames == DEFAULT_FRAMES and gif.size == (48, 48)
     assert cli.main(["figure", "5", "--animate", "-o", str(tmp_path / "x.gif")]) == 2
     assert "only figure 9" in capsys.readouterr().err
     assert not (tmp_path / "x.gif").exists()
@@ -329,12 +330,13 @@ def test_figure_9_caption_animate_default_and_figure_animate_are_one_sweep(monke
     from raymarch import cli
     from raymarch.cli import animate
     from raymarch.figures.paper import get_figure
+    from raymarch.model.animation import DEFAULT_FRAMES
 
     caption = get_figure("9").caption
     command = re.search(r"raymarch animate (--[^(]*?)\s*\(", caption).group(1).split()
     default, _ = animate.build_animation(animate.parse_args([]))
     captioned, _ = animate.build_animation(animate.parse_args(command))
-    assert captioned.frames == default.frames == 101
+    assert captioned.frames == default.frames == DEFAULT_FRAMES
     assert all(captioned.frame(k) == default.frame(k) for k in range(default.frames))
     calls = []
     monkeypatch.setattr(animate, "render_animation", lambda *a, **k: calls.append((a, k)) or 0)
@@ -343,3 +345,262 @@ def test_figure_9_caption_animate_default_and_figure_animate_are_one_sweep(monke
     (fig_args, fig_kw), (anim_args, anim_kw) = calls
     assert fig_args[1:] == anim_args[1:] and fig_kw == anim_kw  # fps, output, size, ssaa, tracing, backend ...
     assert all(fig_args[0].frame(k) == anim_args[0].frame(k) for k in range(default.frames))
+
+
+# -- figures for print: title, caption, text size, dpi, one colour convention, vector files ---------
+def _ink_rows(image, dark: int = 160) -> np.ndarray:
+    """Rows of ``image`` with a pixel darker than ``dark`` (text, lines, not the white page)."""
+    return np.nonzero((np.asarray(image, int).min(axis=-1) < dark).any(axis=1))[0]
+
+
+def test_no_title_and_no_caption_remove_their_rows(fc):
+    small = dict(panel_size=48, ssaa=1)
+    full = build(fc, 7, FigureOptions(**small))
+    untitled = build(fc, 7, FigureOptions(**small, title=False))
+    bare = build(fc, 7, FigureOptions(**small, caption=False))
+    neither = build(fc, 7, FigureOptions(**small, title=False, caption=False))
+    head = full.placements[0].y - untitled.placements[0].y   # the title block: its lines and a gap
+    tail = full.image.shape[0] - bare.image.shape[0]         # the caption block
+    assert head > 0 and tail > 0
+    assert untitled.image.shape[0] == full.image.shape[0] - head
+    assert neither.image.shape[0] == full.image.shape[0] - head - tail
+    assert np.array_equal(untitled.image, full.image[head:])  # exactly the title's rows are gone
+    assert np.array_equal(bare.image, full.image[: full.image.shape[0] - tail])
+    assert np.array_equal(neither.image, full.image[head : full.image.shape[0] - tail])
+    assert len(_ink_rows(full.image[:head])) > 5 and len(_ink_rows(full.image[-tail:])) > 5  # there was text
+    gap = untitled.sheet.items[0].y  # the first text is a panel title, below the page's margin
+    assert len(_ink_rows(untitled.image[: int(gap)])) == 0
+    assert untitled.title == full.title and bare.caption == full.caption  # kept for the file's text chunks
+    assert neither.command == "raymarch figure 7 --panel-size 48 --ssaa 1 --no-title --no-caption"
+
+
+def _text_height(result, text: str) -> int:
+    """Rows of ink of the line ``text`` of the figure (its glyphs' height)."""
+    from raymarch.figures.layout import Text
+
+    line = next(t for t in result.sheet.items if isinstance(t, Text) and t.text == text)
+    rows = _ink_rows(result.image[int(line.y) : int(line.y) + line.font.line_height, : result.image.shape[1]], 200)
+    return int(rows.max() - rows.min() + 1)
+
+
+def test_font_size_sets_the_text_height_in_points(fc):
+    from raymarch.figures.layout import Text
+
+    heights = {}
+    for points, dpi in ((6.0, None), (12.0, None), (6.0, 192.0)):
+        result = build(fc, 5, FigureOptions(panel_size=120, ssaa=1, p=(1.0, 2.0), font_size=points, dpi=dpi))
+        pixels = points * (dpi or 96.0) / 72.0                  # PT points at D dpi are PT * D / 72 pixels
+        sizes = {t.font.size for t in result.sheet.items if isinstance(t, Text)}
+        assert sizes == {round(pixels), round(1.25 * pixels), round(1.5 * pixels)}
+        heights[points, dpi] = _text_height(result, "p ∈ [1, 2]")  # a panel's subtitle, in the body text
+    assert heights[12.0, None] / heights[6.0, None] == pytest.approx(2.0, rel=0.12)
+    assert heights[6.0, 192.0] / heights[6.0, None] == pytest.approx(2.0, rel=0.12)
+
+
+def test_dpi_is_in_phys_and_scales_the_pixels(tmp_path: Path):
+    import struct
+
+    sizes = {}
+    for dpi in (96, 192):
+        out = tmp_path / f"f{dpi}.png"
+        assert cli.main(["figure", "6", "-q", "-o", str(out), "--panel-size", "32", "--ssaa", "1", "--s", "0.5",
+                         "--dpi", str(dpi)]) == 0
+        data = out.read_bytes()
+        at = data.index(b"pHYs")
+        per_metre_x, per_metre_y, unit = struct.unpack(">IIB", data[at + 4 : at + 13])
+        assert unit == 1 and per_metre_x == per_metre_y == round(dpi / 0.0254)
+        assert data.index(b"pHYs") < data.index(b"IDAT")
+        with Image.open(out) as image:
+            assert image.info["dpi"][0] == pytest.approx(dpi, abs=0.013)  # whole pixels per metre
+            sizes[dpi] = image.size
+            command = image.text["raymarch:command"]
+        assert command.endswith(f"--dpi {dpi}")
+    # The same figure on paper: twice the pixels a side (up to the rounding of text sizes).
+    assert sizes[192][0] == pytest.approx(2 * sizes[96][0], rel=0.03)
+    assert sizes[192][1] == pytest.approx(2 * sizes[96][1], rel=0.03)
+    again = tmp_path / "again.png"
+    assert cli.main([*command.split()[1:], "-q", "-o", str(again)]) == 0
+    assert np.array_equal(np.asarray(Image.open(tmp_path / "f192.png")), np.asarray(Image.open(again)))
+
+
+def test_every_figure_colours_the_positive_side_alike(fc):
+    from raymarch.figures.base import SIDES
+    from raymarch.figures.vector import SectionArt
+
+    assert SIDES.positive != SIDES.negative
+    seen = 0
+    for number in sorted(FIGURES):
+        result = build(fc, number, FigureOptions(panel_size=24, ssaa=1))
+        for placement in result.placements:
+            scene = placement.panel.info.get("scene")
+            if scene is None:
+                continue
+            seen += 1
+            assert scene.color_positive == SIDES.positive and scene.color_negative == SIDES.negative, (number, scene)
+            art = placement.panel.info.get("vector")
+            if isinstance(art, SectionArt):  # the section's fills are the sides' tints
+                assert (art.style.fill_positive, art.style.fill_negative) == (SIDES.fill_positive, SIDES.fill_negative)
+    assert seen >= 25
+    for number in (2, 3, 10):  # the captions that speak of the colours name the convention's
+        assert SIDES.positive_name in FIGURES[number].caption and SIDES.negative_name in FIGURES[number].caption
+
+
+def _svg(path: Path):
+    import xml.etree.ElementTree as ET
+
+    return ET.parse(path).getroot()
+
+
+SVG = "{http://www.w3.org/2000/svg}"
+
+
+def _panel_paths(root, kind: str):
+    """(world points of each polyline, the group's matrix) of every path of ``kind`` (curve,
+    section, match), in the world coordinates the SVG writes them in."""
+    import re
+
+    found = []
+    for group in root.iter(SVG + "g"):
+        matrix = group.get("transform")
+        if not matrix:
+            continue
+        a, b, c, d, e, f = (float(v) for v in re.findall(r"[-+0-9.e]+", matrix))
+        for path in group.iter(SVG + "path"):
+            if path.get("class") != kind:
+                continue
+            for piece in re.findall(r"M[^M]*", path.get("d")):
+                numbers = [float(v) for v in re.findall(r"[-+]?[0-9.]+(?:e[-+]?[0-9]+)?", piece)]
+                found.append((np.array(numbers).reshape(-1, 2), (a, d, e, f)))
+    return found
+
+
+def test_vector_figure_curves_lie_on_their_equations(tmp_path: Path):
+    cases = [
+        # figure, options, the curve's equation g(x, y) = 0 written out in float64
+        ("5", ["--p", "1.5"], lambda x, y: np.abs(x) ** 1.5 + np.abs(y) ** 1.5 - 1.0),
+        ("6", ["--s", "0.5", "--r", "2"], lambda x, y: np.cos(0.5 * PI * x / 2) + np.cos(0.5 * PI * y / 2) - 1 - math.cos(0.5 * PI)),
+        ("7", ["--h", "1.5"], lambda x, y: np.cos(PI * x) + np.cos(PI * y) + 1.5),
+    ]
+    for number, options, equation in cases:
+        out = tmp_path / f"figure_{number}.svg"
+        assert cli.main(["figure", number, "-q", "-o", str(out), "--panel-size", "64", "--ssaa", "1", *options]) == 0
+        assert not (tmp_path / f"figure_{number}.png").exists()
+        root = _svg(out)
+        assert root.tag == SVG + "svg" and root.find(SVG + "desc").text.startswith(FIGURES[int(number)].caption)
+        paths = _panel_paths(root, "curve")
+        points = np.concatenate([p for p, _ in paths])
+        assert len(points) > 200, number
+        assert np.max(np.abs(equation(points[:, 0], points[:, 1]))) < 1e-6, number
+        width, height = (float(v) for v in root.get("viewBox").split()[2:])
+        for polyline, (a, d, e, f) in paths:  # y up in the world, down on the page, one scale
+            assert a > 0 and d == -a
+            page = polyline * (a, d) + (e, f)
+            assert np.all((page >= 0) & (page <= (width, height)))
+        texts = "".join(t.text or "" for t in root.iter(SVG + "text"))
+        assert "0" in texts and "r" in texts                   # the tick labels are text
+        metadata = root.find(SVG + "metadata")[0]
+        assert metadata.get("command").startswith(f"raymarch figure {number} --")
+
+
+def test_vector_figure_10_sections_and_embedded_cuts(tmp_path: Path):
+    import base64
+    import io
+
+    out, png = tmp_path / "f10.svg", tmp_path / "f10.png"
+    assert cli.main(["figure", "10", "-q", "-o", str(png), "--vector", str(out), "--panel-size", "64", "--ssaa", "1",
+                     "--z", "2pi/3,pi/2", "--dpi", "144"]) == 0
+    root = _svg(out)
+    z0 = (2 * PI / 3, PI / 2)
+    with Image.open(png) as image:
+        width, height = image.size
+    assert root.get("width") == f"{round(width * 72 / 144, 3):g}pt" and root.get("viewBox") == f"0 0 {width} {height}"
+    for kind in ("section", "match"):
+        paths = _panel_paths(root, kind)
+        assert len(paths) >= 2
+        residuals = []
+        for polyline, _ in paths:  # z = z0 in (x, y): cos x + cos y + cos z0 = 0, for one of the planes
+            residuals.append(min(np.max(np.abs(np.cos(polyline[:, 0]) + np.cos(polyline[:, 1]) + math.cos(z)))
+                                 for z in z0))
+        assert max(residuals) < 1e-6, kind
+    fills = [p for p in root.iter(SVG + "path") if p.get("class") == "fill-positive"]
+    assert len(fills) == 2 and all(p.get("fill-rule") == "nonzero" for p in fills)
+    images = [i for i in root.iter(SVG + "image")]
+    assert len(images) == 2                                    # the two cuts, traced in 3D, as pictures
+    data = images[0].get("{http://www.w3.org/1999/xlink}href").split(",", 1)[1]
+    with Image.open(io.BytesIO(base64.b64decode(data))) as cut:
+        assert cut.size == (96, 96)                            # 64 layout pixels at 144 dpi
+
+
+def test_gallery_takes_the_print_options(tmp_path: Path):
+    folder = tmp_path / "g"
+    argv = ["gallery", str(folder), "--figures", "6,9", "-q", "--no-caption", "--dpi", "120", "--font-size", "5", "--svg", *TINY]
+    assert cli.main(argv) == 0
+    assert sorted(p.name for p in folder.iterdir()) == ["figure_6.png", "figure_6.svg", "figure_9.png", "figure_9.svg",
+                                                        "index.html"]
+    with Image.open(folder / "figure_6.png") as image:
+        assert image.text["raymarch:command"] == ("raymarch figure 6 --panel-size 40 --ssaa 1 --no-caption --font-size 5 "
+                                                  "--dpi 120")
+        assert image.info["dpi"][0] == pytest.approx(120, abs=0.013)
+    index = (folder / "index.html").read_text(encoding="utf-8")
+    assert 'href="figure_6.svg"' in index and FIGURES[6].caption[:40] in index.replace("&#x27;", "'")
+    assert _svg(folder / "figure_9.svg").find(SVG + "metadata")[0].get("gallery") == "1"
+    assert cli.main([*argv, "--overwrite"]) == 0                  # its own SVGs are replaced
+    (folder / "figure_6.svg").write_text("<svg/>")                 # someone else's is not
+    assert cli.main([*argv, "--overwrite"]) == 2
+
+
+PRINT_BAD = [
+    (["figure", "5", "--font-size", "2"], "--font-size: 2 is outside [4, 72] points"),
+    (["figure", "5", "--dpi", "5000"], "--dpi: 5000 is outside [24, 1200]"),
+    (["figure", "1", "--dpi", "1200"], "pixels a side; at most 4096"),
+    (["figure", "5", "-o", "a.svg", "--vector", "b.svg"], "already the vector figure"),
+    (["figure", "5", "--vector", "b.png"], "written as a .svg"),
+    (["figure", "9", "--animate", "--no-title"], "--no-title is a print option of the still figure"),
+]
+
+
+@pytest.mark.parametrize("argv,message", PRINT_BAD, ids=[" ".join(a) for a, _ in PRINT_BAD])
+def test_bad_print_options_are_one_line_and_write_nothing(tmp_path: Path, monkeypatch, capsys, argv, message):
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_pdf_figure_is_one_page_of_paths_text_and_pictures(tmp_path: Path):
+    import re
+    import zlib
+
+    out = tmp_path / "f7.pdf"
+    assert cli.main(["figure", "7", "-q", "-o", str(out), "--panel-size", "48", "--ssaa", "1", "--h", "1.5",
+                     "--dpi", "150"]) == 0
+    data = out.read_bytes()
+    assert data.startswith(b"%PDF-1.4") and data.rstrip().endswith(b"%%EOF")
+    xref = int(data.rsplit(b"startxref", 1)[1].split()[0])
+    count = int(data[xref:].split(b"\n")[1].split()[1])
+    offsets = [int(line.split()[0]) for line in data[xref:].split(b"\n")[3 : 3 + count - 1]]
+    assert all(data[o:].startswith(b"%d 0 obj" % n) for n, o in enumerate(offsets, start=1))  # the table is right
+    streams = {}
+    for number, body in re.findall(rb"(\d+) 0 obj\n(.*?)\nendobj", data, re.S):
+        if b"stream\n" in body:
+            head, raw = body.split(b"stream\n", 1)
+            raw = raw.rsplit(b"\nendstream", 1)[0]
+            streams[int(number)] = (head, zlib.decompress(raw) if b"/FlateDecode" in head else raw)
+    fonts = [head for head, _ in streams.values() if b"/Length1" in head]
+    assert fonts and all(len(raw) < 200_000 for head, raw in streams.values() if b"/Length1" in head)  # subsets
+    assert b"/Subtype /Type0" in data and b"/ToUnicode" in data
+    media = re.search(rb"/MediaBox \[0 0 ([0-9.]+) ([0-9.]+)\]", data)
+    content = next(raw for _, raw in streams.values() if raw.startswith(b"0.48 0 0 -0.48 0 ")).decode("latin-1")
+    height = float(content.split()[5])                         # the sheet's pixels at 150 dpi, y down
+    assert float(media.group(2)) == pytest.approx(height) and float(media.group(1)) > 0
+    assert content.count(" Tj") > 10                           # titles, labels, legend, caption are text
+    command = re.search(rb"/RaymarchCommand <FEFF([0-9A-F]+)>", data).group(1)
+    assert bytes.fromhex(command.decode()).decode("utf-16-be") == "raymarch figure 7 --h 1.5 --panel-size 48 --ssaa 1 --dpi 150"
+    # The curves are the paths drawn with round caps; their points are on cos(pi x) + cos(pi y) = -1.5.
+    points = []
+    for block in re.findall(r"q [^\n]* 1 J 1 j\n(.*?)\n[SB] Q", content, re.S):
+        points += [tuple(map(float, m)) for m in re.findall(r"(-?[0-9.]+) (-?[0-9.]+) [ml]", block)]
+    points = np.array(points)
+    assert len(points) > 200
+    assert np.max(np.abs(np.cos(PI * points[:, 0]) + np.cos(PI * points[:, 1]) + 1.5)) < 1e-6

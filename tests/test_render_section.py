@@ -11,13 +11,16 @@ from raymarch import Camera, Scene
 from raymarch.cli.main import main as raymarch
 from raymarch.gl.context import create_context
 from raymarch.gl.sections import SectionRenderer
+from raymarch.io.metadata import read_png_metadata
 from raymarch.model.planes import Plane, matching_curve
 
 
 def test_render_section_is_the_cut_view(tmp_path: Path) -> None:
     out = tmp_path / "cut.png"
     assert raymarch(["render", "--section", "z=pi/2", "--size", "48x36", "--ssaa", "2", "-q", "-o", str(out)]) == 0
-    scene, camera, plane = Scene(), Camera(), Plane.parse("z=pi/2")
+    plane = Plane.parse("z=pi/2")
+    scene, camera, _ = read_png_metadata(out)  # the default view, framed
+    assert scene == Scene() and camera.eye != Camera().eye
     ctx = create_context()
     try:
         with SectionRenderer(ctx) as sections:
@@ -34,7 +37,8 @@ def test_render_section_is_the_cut_view(tmp_path: Path) -> None:
 
 def test_a_compact_surface_cut_does_not_tint_the_sky(tmp_path: Path) -> None:
     cut, plain = tmp_path / "cut.png", tmp_path / "plain.png"
-    common = ["--surface", "lame", "--size", "48x36", "--ssaa", "1", "-q"]
+    # The old default view, whose top rows are sky (the fitted framing fills them with the surface).
+    common = ["--surface", "lame", "--size", "48x36", "--ssaa", "1", "-q", "--eye=8.2,6.4,5.4", "--target=0,0,0"]
     assert raymarch(["render", *common, "--section", "z=1", "-o", str(cut)]) == 0
     assert raymarch(["render", *common, "-o", str(plain)]) == 0
     top = np.asarray(Image.open(cut))[:4].astype(float)

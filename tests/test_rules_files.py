@@ -353,6 +353,17 @@ def test_a_missing_stdout_in_process(tmp_path: Path, monkeypatch, capsys) -> Non
 
 
 # -- rule 12: the last tracebacks --------------------------------------------------------------------------
+@pytest.mark.parametrize("option", ["--grid=0", "--grid=-5", "--grid=100000", "--sweep-frames=100000000",
+                                    "--repeats=-1"])
+def test_bench_refuses_before_any_work(option: str, monkeypatch, capsys) -> None:
+    def no_work(*args, **kwargs):
+        raise AssertionError("bench must refuse its options before measuring anything")
+
+    monkeypatch.setattr("raymarch.cli.bench.bench_tracers", no_work)
+    assert raymarch(["bench", "--size", "8x8", option]) == 2
+    assert option.split("=")[0] in one_line(capsys)
+
+
 @pytest.mark.parametrize("figures", ["nan", "inf", "-inf", "1e300", "-1", "0", "1.5", "12", ",", "five", "5,nan"])
 def test_gallery_figures_are_figures(tmp_path: Path, figures: str, capsys) -> None:
     assert raymarch(["gallery", str(tmp_path / "g"), f"--figures={figures}", *TINY_FIGURE]) == 2
@@ -405,6 +416,25 @@ def test_a_picture_is_saved_only_over_a_regular_file(tmp_path: Path, picture: Pa
         with pytest.raises(OutputError):
             drawn.save(path)  # type: ignore[union-attr]
     assert snapshot(tmp_path) == before
+
+
+@pytest.mark.parametrize("entry", ["lock folder", "lock fifo", "claim folder", "claim fifo", "temporary fifo"])
+def test_odd_entries_in_a_frame_folder_are_left_alone(tmp_path: Path, entry: str, capsys) -> None:
+    folder = tmp_path / "frames"
+    folder.mkdir()
+    name = {"lock folder": ".raymarch.run.0123abcd", "lock fifo": ".raymarch.run.0123abcd",
+            "claim folder": ".raymarch.0123456789abcdef.claim", "claim fifo": ".raymarch.0123456789abcdef.claim",
+            "temporary fifo": ".frame_00000.png.0123456789abcdef.abcdefgh.tmp"}[entry]
+    if entry.endswith("folder"):
+        (folder / name).mkdir()
+    else:
+        os.mkfifo(folder / name)
+    status = raymarch(["animate", "--frames", "2", "--size", "16x12", "-q", "-o", str(folder)])
+    err = capsys.readouterr().err
+    assert status in (0, 2) and "Traceback" not in err and err.count("\n") <= 1, err
+    assert (folder / name).is_dir() if entry.endswith("folder") else (folder / name).is_fifo()
+    if status == 0:
+        assert sorted(p.name for p in folder.iterdir()) == sorted([name, "frame_00000.png", "frame_00001.png"])
 
 
 @pytest.mark.parametrize("kind", ["fifo", "folder", "dangling symlink"])

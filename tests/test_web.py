@@ -58,6 +58,7 @@ def launch(tmp_path_factory):
     except Exception:
         manager.stop()
         raise
+    context.playwright = manager  # for a browser of other settings (device scale factors)
     return manager, context
 
 
@@ -329,6 +330,54 @@ def test_the_canvas_is_the_size_asked_for(page):
     assert box == [64, 48, 64, 48, True]
 
 
+CANVAS_BOX = """(() => { const c = document.querySelector('canvas#raymarch'), r = c.getBoundingClientRect();
+    return { buffer: [c.width, c.height], css: [r.width, r.height], ratio: devicePixelRatio, inner: [innerWidth, innerHeight],
+             scroll: [document.scrollingElement.scrollWidth, document.scrollingElement.scrollHeight] }; })()"""
+FITTED = "(() => { const c = document.querySelector('canvas#raymarch'), r = c.getBoundingClientRect(); " \
+         "return c.width === Math.round(r.width * devicePixelRatio) && c.height === Math.round(r.height * devicePixelRatio); })()"
+
+
+def test_a_page_without_size_fills_the_window(browser, tmp_path):
+    out = tmp_path / "fit.html"
+    assert main(["export-html", "-q", "-o", str(out), "--ssaa", "1"]) == 0
+    config = json.loads(re.search(r'id="raymarch-config">(.*?)</script>', out.read_text(encoding="utf-8"), re.S).group(1))
+    assert config["fit"] is True
+    chromium = browser.playwright.chromium.launch(executable_path=shutil.which("chromium"), args=CHROMIUM_ARGS)
+    try:
+        page = chromium.new_page(viewport={"width": 760, "height": 300}, device_scale_factor=2)
+        problems = []
+        page.on("pageerror", lambda error: problems.append(str(error)))
+        page.goto(out.as_uri())
+        page.wait_for_function(FITTED, timeout=READY_MS)
+        box = page.evaluate(CANVAS_BOX)
+        # The window less the page's 16 px margins, the 300 px panel and the 12 px gap; twice that in pixels.
+        assert box["css"] == [760 - 32 - 312, 300 - 32] and box["buffer"] == [832, 536] and box["ratio"] == 2, box
+        assert box["scroll"] == box["inner"], box  # nothing to scroll
+        page.set_viewport_size({"width": 560, "height": 360})  # narrow: the panel goes below the canvas
+        page.wait_for_function(f"{FITTED} && document.querySelector('canvas#raymarch').width === 2 * (560 - 32)", timeout=READY_MS)
+        box = page.evaluate(CANVAS_BOX)
+        assert box["scroll"][0] == 560 and 50 < box["css"][1] < 360 - 32, box
+        assert page.evaluate("raymarch.settings()")["fit"] and "size=" not in page.evaluate("raymarch.fragment()")
+        wait_ready(page)
+        # Within the sample budget: a 3000 x 2000 CSS box at ratio 2 with 8 x 8 samples is scaled down, its aspect kept.
+        limit = config["model"]["limits"]["samples"]
+        width, height = page.evaluate(f"raymarch.lib.fitSize([3000, 2000], 2, 8, {limit}, 8192)")
+        assert width * height * 64 <= limit and width * height * 64 > 0.999 * limit and abs(width / height - 1.5) < 1e-3
+        assert not problems, problems
+    finally:
+        chromium.close()
+
+
+def test_a_fixed_size_is_shown_smaller_in_a_narrow_window(browser, tmp_path):
+    page = browser.new_page()
+    page.set_viewport_size({"width": 300, "height": 500})
+    page.goto(write_page(tmp_path, size=(480, 360)).as_uri())
+    box = page.evaluate(CANVAS_BOX)
+    assert box["buffer"] == [480, 360] and box["css"] == [300 - 32, (300 - 32) * 0.75], box
+    assert box["scroll"][0] == 300, box  # scaled down, not scrolled
+    page.close()
+
+
 # -- interaction ----------------------------------------------------------------------------------
 
 def reset(page):
@@ -369,18 +418,130 @@ def test_drag_orbits_right_drag_pans_and_the_wheel_zooms(page):
     assert np.allclose(zoomed.basis()[0], panned.basis()[0])  # towards the cursor: the view turns not
 
 
-def test_keys_fly(page):
+def fly(page, ms, shift=False):
+    """Hold W (with Shift) for about ms; the seconds the page saw it held (its own clock, read as
+    its key handlers read it) and the camera before and after."""
     before = camera_of(reset(page))
+    page.evaluate("""() => { window.held = []; if (window.heldListening) return; window.heldListening = true;
+        for (const type of ["keydown", "keyup"]) window.addEventListener(type, (e) => {
+            if (e.key.toLowerCase() === "w" && !e.repeat) window.held.push(performance.now()); }, true); }""")  # capture: before the page's own handlers
     page.locator("canvas#raymarch").focus()
+    if shift:
+        page.keyboard.down("Shift")
     page.keyboard.down("w")
-    page.wait_for_timeout(300)
+    page.wait_for_timeout(ms)
     page.keyboard.up("w")
+    if shift:
+        page.keyboard.up("Shift")
     wait_ready(page)
-    flown = camera_of(page.evaluate("raymarch.state()"))
+    down, up = page.evaluate("window.held")
+    return (up - down) / 1000.0, before, camera_of(page.evaluate("raymarch.state()"))
+
+
+def test_a_pinch_zooms_and_two_fingers_pan(page):
+    before = camera_of(reset(page))
+    x, y = canvas_centre(page)
+    cdp = page.context.new_cdp_session(page)
+    touch = lambda kind, points: cdp.send("Input.dispatchTouchEvent", {"type": kind, "touchPoints": [  # noqa: E731
+        {"x": px, "y": py, "id": i} for i, (px, py) in enumerate(points)]})
+    touch("touchStart", [(x - 8, y), (x + 8, y)])
+    for spread in range(10, 25, 2):  # apart, about the same midpoint
+        touch("touchMove", [(x - spread, y), (x + spread, y)])
+    touch("touchEnd", [])
+    wait_ready(page)
+    pinched = camera_of(page.evaluate("raymarch.state()"))
+    assert pinched.distance() < 0.5 * before.distance()
+    assert np.allclose(pinched.basis()[0], before.basis()[0])  # closer, not turned: the old pinch orbited
+    touch("touchStart", [(x - 8, y), (x + 8, y)])
+    touch("touchMove", [(x - 8, y + 6), (x + 8, y + 6)])  # both fingers down: a pan
+    touch("touchEnd", [])
+    wait_ready(page)
+    panned = camera_of(page.evaluate("raymarch.state()"))
+    assert panned.target != pinched.target and math.isclose(panned.distance(), pinched.distance(), rel_tol=1e-9)
+    assert np.allclose(panned.basis()[0], pinched.basis()[0])
+    cdp.detach()
+
+
+def test_f_and_the_button_toggle_fullscreen(page):
+    reset(page)
+    page.locator("canvas#raymarch").focus()
+    page.keyboard.press("f")
+    page.wait_for_function("document.fullscreenElement === document.getElementById('raymarch-root') && raymarch.settings().fit")
+    page.wait_for_function(FITTED)
+    assert page.evaluate("raymarch.settings().size") != list(SIZE)
+    assert page.locator("button[name=fullscreen]").text_content() == "leave fullscreen"
+    page.click("button[name=fullscreen]")
+    page.wait_for_function("document.fullscreenElement === null && !raymarch.settings().fit")
+    assert page.evaluate("raymarch.settings().size") == list(SIZE)
+    wait_ready(page)
+
+
+def test_keys_fly(page):
+    seconds, before, flown = fly(page, 300)
     step = np.subtract(flown.eye, before.eye)
     assert np.linalg.norm(step) > 0.05
     assert np.allclose(step / np.linalg.norm(step), before.basis()[0])
     assert np.allclose(np.subtract(flown.target, flown.eye), np.subtract(before.target, before.eye))
+    # Two feature sizes (a quarter period) a second of the time held, however slow the frames are
+    # (SwiftShader draws a few a second); Shift exactly four times that.
+    # The page's handlers run a moment after the test's listener saw the key: 15 ms of slack.
+    feature = Scene().period() / 4.0
+    assert np.linalg.norm(step) / (2.0 * feature) == pytest.approx(seconds, abs=0.015)
+    seconds, before, flown = fly(page, 300, shift=True)
+    assert np.linalg.norm(np.subtract(flown.eye, before.eye)) / (8.0 * feature) == pytest.approx(seconds, abs=0.015)
+
+
+def test_the_pass_time_is_measured_on_whole_passes_only(page):
+    reset(page)
+    set_view(page, ssaa=2)
+    x, y = canvas_centre(page)
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 12, y + 3, steps=6)  # previews: small draws whose fixed costs must not count
+    page.mouse.up()
+    wait_ready(page)
+    frame = page.evaluate("raymarch.settings().last_frame")
+    shown = re.search(r"(\d+) ms a pass", page.locator(".rm-progress").text_content())
+    assert frame["pass_ms"] is not None and shown and int(shown.group(1)) == round(frame["pass_ms"])
+    assert frame["pass_ms"] <= 2.0 * frame["ms"] / frame["samples"], frame  # not 10 times the frame's own
+    assert frame["bands"] <= 4 * frame["samples"], frame  # not the 12 bands a pass that tiny previews' costs made
+    set_view(page, ssaa=1)
+
+
+def test_a_refused_value_is_said_until_a_change_succeeds(page):
+    reset(page)
+    box = page.locator("input[name=c-value]")
+    box.fill("9")
+    box.press("Enter")
+    error = page.locator(".rm-error")
+    assert error.text_content().startswith("--c:") and box.input_value() == "9"
+    x, y = canvas_centre(page)
+    page.mouse.move(x, y)
+    page.mouse.down()
+    page.mouse.move(x + 10, y, steps=2)  # a change that succeeds, made elsewhere
+    page.mouse.up()
+    wait_ready(page)
+    assert error.text_content() == "" and box.input_value() == "0.0"
+
+
+def test_copy_link_writes_the_view_to_the_clipboard(page):
+    state = set_view(page, surface="gyroid", c=0.25)
+    page.evaluate("""() => { window.copied = []; Object.defineProperty(navigator, "clipboard", { configurable: true,
+        value: { writeText: async (text) => { window.copied.push(text); } } }); }""")
+    page.click("button[name=copy-link]")
+    page.wait_for_function("window.copied.length === 1")
+    link = page.evaluate("window.copied[0]")
+    assert link == page.url and "surface=gyroid" in link and "c=0.25" in link
+    assert page.locator("input[name=link]").is_hidden() and page.locator("button[name=copy-link]").text_content() == "link copied"
+    # No clipboard (an insecure page, no permission): the link is shown, selected, to copy by hand.
+    page.evaluate("Object.defineProperty(navigator, 'clipboard', { configurable: true, value: undefined })")
+    page.click("button[name=copy-link]")
+    box = page.locator("input[name=link]")
+    box.wait_for(state="visible")
+    assert box.input_value() == link and page.evaluate("document.activeElement.name") == "link"
+    assert scene_of(page.evaluate("raymarch.state()")) == scene_of(state)
+    page.evaluate("delete navigator.clipboard")
+    page.evaluate("document.querySelector('input[name=link]').hidden = true")
 
 
 def test_the_panel_sets_surface_and_parameters(page):
@@ -457,6 +618,28 @@ def test_a_screenshot_carries_the_metadata_render_reads(page, tmp_path, renderer
     stored = tmp_path / "stored.png"
     assert main([*shlex.split(command)[1:], "-o", str(stored), "-q"]) == 0
     assert (mean_difference(np.asarray(Image.open(stored)), pixels) <= 2.0).all()
+
+
+THEMED = """(() => { const panel = getComputedStyle(document.querySelector('.rm-panel'));
+    return [panel.color, panel.backgroundColor, getComputedStyle(document.querySelector('.rm-label')).color,
+            getComputedStyle(document.querySelector('.rm-section')).borderTopColor, getComputedStyle(document.body).backgroundColor]; })()"""
+
+
+def test_the_panel_follows_the_colour_scheme_and_jupyterlabs_theme(page):
+    page.emulate_media(color_scheme="dark")
+    assert page.evaluate(THEMED) == ["rgb(227, 230, 236)", "rgb(22, 25, 31)", "rgb(179, 186, 199)", "rgb(59, 66, 80)",
+                                     "rgb(22, 25, 31)"]
+    page.emulate_media(color_scheme="light")
+    assert page.evaluate(THEMED) == ["rgb(29, 35, 48)", "rgb(238, 240, 243)", "rgb(74, 82, 99)", "rgb(207, 212, 220)",
+                                     "rgb(238, 240, 243)"]
+    # Inside JupyterLab its theme's variables win over the system's scheme.
+    names = {"--jp-ui-font-color0": "rgb(4, 5, 6)", "--jp-layout-color0": "rgb(7, 8, 9)", "--jp-border-color1": "rgb(1, 2, 3)"}
+    page.evaluate("names => { for (const [k, v] of Object.entries(names)) document.documentElement.style.setProperty(k, v); }", names)
+    page.emulate_media(color_scheme="dark")
+    themed = page.evaluate(THEMED)
+    assert themed[0] == "rgb(4, 5, 6)" and themed[1] == "rgb(7, 8, 9)" and themed[3] == "rgb(1, 2, 3)", themed
+    page.evaluate("names => { for (const k of names) document.documentElement.style.removeProperty(k); }", list(names))
+    page.emulate_media(color_scheme="light")
 
 
 def test_the_page_asks_for_nothing_outside_it(page):
@@ -565,3 +748,11 @@ def test_the_fragment_keeps_the_colormap_and_the_size(browser, page, page_path):
     assert other.evaluate("raymarch.settings().size") == [40, 30]
     other.close()
     set_view(page, size=f"{SIZE[0]}x{SIZE[1]}")
+
+
+def test_the_page_takes_tiny_directions_as_python_does(page, renderer):
+    reset(page)
+    state = set_view(page, up=[0, 0, 1e-200], light=[1e-200, 0, 0])
+    scene, camera = scene_of(state), camera_of(state)
+    assert camera.up == (0.0, 0.0, 1e-200) and scene.light == (1.0, 0.0, 0.0)
+    assert (mean_difference(canvas_pixels(page), renderer.render(scene, camera, SIZE)) <= 2.0).all()

@@ -3,6 +3,7 @@ notebook run by nbclient on ipykernel; the front end in Chromium against a stub 
 
 from __future__ import annotations
 
+import base64
 import io
 import json
 import textwrap
@@ -10,8 +11,8 @@ import textwrap
 import numpy as np
 import pytest
 from raymarch import Camera, Scene
-from raymarch.io.metadata import read_png_metadata
-from raymarch.io.png import read_text_chunks
+from raymarch.io.metadata import picture_metadata, png_bytes_metadata, read_png_metadata
+from raymarch.io.png import encode_png, read_text_chunks
 
 from test_web import IN_CI, launch, wait_ready
 
@@ -33,6 +34,11 @@ def test_scene_and_camera_are_checked_traits():
     explorer.scene = {**explorer.scene, "surface": "lame", "p": "inf"}
     scene, camera = explorer.current()
     assert scene.surface == "lame" and scene.p == float("inf") and camera.eye == (6.0, 5.0, 4.0)
+    # A partial dict changes the fields it names; the others keep their values.
+    explorer.scene = {"p": 3.0}
+    explorer.camera = {"fov": 40.0}
+    scene, camera = explorer.current()
+    assert scene.surface == "lame" and scene.p == 3.0 and camera.eye == (6.0, 5.0, 4.0) and camera.fov == 40.0
     with pytest.raises(traitlets.TraitError, match="--c"):
         explorer.scene = {"c": 99.0}
     with pytest.raises(traitlets.TraitError):
@@ -71,7 +77,11 @@ STUB = """
 <script type="application/json" id="esm">@@ESM@@</script>
 <script type="module">
 class Model {
-    constructor(state) { this.state = state; this.handlers = {}; this.saved = []; }
+    constructor(state) { this.state = state; this.handlers = {}; this.saved = []; this.sent = []; }
+    send(content, callbacks, buffers) {  // a custom message to the kernel: buffers as base64
+        const text = (b) => { let s = ""; for (const x of new Uint8Array(b)) s += String.fromCharCode(x); return btoa(s); };
+        this.sent.push({ content, buffers: (buffers || []).map(text) });
+    }
     get(key) { return this.state[key]; }
     set(key, value) { this.state[key] = value; }
     on(event, handler) { (this.handlers[event] = this.handlers[event] || []).push(handler); }
@@ -112,6 +122,12 @@ def test_the_front_end_syncs_the_model_both_ways(browser, tmp_path):
     page.wait_for_function("Boolean(window.cleanup)", timeout=60_000)
     assert not problems, problems
     wait_ready(page)
+    # Once the view settles the front end sends its frame, with raymarch's metadata, for the output.
+    page.wait_for_function("window.model.sent.length > 0")
+    first = page.evaluate("window.model.sent[0]")
+    assert first["content"] == {"type": "picture"}
+    scene, camera, render = png_bytes_metadata(base64.b64decode(first["buffers"][0]))
+    assert scene == Scene() and camera == Camera() and render["size"] == list(SIZE) and render["renderer"].startswith("WebGL2")
     # The view to the model: a drag changes the camera, and the model is saved.
     box = page.locator("#el canvas").bounding_box()
     x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
@@ -125,6 +141,16 @@ def test_the_front_end_syncs_the_model_both_ways(browser, tmp_path):
     saved = page.evaluate("window.model.saved.at(-1)")
     assert Camera.from_dict(saved["camera"]) != Camera() and Scene.from_dict(saved["scene"]) == Scene()
     assert Camera.from_dict(saved["camera"]) == Camera.from_dict(page.evaluate("window.el.raymarch.state().camera"))
+    # ... and the moved view's picture, which the kernel keeps as the output's picture of the view.
+    page.wait_for_function("window.model.sent.length > 1")
+    png = base64.b64decode(page.evaluate("window.model.sent.at(-1).buffers[0]"))
+    assert png_bytes_metadata(png)[1] == Camera.from_dict(saved["camera"])
+    explorer.camera = saved["camera"]
+    explorer._front_message(explorer, {"type": "picture"}, [memoryview(png)])
+    bundle, _ = explorer._repr_mimebundle_()
+    assert base64.b64decode(bundle["image/png"]) == png and "application/vnd.jupyter.widget-view+json" in bundle
+    explorer._front_message(explorer, {"type": "picture"}, [b"not a png"])  # refused: the picture stays
+    assert base64.b64decode(explorer._repr_mimebundle_()[0]["image/png"]) == png
     # What Python validates, the front end takes: the model to the view.
     explorer.scene = Scene(surface="gyroid", c=0.3)
     explorer.camera = Camera(eye=(5.0, 5.0, 5.0))
@@ -133,6 +159,7 @@ def test_the_front_end_syncs_the_model_both_ways(browser, tmp_path):
                   [explorer.scene, explorer.camera])
     wait_ready(page)
     shown = page.evaluate("window.el.raymarch.state()")
+    assert not problems, problems
     assert Scene.from_dict(shown["scene"]) == Scene(surface="gyroid", c=0.3)
     assert Camera.from_dict(shown["camera"]) == Camera(eye=(5.0, 5.0, 5.0))
     page.wait_for_timeout(250)
@@ -185,6 +212,71 @@ def test_a_notebook_syncs_the_traits_through_the_comm():
     assert kept["scene"]["surface"] == "lame" and kept["scene"]["p"] == 3.0
 
 
+def run_cell(client, notebook, index):
+    client.execute_cell(notebook.cells[index], index)
+    return notebook.cells[index].outputs
+
+
+def output_picture(outputs):
+    """The image/png beside the widget view in a cell's outputs: its bytes, pixels and metadata."""
+    data = next(o["data"] for o in outputs if "application/vnd.jupyter.widget-view+json" in o.get("data", {}))
+    png = base64.b64decode(data["image/png"])
+    from PIL import Image
+
+    return png, np.asarray(Image.open(io.BytesIO(png))), png_bytes_metadata(png)
+
+
+def test_a_notebook_output_carries_a_picture_of_the_view(tmp_path):
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    pytest.importorskip("ipykernel")
+    from nbclient.util import run_sync
+
+    cells = [
+        """
+        from raymarch import Camera, Scene
+        from raymarch.web.widget import Explorer
+        explorer = Explorer(Scene(surface="gyroid", c=0.2), Camera(eye=(5.0, 4.0, 3.0)), size=(64, 48), ssaa=1)
+        print(explorer.model_id)
+        explorer
+        """,
+        """
+        explorer.camera = Camera(eye=(6.0, -6.0, 6.0))
+        explorer.update_picture()
+        """,
+    ]
+    notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(textwrap.dedent(c).strip()) for c in cells])
+    client = nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3", store_widget_state=True)
+    with client.setup_kernel():
+        outputs = run_cell(client, notebook, 0)
+        model_id = next(o["text"] for o in outputs if o.get("name") == "stdout").strip()
+        # Drawn headless by the kernel when shown: a PNG with the metadata raymarch render writes.
+        _, pixels, (scene, camera, render) = output_picture(outputs)
+        assert pixels.shape == (48, 64, 3) and pixels.std() > 10
+        assert scene == Scene(surface="gyroid", c=0.2) and camera == Camera(eye=(5.0, 4.0, 3.0)) and render["size"] == [64, 48]
+        # The front end's picture of its settled view (a custom comm message with the PNG as a buffer)
+        # replaces it in every output of the widget.
+        moved = Camera(eye=(4.0, 5.0, 3.0))
+        sent = encode_png(np.full((48, 64, 3), 77, np.uint8),
+                          picture_metadata((64, 48), scene, moved, ssaa=1, renderer_name="WebGL2 test"))
+        message = client.kc.session.msg("comm_msg", {"comm_id": model_id, "data": {"method": "custom", "content": {"type": "picture"}}})
+        message["buffers"] = [sent]
+        client.kc.shell_channel.send(message)
+        for _ in range(200):
+            update = run_sync(client.kc.get_iopub_msg)(timeout=30)  # the client is asynchronous
+            if update["msg_type"] == "update_display_data":
+                break
+        assert base64.b64decode(update["content"]["data"]["image/png"]) == sent
+        assert "application/vnd.jupyter.widget-view+json" in update["content"]["data"]
+        # Without a front end, update_picture() draws the view again, into the first cell's output.
+        run_cell(client, notebook, 1)
+        client.set_widgets_metadata()
+    path = tmp_path / "saved.ipynb"
+    nbformat.write(notebook, path)
+    _, pixels, (scene, camera, _) = output_picture(nbformat.read(path, as_version=4).cells[0].outputs)
+    assert camera == Camera(eye=(6.0, -6.0, 6.0)) and scene.surface == "gyroid" and pixels.std() > 10
+
+
 def test_a_scene_or_camera_at_the_end_of_a_cell_shows_its_picture():
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
@@ -192,12 +284,13 @@ def test_a_scene_or_camera_at_the_end_of_a_cell_shows_its_picture():
     cells = ["import raymarch\nraymarch.Scene(surface='gyroid')", "raymarch.Camera(eye=(5.0, 4.0, 3.0))"]
     notebook = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(c) for c in cells])
     nbclient.NotebookClient(notebook, timeout=120, kernel_name="python3").execute()
-    import base64
-    import io
-
     from PIL import Image
 
     for cell in notebook.cells:
         data = next(o["data"] for o in cell.outputs if o.get("output_type") == "execute_result")
-        picture = Image.open(io.BytesIO(base64.b64decode(data["image/png"])))
+        png = base64.b64decode(data["image/png"])
+        picture = Image.open(io.BytesIO(png))
         assert picture.size == (320, 240) and np.asarray(picture).std() > 10
+        assert png_bytes_metadata(png)[2]["size"] == [320, 240]  # the metadata raymarch render writes
+    assert png_bytes_metadata(base64.b64decode(notebook.cells[0].outputs[0]["data"]["image/png"]))[0] == Scene(surface="gyroid")
+    assert png_bytes_metadata(base64.b64decode(notebook.cells[1].outputs[0]["data"]["image/png"]))[1] == Camera(eye=(5.0, 4.0, 3.0))

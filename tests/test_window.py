@@ -311,7 +311,7 @@ def test_parameter_keys_change_scene_and_uniforms(open_viewer, renderer, tmp_pat
     assert uniform(viewer, "u_level") == pytest.approx(0.18)
     for _ in range(40):
         press(viewer, glfw.KEY_UP)
-    assert c.scene.c == 3.0  # stays in its range
+    assert c.scene.c == 2.95  # stays in its range
     frame()
 
     surfaces = [name for name in SURFACES if name != "formula"]  # a formula is typed, not cycled to

@@ -46,6 +46,7 @@ from .options import (
     add_scene_options,
     inputs_of,
     join_negative_vectors,
+    kept_far,
     parse_name,
     parse_path,
     parse_real,
@@ -56,6 +57,9 @@ from .options import (
 from .rules import BENCH, GIVEN, check_requirements, given
 
 DEFAULT_OUTPUT = "raymarch.gif"
+#: Supersampling of animation frames: at 2 x 2 the clip box's rims and thin features do not
+#: crawl from frame to frame.
+DEFAULT_SSAA = 2
 
 
 def register_command(commands: Any) -> None:
@@ -63,7 +67,7 @@ def register_command(commands: Any) -> None:
     parser = commands.add_parser(
         "animate", help="render a parameter sweep, orbit or keyframes as PNG frames, GIF, WebP, APNG or MP4",
         description="With no options: the overshoot sweep of the paper's Figure 9 (triple-cos, s = 1, r = pi, "
-                    f"h from 0 to 4, one cell), {DEFAULT_FRAMES} frames at {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}, "
+                    f"h from 0 to 3, one cell), {DEFAULT_FRAMES} frames at {DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}, "
                     f"written to {DEFAULT_OUTPUT}.")
     add_scene_options(parser)
     parser.set_defaults(size=None)  # None: the animation's own default size
@@ -93,7 +97,8 @@ def register_command(commands: Any) -> None:
     sweep.add_argument("--range", metavar="START:STOP", help="render only frames START..STOP-1 of the N")
     add_chunk_options(sweep)
     sweep.add_argument("--fps", type=parse_real, help=f"frames per second (default {DEFAULT_FPS:g})")
-    sweep.add_argument("--ssaa", type=int, default=1, metavar="N", help=f"N x N samples per pixel, 1..{MAX_SSAA}")
+    sweep.add_argument("--ssaa", type=int, default=DEFAULT_SSAA, metavar="N",
+                       help=f"N x N samples per pixel, 1..{MAX_SSAA} (default {DEFAULT_SSAA}: edges do not crawl as they move)")
     out = parser.add_argument_group("output")
     out.add_argument("-o", "--output", type=parse_name, metavar="OUT",
                      help=f"a folder of PNG frames, or FILE.gif, .webp, .png (APNG), .mp4 (default {DEFAULT_OUTPUT})")
@@ -125,12 +130,14 @@ def parse_args(argv: Sequence[str]) -> argparse.Namespace:
     return commands.choices["animate"].parse_args(join_negative_vectors(argv))
 
 
-def run_default_sweep(output: str, *, backend: str = "auto", ssaa: int = 1, size: tuple[int, int] | None = None,
+def run_default_sweep(output: str, *, backend: str = "auto", ssaa: int | None = None, size: tuple[int, int] | None = None,
                       quiet: bool = False) -> int:
     """``raymarch animate -o OUTPUT``: the default sweep, which is the paper's Figure 9 (triple cos,
-    s = 1, r = pi, h from 0 to 4), at ``size`` (the animator's default size when None)."""
+    s = 1, r = pi, h from 0 to 3), at ``size`` (the animator's default size when None) and ``ssaa``
+    (the animator's default when None)."""
     args = parse_args([])
-    args.output, args.backend, args.ssaa, args.size, args.quiet = output, backend, ssaa, size, quiet
+    args.output, args.backend, args.size, args.quiet = output, backend, size, quiet
+    args.ssaa = DEFAULT_SSAA if ssaa is None else ssaa
     return run(args)
 
 
@@ -260,7 +267,7 @@ def build_animation(args: argparse.Namespace, default_frames: int = DEFAULT_FRAM
     if args.from_png is None and args.eye is None and args.target is None and not keyed_view:
         # No viewpoint given: the default direction, framed to what every frame draws.
         width, height = args.size or DEFAULT_SIZE
-        animation = dataclasses.replace(animation, camera=frame_animation(animation, width / height))
+        animation = dataclasses.replace(animation, camera=kept_far(args, frame_animation(animation, width / height)))
     return animation, fps
 
 

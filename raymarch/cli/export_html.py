@@ -18,6 +18,7 @@ def run(args: argparse.Namespace) -> int:
     """Write the explorer page for the view the options describe."""
     scene, camera = scene_and_camera(args)
     tracing = tracing_from(args)
+    fit = args.size is None  # no --size (nor a --from-png picture's): the canvas fills the window
     args.size = args.size or (800, 600)
     check_ssaa(args.ssaa)
     check_budget(args.size, args.ssaa)
@@ -29,10 +30,11 @@ def run(args: argparse.Namespace) -> int:
         raise OutputError("-o", f"{out}: the page is written as an .html file")
     inputs = inputs_of(args, scene)
     check_writable(out, inputs=inputs)
-    text = render_html(scene, camera, args.size, args.ssaa, tracing)
+    text = render_html(scene, camera, args.size, args.ssaa, tracing, fit=fit)
     write_html(out, text)
     if not args.quiet:
-        print(f"wrote {out.resolve()} ({args.size[0]}x{args.size[1]}, {args.ssaa}x{args.ssaa} samples when still, "
+        canvas = "the canvas fits the window" if fit else f"{args.size[0]}x{args.size[1]}"
+        print(f"wrote {out.resolve()} ({canvas}, {args.ssaa}x{args.ssaa} samples when still, "
               f"{len(text.encode('utf-8')) / 1e6:.1f} MB)")
     return 0
 
@@ -45,6 +47,10 @@ def register_command(commands: Any) -> None:
                     "for every parameter, screenshots that carry raymarch's PNG metadata, the view in the URL "
                     "fragment. Nothing outside the file is loaded. The scene options set the first view.")
     add_scene_options(parser, [part for part in SCENE_PARTS if part != "backend"])  # the browser draws it
+    for action in parser._actions:
+        if "--size" in action.option_strings:
+            action.help = ("the canvas's drawing buffer, WxH, shown smaller in a narrower window (default: the canvas "
+                           "fills the window's free area at its device pixels, within the sample budget)")
     parser.add_argument("-o", "--output", type=parse_name, metavar="OUT", default="raymarch.html",
                         help="the page (default raymarch.html)")
     parser.add_argument("--ssaa", type=int, default=DEFAULT_SSAA, metavar="N",

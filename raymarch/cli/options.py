@@ -113,9 +113,21 @@ def parse_color(text: str) -> tuple[float, float, float]:
     return rgb  # type: ignore[return-value]
 
 
-def parse_background(text: str) -> tuple[float, float, float] | str:
-    """A background colour, or the word ``transparent``."""
-    return "transparent" if text.strip().lower() == "transparent" else parse_color(text)
+Color = tuple[float, float, float]
+
+
+def parse_background(text: str) -> Color | tuple[Color, Color] | str:
+    """A flat background colour; two colours, the sky's top and bottom (``#rrggbb,#rrggbb`` or
+    six numbers ``R,G,B,R,G,B``); or the word ``transparent``."""
+    value = text.strip()
+    if value.lower() == "transparent":
+        return "transparent"
+    parts = value.split(",")
+    if len(parts) == 2:
+        return parse_color(parts[0]), parse_color(parts[1])
+    if len(parts) == 6:
+        return parse_color(",".join(parts[:3])), parse_color(",".join(parts[3:]))
+    return parse_color(value)
 
 
 def parse_range_pair(text: str) -> tuple[float, float]:
@@ -218,6 +230,9 @@ def _look_options(parser: argparse.ArgumentParser) -> None:
     scene.add_argument("--fog", type=parse_real, help="fog density per unit distance (default 0)")
     scene.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
                        help="soft shadows from the key light (default on)")
+    scene.add_argument("--ao-radius", type=parse_real, metavar="R",
+                       help="ambient occlusion: geometry within R of a point darkens its fill light "
+                            "(default a quarter of the period, or r)")
     scene.add_argument("--light", type=parse_vector, metavar="X,Y,Z",
                        help="world-space direction towards the key light (default: tied to the camera, "
                             "from above, behind and to the right of the eye)")
@@ -225,8 +240,12 @@ def _look_options(parser: argparse.ArgumentParser) -> None:
                        help="colour of the side where f > c (a sheet's face towards f > c + T): #rrggbb or R,G,B in 0..1")
     scene.add_argument("--color-negative", type=parse_color, metavar="COLOR",
                        help="colour of the side where f < c (a sheet's face towards f < c - T): #rrggbb or R,G,B in 0..1")
-    scene.add_argument("--background", type=parse_background, metavar="COLOR|transparent",
-                       help="a flat background colour, or 'transparent' (a PNG with alpha where nothing is hit)")
+    scene.add_argument("--background", type=parse_background, metavar="COLOR|TOP,BOTTOM|transparent",
+                       help="a flat background colour; the sky's top and bottom colours (#rrggbb,#rrggbb or "
+                            "R,G,B,R,G,B); or 'transparent' (a PNG with alpha where nothing is hit)")
+    scene.add_argument("--cap-color", type=parse_color, metavar="COLOR",
+                       help="colour of the caps where a sheet or solid meets the clip box: #rrggbb or R,G,B in 0..1")
+
 
 def _pattern_options(parser: argparse.ArgumentParser) -> None:
     pattern = parser.add_argument_group("pattern (the {4,6} tiling of schwarz, triple-cos, mucube)")
@@ -269,6 +288,8 @@ def _tracing_options(parser: argparse.ArgumentParser) -> None:
                          help=f"cap on field evaluations per ray (default {Tracing.max_steps})")
     tracing.add_argument("--tolerance", type=parse_real, default=None,
                          help="hit tolerance relative to distance (default: a quarter of a pixel's footprint)")
+    tracing.add_argument("--refine-steps", type=int, default=None, metavar="N",
+                         help=f"extra bisection steps on each hit's bracket, 0..40 (default {Tracing.refine_steps})")
 
 
 def _backend_option(parser: argparse.ArgumentParser) -> None:
@@ -343,8 +364,12 @@ def restore_settings(args: argparse.Namespace, stored: dict[str, Any]) -> None:
         "ssaa": stored.get("ssaa") or frame.get("ssaa"),
         "tracer": stored.get("tracer") or tracing.get("tracer"),
         "max_steps": stored.get("max_steps") or tracing.get("max_steps"),
+        "refine_steps": stored.get("refine_steps") if "refine_steps" in stored else tracing.get("refine_steps"),
         "tolerance": stored.get("tolerance") if "tolerance" in stored else tracing.get("tolerance"),
         "section": stored.get("section"),
+        "colorbar": stored.get("colorbar"),
+        "path_samples": stored.get("path_samples"),  # a path-traced picture is traced again
+        "seed": stored.get("seed"),
     }
     for name, value in values.items():
         if value is not None and hasattr(args, name) and getattr(args, name) is None:
@@ -382,7 +407,8 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
     if background == "transparent":
         scene_changes["transparent"] = True
     elif background is not None:
-        scene_changes.update(sky_top=background, sky_bottom=background, transparent=False)
+        top, bottom = background if len(background) == 2 else (background, background)
+        scene_changes.update(sky_top=top, sky_bottom=bottom, transparent=False)
     if texture is not None:
         scene_changes["texture"] = None if texture.lower() == "none" else texture
     camera_changes: dict[str, Any] = {
@@ -408,8 +434,10 @@ def kept_far(args: argparse.Namespace, camera: Camera) -> Camera:
 
 def tracing_from(args: argparse.Namespace) -> Tracing:
     """The tracing settings the options describe."""
-    max_steps = getattr(args, "max_steps", None)
+    max_steps, refine_steps = getattr(args, "max_steps", None), getattr(args, "refine_steps", None)
     return Tracing(tracer=getattr(args, "tracer", None) or Tracing.tracer,
-                   max_steps=Tracing.max_steps if max_steps is None else max_steps, tolerance=getattr(args, "tolerance", None))
+                   max_steps=Tracing.max_steps if max_steps is None else max_steps,
+                   refine_steps=Tracing.refine_steps if refine_steps is None else refine_steps,
+                   tolerance=getattr(args, "tolerance", None))
 
 

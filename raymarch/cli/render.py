@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from ..figures.colorbar import COLORBAR_CHOICES, QUANTITIES, colorbar_place, with_colorbar
 from ..gl.renderer import AOVS, MAX_SSAA, Renderer, check_ssaa
 from ..gl.sections import SectionRenderer
 from ..io import textures
@@ -16,6 +17,7 @@ from ..io.metadata import reproduce_command, write_npy, write_picture
 from ..model.budget import MAX_SAMPLES, check_budget
 from ..model.errors import UsageError
 from ..model.planes import describe_curve, matching_curve
+from ..model.polys import default_color_range
 from .cluster import add_device_option
 from .options import (
     add_scene_options,
@@ -25,6 +27,8 @@ from .options import (
     scene_and_camera,
     tracing_from,
 )
+from .pathtrace import add_path_options, draw_paths, paths_from, picture_record
+from .rules import given
 
 #: Supersampling of stills: at 3 x 3 the clip box's rims show no staircase.
 DEFAULT_SSAA = 3
@@ -50,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
     """Render the picture or AOV the options describe and write it."""
     scene, camera = scene_and_camera(args)
     tracing = tracing_from(args)
+    paths = paths_from(args)  # None unless --path-samples (which takes --ssaa 1)
     args.size = args.size or DEFAULT_SIZE
     args.ssaa = DEFAULT_SSAA if args.ssaa is None else args.ssaa
     check_ssaa(args.ssaa)
@@ -73,6 +78,14 @@ def run(args: argparse.Namespace) -> int:
     plane = parse_section(args.section)  # a bad plane fails before any work
     if plane is not None and aovs != ["color"]:
         raise UsageError("--section draws the cut view's colour picture; AOVs are of the whole surface")
+    # a bar restored from --from-png is not one given: it goes where its scalar colouring went
+    typed = "colorbar" in given(args)
+    place = colorbar_place(args.colorbar if typed or scene.color_by != "side" else None, scene.color_by)
+    if place is not None and (aovs != ["color"] or exr or plane is not None):
+        if typed and args.colorbar != "auto":
+            raise UsageError(f"--colorbar {args.colorbar}: a colour bar goes beside a PNG picture of the surface "
+                             "coloured by a scalar, not " + ("the cut view" if plane is not None else "AOVs"))
+        place = None
     started = time.perf_counter()
     with Renderer(backend=args.backend, tracing=tracing, device=args.egl_device) as renderer:
         size = renderer.check_size(args.size)
@@ -83,6 +96,8 @@ def run(args: argparse.Namespace) -> int:
         elif exr:
             layers = {aov: (renderer.linear_color(scene, camera, size, args.ssaa)[..., : 4 if scene.transparent else 3]
                             if aov == "color" else renderer.render(scene, camera, size, aov)) for aov in aovs}
+        elif paths is not None:
+            image = draw_paths(renderer, scene, camera, size, paths, aovs[0], args.quiet)
         else:
             image = renderer.render(scene, camera, size, aovs[0], args.ssaa)
         gl_name = renderer.renderer_name
@@ -94,7 +109,11 @@ def run(args: argparse.Namespace) -> int:
         write_picture(out, image, scene, camera, ssaa=args.ssaa, tracing=tracing, renderer_name=gl_name, command=command,
                       extra={"section": spec, "section_curve": describe_curve(match) if match is not None else None})
     elif aovs == ["color"]:
-        write_picture(out, image, scene, camera, ssaa=args.ssaa, tracing=tracing, renderer_name=gl_name)
+        if place is not None:
+            low, high = scene.color_range or default_color_range(scene)
+            image = with_colorbar(image, place, scene.colormap, low, high, QUANTITIES[scene.color_by])
+        write_picture(out, image, scene, camera, ssaa=args.ssaa, tracing=tracing, renderer_name=gl_name, size=size,
+                      colorbar=place, **picture_record(scene, camera, size, tracing, paths, place))
     else:
         write_npy(out, image)
     elapsed = time.perf_counter() - started
@@ -119,8 +138,12 @@ def register_command(commands: Any) -> None:
                         help=f"N x N samples per pixel of the colour picture, 1..{MAX_SSAA} (default {DEFAULT_SSAA}: "
                              "clean clip rims; AOVs take one sample at each pixel centre); width x height x N^2 may be "
                              f"at most {MAX_SAMPLES:,} (2^28), and the picture must fit in the free memory")
+    render.add_argument("--colorbar", choices=COLORBAR_CHOICES, default=None,
+                        help="a bar of the colormap with the quantity's name and range beside the picture (right) or "
+                             "below it (bottom), appended to the PNG; auto (default): right with --color-by, else none")
     render.add_argument("--section", metavar="PLANE",
                         help="the cut view: the surface beyond the plane removed, the section drawn on the plane with "
                              "its matching squircle where there is one (PLANE as for view: z=pi/2, 1,1,1@0.5)")
+    add_path_options(render)
     render.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     render.set_defaults(run=run)

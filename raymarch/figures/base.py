@@ -24,12 +24,13 @@ from ..io.png import write_png
 from ..model.camera import Camera
 from ..model.curves import MAX_CURVES, Curve, Style, View2D
 from ..model.errors import ParameterError, UsageError
-from ..model.planes import Plane
+from ..model.planes import Plane, SectionStyle
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 from ..model.tracing import Tracing
 from ..version import __version__
-from .layout import Label, Panel, Placement, compose
+from .layout import Label, Panel, Placement, Sheet, layout, rasterize
+from .vector import CurveArt
 
 
 # -- options and results ------------------------------------------------------------------------
@@ -39,6 +40,8 @@ class FigureOptions:
 
     panel_size: int | None = None
     ssaa: int = 2
+    #: The reach of the 3D panels' ambient occlusion (None: the scene's own, a quarter period).
+    ao_radius: float | None = None
     extent: float | None = None
     p: tuple[float, ...] | None = None
     s: tuple[float, ...] | None = None
@@ -52,6 +55,28 @@ class FigureOptions:
     texture: str | None = None
     texture_kind: str | None = None
     texture_mode: str | None = None
+    #: Print options, which every figure takes: the figure's title and caption rows (the caption
+    #: stays in the PNG's text either way), the body text in points (None: sized from the panels)
+    #: and the resolution in dots per inch (None: the layout's own 96, one pixel per 1/96 inch).
+    title: bool = True
+    caption: bool = True
+    font_size: float | None = None
+    dpi: float | None = None
+
+    @property
+    def resolution(self) -> float:
+        """Dots per inch: ``dpi``, else :data:`BASE_DPI`."""
+        return float(self.dpi) if self.dpi is not None else BASE_DPI
+
+    @property
+    def scale(self) -> float:
+        """Pixels per layout pixel (1/96 inch): ``dpi`` / 96."""
+        return self.resolution / BASE_DPI
+
+    @property
+    def text_px(self) -> float | None:
+        """The body text's height in pixels: ``font_size`` points at ``dpi`` (PT * D / 72), or None."""
+        return None if self.font_size is None else float(self.font_size) * self.resolution / 72.0
 
     def given(self) -> set[str]:
         """Names of the figure-specific options that differ from their defaults."""
@@ -87,7 +112,54 @@ class FigureOptions:
             args += ["--panel-size", str(self.panel_size)]
         if self.ssaa != 2:
             args += ["--ssaa", str(self.ssaa)]
+        if self.ao_radius is not None:
+            args += ["--ao-radius", format_number(self.ao_radius)]
+        args += [] if self.title else ["--no-title"]
+        args += [] if self.caption else ["--no-caption"]
+        if self.font_size is not None:
+            args += ["--font-size", format_number(self.font_size)]
+        if self.dpi is not None:
+            args += ["--dpi", format_number(self.dpi)]
         return args
+
+
+#: The resolution of a figure's layout: its pixels (panel sizes, gaps, widths) are 1/96 inch,
+#: as on a screen; ``--dpi D`` draws the same figure, the same size on paper, with D/96 times as
+#: many pixels a side.
+BASE_DPI = 96.0
+#: The ranges of the print options, and the most pixels a panel may have a side at any dpi.
+FONT_SIZES = (4.0, 72.0)
+DPIS = (24.0, 1200.0)
+MAX_PANEL_PIXELS = 4096
+
+
+@dataclass(frozen=True)
+class Sides:
+    """The colours of a surface's two sides in every figure: ``positive`` on the side f > c,
+    ``negative`` on f < c (sRGB), their light tints for the fills of sections, and their names for
+    the captions."""
+
+    positive: tuple[float, float, float]
+    negative: tuple[float, float, float]
+    fill_positive: tuple[float, float, float]
+    fill_negative: tuple[float, float, float]
+    positive_name: str
+    negative_name: str
+
+    def scene(self, scene: Scene) -> Scene:
+        """``scene`` with these side colours."""
+        return scene.replace(color_positive=self.positive, color_negative=self.negative)
+
+    def words(self) -> str:
+        """The convention as the captions say it: ``orange where f > c, blue where f < c``."""
+        return f"{self.positive_name} where f > c, {self.negative_name} where f < c"
+
+
+#: The one colour convention of the figures: the side f > c is orange and f < c blue in every 3D
+#: panel and every section (raymarch's own defaults, :class:`~raymarch.model.scene.Scene` and
+#: :class:`~raymarch.model.planes.SectionStyle`).
+SIDES = Sides(Scene().color_positive, Scene().color_negative, SectionStyle().fill_positive,
+              SectionStyle().fill_negative, "orange", "blue")
 
 
 def format_number(value: float) -> str:
@@ -116,6 +188,9 @@ class FigureResult:
     placements: list[Placement]
     command: str
     seconds: float = 0.0
+    #: The laid-out figure (what the PNG, SVG and PDF draw) and its resolution in dots per inch.
+    sheet: Sheet | None = None
+    dpi: float = 96.0
 
 
 class FigureContext(GLResource):
@@ -232,13 +307,17 @@ class FigureSet(dict[int, Figure]):
 
 # -- panel helpers ------------------------------------------------------------------------------
 def panel_size(options: FigureOptions, default: int) -> int:
-    """The panel side the options ask for, else the figure's ``default``."""
-    return options.panel_size or default
+    """The panel side in pixels: the one the options ask for (else the figure's ``default``), in
+    1/96-inch layout pixels, times the options' :attr:`~FigureOptions.scale`."""
+    return max(1, round((options.panel_size or default) * options.scale))
 
 
 def surface_panel(fc: FigureContext, scene: Scene, camera: Camera, size: int, options: FigureOptions,
                   title: str = "", subtitle: str = "") -> Panel:
     """A shaded 3D picture of ``scene``."""
+    scene = SIDES.scene(scene)
+    if options.ao_radius is not None:
+        scene = scene.replace(ao_radius=options.ao_radius)
     image = fc.renderer.render(scene, camera, (size, size), "color", options.ssaa)
     return Panel(image, title, subtitle, info={"scene": scene, "camera": camera})
 
@@ -257,34 +336,43 @@ def multiple_label(value: float, unit: float, symbol: str) -> str:
     return f"{value:.3g}".replace("-", "−")
 
 
-def tick_labels(view: View2D, size: tuple[int, int], step: float, name: Callable[[float], str]) -> list[Label]:
-    """Labels for the ticks every ``step`` along both axes (on the axes where they show)."""
+def _multiples(stride: int, low: float, high: float) -> range:
+    """The multiples of ``stride`` in [low, high]: a few labels' worth, however wide the view
+    (a loop over every tick in between would not end for a curve of size 1e300)."""
+    return range(math.ceil(low / stride) * stride, math.floor(high / stride) * stride + 1, stride)
+
+
+def tick_labels(view: View2D, size: tuple[int, int], step: float, name: Callable[[float], str],
+                scale: float = 1.0) -> list[Label]:
+    """Labels for the ticks every ``step`` along both axes (on the axes where they show), their
+    offsets from the axes in layout pixels times ``scale``."""
     width, height = size
+    a, b, c, d = (v * scale for v in (2.0, 3.0, 4.0, 16.0))
     x_min, x_max, y_min, y_max = view.bounds(size)
-    pixels = step / view.pixel_size(size)
-    stride = max(1, math.ceil(0.16 * width / max(pixels, 1e-9)))
+    # Ticks at least 0.16 of the width apart, counted in steps: a huge view has a huge stride.
+    stride = max(1, math.ceil(0.16 * width * view.pixel_size(size) / step))
     column0, row0 = (float(v) for v in view.to_pixel(0.0, 0.0, size))
-    row_axis = min(max(row0, 2.0), height - 16.0)
-    column_axis = min(max(column0, 18.0), width - 2.0)
+    row_axis = min(max(row0, a), height - d)
+    column_axis = min(max(column0, d + a), width - a)
     labels: list[Label] = []
     margin = 0.06 * width
-    for m in range(math.ceil(x_min / step), math.floor(x_max / step) + 1):
-        if m == 0 or m % stride:
+    for m in _multiples(stride, x_min / step, x_max / step):
+        if m == 0:
             continue
         column = float(view.to_pixel(m * step, 0.0, size)[0])
         if margin <= column <= width - margin:  # below the axis and outwards of the tick, where
             # the curves (which cross the axes at the ticks) leave room
-            labels.append(Label(name(m * step), column + 3, row_axis + 3, "lt") if m > 0 else
-                          Label(name(m * step), column - 3, row_axis + 3, "rt"))
-    for m in range(math.ceil(y_min / step), math.floor(y_max / step) + 1):
-        if m == 0 or m % stride:
+            labels.append(Label(name(m * step), column + b, row_axis + b, "lt") if m > 0 else
+                          Label(name(m * step), column - b, row_axis + b, "rt"))
+    for m in _multiples(stride, y_min / step, y_max / step):
+        if m == 0:
             continue
         row = float(view.to_pixel(0.0, m * step, size)[1])
         if margin <= row <= height - margin:  # left of the axis, outwards of the tick
-            labels.append(Label(name(m * step), column_axis - 4, row - 3, "rb") if m > 0 else
-                          Label(name(m * step), column_axis - 4, row + 3, "rt"))
+            labels.append(Label(name(m * step), column_axis - c, row - b, "rb") if m > 0 else
+                          Label(name(m * step), column_axis - c, row + b, "rt"))
     if 0 <= column0 < width and 0 <= row0 < height:
-        labels.append(Label("0", column0 - 4, row0 + 3, "rt"))
+        labels.append(Label("0", column0 - c, row0 + b, "rt"))
     return labels
 
 
@@ -302,11 +390,13 @@ def curve_panel(fc: FigureContext, curves: Sequence[Curve], view: View2D, size: 
                 legend: bool = True, style: Style | None = None) -> Panel:
     """Plane ``curves`` in ``view``, with the axes' tick labels and (with ``legend``) their legend."""
     shape = (size, size)
-    style = style or Style(grid_spacing=grid_step(view, shape, unit), line_width=max(1.5, size / 150.0))
+    style = style or Style(grid_spacing=grid_step(view, shape, unit, 14.0 * options.scale),
+                           line_width=max(1.5 * options.scale, size / 150.0))
     image = fc.curves.render(curves, view, shape, style, options.ssaa)
-    labels = tick_labels(view, shape, unit, lambda v: multiple_label(v, unit, symbol))
+    labels = tick_labels(view, shape, unit, lambda v: multiple_label(v, unit, symbol), options.scale)
     entries = [(c.color, c.label) for c in curves] if legend else []
-    return Panel(image, title, subtitle, entries, labels, info={"view": view, "curves": list(curves), "size": shape})
+    return Panel(image, title, subtitle, entries, labels, info={"view": view, "curves": list(curves), "size": shape,
+                                                               "vector": CurveArt(view, tuple(curves), style)})
 
 
 def check_values(name: str, values: Sequence[float], parameter: Any) -> tuple[float, ...]:
@@ -318,9 +408,20 @@ def check_values(name: str, values: Sequence[float], parameter: Any) -> tuple[fl
     return tuple(parameter.check(v) for v in values)
 
 
+#: The sizes r a figure draws: its curves are |x|^p + |y|^p = r^p in float64, and p goes up to
+#: 10 (and infinity), so r^p must neither overflow nor underflow.
+FIGURE_R_RANGE = (1e-20, 1e20)
+
+
 def r_option(options: FigureOptions, default: float = 1.0) -> float:
-    """The size r the options give (checked), else ``default``."""
-    return PARAMETERS["r"].check(options.r) if options.r is not None else default
+    """The size r the options give (checked, within :data:`FIGURE_R_RANGE`), else ``default``."""
+    if options.r is None:
+        return default
+    r = PARAMETERS["r"].check(options.r)
+    low, high = FIGURE_R_RANGE
+    if not low <= r <= high:
+        raise ParameterError("r", f"{r:g} is outside [{low:g}, {high:g}], the sizes a figure's curves are drawn at")
+    return r
 
 
 def extent_option(options: FigureOptions, default: float) -> float:
@@ -346,6 +447,15 @@ def check_options(spec: Figure, options: FigureOptions) -> None:
         raise ParameterError("panel-size", f"{options.panel_size} is outside 16..2048 pixels")
     if not (isinstance(options.ssaa, int) and 1 <= options.ssaa <= MAX_SSAA):
         raise ParameterError("ssaa", f"{options.ssaa!r} is outside 1..{MAX_SSAA}")
+    for name, value, (low, high), unit in (("font-size", options.font_size, FONT_SIZES, " points"),
+                                           ("dpi", options.dpi, DPIS, " dots per inch")):
+        if value is not None and not (math.isfinite(value) and low <= value <= high):
+            raise ParameterError(name, f"{format_number(value)} is outside [{low:g}, {high:g}]{unit}")
+    pixels = panel_size(options, spec.panel_size)
+    if pixels > MAX_PANEL_PIXELS:
+        raise ParameterError("dpi", f"panels of {options.panel_size or spec.panel_size} layout pixels at "
+                                    f"{format_number(options.resolution)} dpi are {pixels} pixels a side; at most "
+                                    f"{MAX_PANEL_PIXELS}")
 
 
 def draw(fc: FigureContext, spec: Figure, options: FigureOptions | None = None) -> FigureResult:
@@ -356,9 +466,11 @@ def draw(fc: FigureContext, spec: Figure, options: FigureOptions | None = None) 
     panels, columns, note = spec.build(fc, options)
     caption = spec.caption + (f" ({note})" if note else "")
     width = max(p.image.shape[1] for p in panels)
-    image, placements = compose(panels, columns, spec.title, caption, min_width=int(spec.min_width * width))
+    sheet = layout(panels, columns, spec.title if options.title else "", caption if options.caption else "",
+                   min_width=int(spec.min_width * width), scale=options.scale, text_px=options.text_px)
     command = " ".join(["raymarch", "figure", figure_name(spec.number), *options.command_arguments()])
-    return FigureResult(spec.number, spec.title, caption, image, placements, command, time.perf_counter() - started)
+    return FigureResult(spec.number, spec.title, caption, rasterize(sheet), sheet.placements, command,
+                        time.perf_counter() - started, sheet, options.resolution)
 
 
 def write(result: FigureResult, path: Path, renderer_name: str = "", extra: dict[str, str] | None = None) -> Path:
@@ -374,4 +486,5 @@ def write(result: FigureResult, path: Path, renderer_name: str = "", extra: dict
         "Software": f"raymarch {__version__}",
         **(extra or {}),
     }
-    return write_png(path, result.image, text)
+    return write_png(path, result.image, text, dpi=result.dpi)
+

@@ -36,6 +36,7 @@ from ..model.polys import default_color_range
 from ..model.scene import Scene
 from ..model.surfaces import PARAMETERS
 from .base import (
+    SIDES,
     Figure,
     FigureContext,
     FigureOptions,
@@ -52,6 +53,7 @@ from .base import (
     tick_labels,
 )
 from .layout import Label, Panel
+from .vector import SectionArt
 
 PI = math.pi
 TAU = 2.0 * math.pi
@@ -123,7 +125,9 @@ EXTENDED = 1.3 * PI
         "it is traced from its exact signed distance. Left and centre: its extended cell (the hub around the "
         "origin with its six arms, which end at 1.5π, clipped at |xᵢ| = 1.3π) from two sides. Right: the sham Schwarz surface in "
         "the same box. Both share the lattice: the squares' corners (π/2, π/2, π/2) and centres (π, π/2, 0) "
-        "lie on cos x + cos y + cos z = 0, and the orange side of each is the side of the origin.")
+        f"lie on cos x + cos y + cos z = 0. As in every figure the side f > 0 is {SIDES.positive_name} and f < 0 "
+        f"{SIDES.negative_name}: the {SIDES.positive_name} side of each is the side of the origin, inside the hub, "
+        f"so from outside the hub shows its {SIDES.negative_name} side.")
 def figure_2(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], int, str]:
     """The panels of figure 2."""
     size = panel_size(options, 320)
@@ -142,7 +146,10 @@ def figure_2(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], in
 
 @FIGURES.figure(3, "Figure 3: extended mucube cells beside the sham Schwarz surface",
         "Several cells of each, [−2π, 2π]³, from the same eye: the mucube (left) and the sham Schwarz surface "
-        "(right) have the same topology (genus 3 per cell) and the same two sides.")
+        "(right) have the same topology (genus 3 per cell) and the same two sides, coloured as in Figure 2: "
+        f"{SIDES.positive_name} f > 0, the side of the origin, {SIDES.negative_name} f < 0. The box ends at ±2π "
+        "inside the cubes of the f > 0 side around (±2π, 0, 0), (±2π, π, 0), ..., so from outside it is the "
+        f"{SIDES.positive_name} side that shows, where Figure 2's box, ending at 1.3π, shows the hub from outside.")
 def figure_3(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], int, str]:
     """The panels of figure 3."""
     size = panel_size(options, 360)
@@ -197,10 +204,10 @@ def figure_5(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], in
     panels = []
     if upper:
         curves = [Curve.lame(p, r, color=family_color(i)) for i, p in enumerate(upper)]
-        panels.append(curve_panel(fc, curves, view, size, options, "Lamé upper squircle", "p ∈ [2, ∞)"))
+        panels.append(curve_panel(fc, curves, view, size, options, "Lamé upper squircle", "p ∈ [2, ∞)", unit=r))
     if lower:
         curves = [Curve.lame(p, r, color=family_color(i)) for i, p in enumerate(lower)]
-        panels.append(curve_panel(fc, curves, view, size, options, "Lamé lower squircle", "p ∈ [1, 2]"))
+        panels.append(curve_panel(fc, curves, view, size, options, "Lamé lower squircle", "p ∈ [1, 2]", unit=r))
     return panels, 1, f"r = {format_value(r)}"
 
 
@@ -216,9 +223,9 @@ def figure_6(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], in
     values = check_values("s", options.s, PARAMETERS["s"]) if options.s is not None else (0.0, 0.25, 0.5, 0.75, 1.0)
     view = View2D.square(extent_option(options, 1.2) * r)
     curves = [Curve.oblique(s, r, clip=r, color=family_color(i), label=s_label(s)) for i, s in enumerate(values)]
-    panels = [curve_panel(fc, curves, view, size, options, "all together", f"r = {format_value(r)}")]
+    panels = [curve_panel(fc, curves, view, size, options, "all together", f"r = {format_value(r)}", unit=r)]
     for curve in curves:
-        panels.append(curve_panel(fc, [curve], view, size, options, curve.label, describe_s(curve.s), legend=False))
+        panels.append(curve_panel(fc, [curve], view, size, options, curve.label, describe_s(curve.s), legend=False, unit=r))
     return panels, 3, ""
 
 
@@ -249,9 +256,9 @@ def figure_7(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], in
     extent = extent_option(options, 2.0)
     view = View2D.square(extent * r)
     curves = [Curve.oblique(1.0, r, h, color=family_color(i), label=f"h = {format_value(h)}") for i, h in enumerate(values)]
-    panels = [curve_panel(fc, curves, view, size, options, "all together", f"s = 1, r = {format_value(r)}")]
+    panels = [curve_panel(fc, curves, view, size, options, "all together", f"s = 1, r = {format_value(r)}", unit=r)]
     for curve in curves:
-        panels.append(curve_panel(fc, [curve], view, size, options, curve.label, describe_h(curve.h), legend=False))
+        panels.append(curve_panel(fc, [curve], view, size, options, curve.label, describe_h(curve.h), legend=False, unit=r))
     return panels, 3, f"panels span ±{format_value(extent)}r: {format_value(extent)} periods each way"
 
 
@@ -297,7 +304,8 @@ def figure_8(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], in
         "lattice point; h = 1 is the sham Schwarz surface cos x + cos y + cos z = 0, whose two sides are "
         "congruent; towards h = 4 the surface shrinks to small blobs around the cell's corners and vanishes. "
         "Animated: raymarch figure 9 --animate, the frames of raymarch animate with no options, which is "
-        "raymarch animate --surface triple-cos --param h --from 0 --to 4 (101 frames, h = 1 at frame 25).",
+        "raymarch animate --surface triple-cos --param h --from 0 --to 3 (76 frames, h = 1 at frame 25; at h = 4 "
+        "nothing is left to draw).",
         takes=("h",), panel_size=240)
 def figure_9(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], int, str]:
     """The panels of figure 9."""
@@ -329,7 +337,7 @@ def section_subtitle(curve: Curve | None, plane: Plane) -> str:
         "plane, the section drawn on it. Bottom: the section seen face on (black), with the oblique squircle of "
         "the paper drawn over it (gold): for −cos z₀ in [0, 1], s = arccos(−cos z₀ − 1)/π and r = sπ (at "
         "z₀ = π the orifice, s = 1/2, r = π/2); for −cos z₀ < 0, s = 1, r = π and overshoot h = cos z₀. "
-        "The plane's two sides are tinted like the surface's (orange f > 0, blue f < 0).",
+        f"The plane's two sides are tinted like the surface's ({SIDES.positive_name} f > 0, {SIDES.negative_name} f < 0).",
         takes=("z", "plane", "extent", "squircle"), panel_size=260, min_width=2.5)
 def figure_10(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], int, str]:
     """The panels of figure 10."""
@@ -340,11 +348,14 @@ def figure_10(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], i
     planes = [Plane.axis_aligned("z", z) for z in heights] + list(options.planes)
     if not planes:
         raise ParameterError("z", "needs at least one value")
-    scene = Scene()
+    scene = SIDES.scene(Scene(ao_radius=options.ao_radius))
     camera = Camera(eye=(7.5, 5.5, 9.0), fov=45.0)
-    style = SectionStyle(section_width=max(2.0, size / 75.0), match_width=max(1.0, size / 200.0))
+    style = SectionStyle(section_width=max(2.0 * options.scale, size / 75.0),
+                         match_width=max(1.0 * options.scale, size / 200.0),
+                         fill_positive=SIDES.fill_positive, fill_negative=SIDES.fill_negative)
     extent = extent_option(options, 1.05) * PI
-    style = replace(style, grid_spacing=grid_step(View2D.square(extent), (size, size), PI / 2.0, 10.0) or PI / 2.0)
+    least = 10.0 * options.scale
+    style = replace(style, grid_spacing=grid_step(View2D.square(extent), (size, size), PI / 2.0, least) or PI / 2.0)
     top, bottom = [], []
     for plane in planes:
         match = matching_curve(scene, plane) if options.squircle else None
@@ -354,10 +365,11 @@ def figure_10(fc: FigureContext, options: FigureOptions) -> tuple[list[Panel], i
         cut = fc.sections.cut(scene, camera, plane, (size, size), match, style, options.ssaa, fc.tracing)
         top.append(Panel(cut, "cut at " + title, "", info={"scene": scene, "camera": camera, "plane": plane}))
         face = fc.sections.plane(scene, plane, view, (size, size), match, style, options.ssaa)
-        labels = tick_labels(view, (size, size), PI / 2.0, format_angle)
+        labels = tick_labels(view, (size, size), PI / 2.0, format_angle, options.scale)
         legend = [(style.section_color, "section")] + ([(style.match_color, "squircle")] if match is not None else [])
         bottom.append(Panel(face, "section " + plane.describe(), subtitle, legend, labels,
-                            info={"view": view, "plane": plane, "match": match, "size": (size, size)}))
+                            info={"view": view, "plane": plane, "match": match, "size": (size, size),
+                                  "scene": scene, "vector": SectionArt(scene, plane, view, match, style)}))
     return top + bottom, len(planes), ""
 
 

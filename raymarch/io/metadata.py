@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import math
 import shlex
@@ -14,6 +15,7 @@ import numpy as np
 from ..model import schema
 from ..model.camera import Camera
 from ..model.errors import ParameterError
+from ..model.pathtracing import MAX_PATH_SAMPLES, MAX_SEED, PathTracing
 from ..model.scene import Scene
 from ..model.tracing import Tracing
 from ..version import __version__
@@ -43,11 +45,15 @@ def png_metadata(scene: Scene, camera: Camera, render: Mapping[str, Any], versio
 
 
 def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: str = "color", ssaa: int | None = 1,
-                      tracing: Tracing | None = None) -> str:
+                      tracing: Tracing | None = None, colorbar: str | None = None,
+                      paths: PathTracing | None = None) -> str:
     """A ``raymarch render`` command line that draws the same picture again: every setting of
     the scene, camera and tracing that differs from what ``render`` would take by default, and
     the size and supersampling always (``ssaa`` None: no supersampling option, for commands
-    that have none)."""
+    that have none). ``colorbar`` is where the picture's colour bar is ("none", "right" or
+    "bottom"; None: nothing said, for commands that draw none), said where it is not what
+    ``render`` does by itself (right with --color-by). ``paths``: a path-traced picture, drawn
+    again with its samples and seed instead of supersampling."""
     default = Scene()
     q = shlex.quote
     vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
@@ -65,6 +71,8 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
         parts.append(f"--fog {scene.fog!r}")
     if not scene.shadows:
         parts.append("--no-shadows")
+    if scene.ao_radius is not None:
+        parts.append(f"--ao-radius {scene.ao_radius!r}")
     if scene.light is not None:
         parts.append(f"--light={vec(scene.light)}")
     for name in ("color_positive", "color_negative", "cap_color"):
@@ -82,6 +90,8 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
             parts.append(f"--color-range={vec(scene.color_range)}")
         if scene.colormap != default.colormap:
             parts.append(f"--colormap {scene.colormap}")
+        if colorbar is not None and colorbar != "right" and aov == "color":
+            parts.append(f"--colorbar {colorbar}")
     if scene.texture is not None:
         parts += [f"--texture {q(scene.texture)}", f"--texture-kind {scene.texture_kind}",
                   f"--texture-mode {scene.texture_mode}"]
@@ -97,6 +107,8 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
             parts.append(f"--tolerance {tracing.tolerance!r}")
     if aov != "color":
         parts.append(f"--aov {aov}")
+    elif paths is not None:
+        parts.append(f"--path-samples {paths.samples} --seed {paths.seed}")
     elif ssaa is not None:
         parts.append(f"--ssaa {ssaa}")
     return " ".join(parts)
@@ -114,20 +126,45 @@ def write_picture(
     extra: Mapping[str, Any] | None = None,
     command: str | None = None,
     compress_level: int = 6,
+    size: tuple[int, int] | None = None,
+    colorbar: str | None = None,
 ) -> Path:
     """Write a rendered picture as a PNG that says how to make it again (atomically).
-    ``command`` replaces the ``raymarch render`` line for pictures that command cannot draw."""
+    ``command`` replaces the ``raymarch render`` line for pictures that command cannot draw.
+    ``size`` is the picture's where ``rgb`` holds more: a colour bar at ``colorbar`` ("right" or
+    "bottom"), appended to it."""
+    size = (int(rgb.shape[1]), int(rgb.shape[0])) if size is None else (int(size[0]), int(size[1]))
+    text = picture_metadata(size, scene, camera, ssaa=ssaa, tracing=tracing, renderer_name=renderer_name, extra=extra,
+                            command=command, colorbar=colorbar)
+    return write_png(path, rgb, text, compress_level=compress_level)
+
+
+def picture_metadata(
+    size: tuple[int, int],
+    scene: Scene,
+    camera: Camera,
+    *,
+    ssaa: int = 1,
+    tracing: Tracing | None = None,
+    renderer_name: str = "",
+    extra: Mapping[str, Any] | None = None,
+    command: str | None = None,
+    colorbar: str | None = None,
+) -> dict[str, str]:
+    """The text chunks :func:`write_picture` stores for a colour picture of ``size`` (width,
+    height): what ``raymarch render`` writes, for any PNG encoder (notebook pictures too). A
+    picture coloured by a scalar says where its colour bar is (``colorbar``; "none" for None)."""
     tracing = tracing or Tracing()
-    size = (int(rgb.shape[1]), int(rgb.shape[0]))
     settings = {"size": list(size), "aov": "color", "ssaa": ssaa, "tracer": tracing.tracer,
                 "max_steps": tracing.max_steps, "refine_steps": tracing.refine_steps, "tolerance": tracing.tolerance,
                 "renderer": renderer_name, **(extra or {})}
+    if scene.color_by != "side":
+        settings["colorbar"] = colorbar or "none"
     poly = scene.poly() if scene.formula is not None else None
     if poly is not None:  # the normal form the formula expands to, as it was drawn
         settings["formula_expanded"] = poly.describe()
-    command = command or reproduce_command(scene, camera, size, "color", ssaa, tracing)
-    text = png_metadata(scene, camera, settings, __version__, command)
-    return write_png(path, rgb, text, compress_level=compress_level)
+    command = command or reproduce_command(scene, camera, size, "color", ssaa, tracing, colorbar or "none")
+    return png_metadata(scene, camera, settings, __version__, command)
 
 
 def write_npy(path: Path, array: np.ndarray) -> Path:
@@ -173,6 +210,9 @@ RENDER_FIELDS: Mapping[str, schema.Spec] = {
     "section": schema.Optional(schema.Text(256)),
     "formula_expanded": schema.Optional(schema.Text(60_000)),
     "section_curve": schema.Optional(schema.Text(256)),
+    "path_samples": schema.Integer(1, MAX_PATH_SAMPLES),  # a path-traced picture (docs/math.md §8)
+    "seed": schema.Integer(0, MAX_SEED),
+    "colorbar": schema.Choice(("none", "right", "bottom")),
 }
 RENDER = schema.Record(RENDER_FIELDS)
 
@@ -238,7 +278,21 @@ def read_png_metadata(path: Path) -> tuple[Scene, Camera, dict[str, Any]]:
     """The scene, camera and render settings stored in a raymarch PNG, checked strictly: each
     chunk must be a JSON object of known fields, each of the right type and range
     (:mod:`raymarch.model.schema`); a :class:`MetadataError` names the file and the field."""
-    text = read_png_text(path)
+    return checked_metadata(read_png_text(path), str(path))
+
+
+def png_bytes_metadata(data: bytes, name: str = "the picture") -> tuple[Scene, Camera, dict[str, Any]]:
+    """:func:`read_png_metadata` of PNG bytes in memory (``name`` starts the error's message)."""
+    try:
+        text = read_text_chunks(io.BytesIO(data), lambda key: key.startswith("raymarch:"))
+    except (ValueError, struct.error) as error:
+        raise MetadataError(f"{name}: {error}") from None
+    return checked_metadata(text, name)
+
+
+def checked_metadata(text: Mapping[str, str], path: str) -> tuple[Scene, Camera, dict[str, Any]]:
+    """The scene, camera and render settings of a PNG's ``raymarch:*`` text chunks, checked as
+    :func:`read_png_metadata` checks them (``path`` starts the error's message)."""
     if KEY_SCENE not in text or KEY_CAMERA not in text:
         raise MetadataError(f"{path} carries no raymarch scene")
     try:

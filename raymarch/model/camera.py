@@ -35,6 +35,15 @@ def _check_vector(option: str, value: Sequence[float]) -> Vector:
     return vector  # type: ignore[return-value]
 
 
+def in_range_of_squares(vector: Sequence[float] | np.ndarray) -> np.ndarray:
+    """``vector`` as float64, scaled by its largest component where squares of its components
+    would underflow or overflow (1e-200 is as good an up direction as 1); others as they are, so
+    that everyday cameras keep their bits. The page's ``inRangeOfSquares`` does the same."""
+    v = np.asarray(vector, dtype=np.float64)
+    largest = float(np.max(np.abs(v)))
+    return v / largest if largest > 0.0 and not 1e-150 < largest < 1e150 else v
+
+
 def _check_real(option: str, value: Any, allowed: str) -> float:
     if not is_real(value):
         raise ParameterError(option, f"{shown(value)} is not a number; allowed {allowed}")
@@ -68,14 +77,15 @@ class Camera:
         forward = np.subtract(self.target, self.eye)
         if np.linalg.norm(forward) == 0.0:
             raise ParameterError("eye", "eye equals target; the camera needs a direction to look in")
-        if np.linalg.norm(np.cross(forward, self.up)) <= 1e-9 * np.linalg.norm(forward) * np.linalg.norm(self.up):
+        up = in_range_of_squares(self.up)
+        if np.linalg.norm(np.cross(forward, up)) <= 1e-9 * np.linalg.norm(forward) * np.linalg.norm(up):
             raise ParameterError("up", f"{self.up} is zero or parallel to the viewing direction")
 
     def basis(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Unit forward, right and up vectors (float64), right-handed: right = forward x up."""
         forward = np.subtract(self.target, self.eye, dtype=np.float64)
         forward /= np.linalg.norm(forward)
-        right = np.cross(forward, np.asarray(self.up, dtype=np.float64))
+        right = np.cross(forward, in_range_of_squares(self.up))
         right /= np.linalg.norm(right)
         return forward, right, np.cross(right, forward)
 

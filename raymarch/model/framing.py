@@ -22,7 +22,7 @@ from typing import Sequence, Union
 import numpy as np
 
 from .animation import Animation
-from .camera import MAX_COORDINATE, Camera
+from .camera import MAX_COORDINATE, Camera, in_range_of_squares
 from .errors import ParameterError
 from .extent import drawn_points
 from .keyframes import ORBIT, SCENE_NAMES
@@ -59,6 +59,7 @@ def _unit(option: str, vector: VectorLike) -> np.ndarray:
     v = np.asarray(vector, dtype=np.float64)
     if v.shape != (3,) or not np.all(np.isfinite(v)):
         raise ParameterError(option, f"{tuple(vector)} is not three finite numbers")
+    v = in_range_of_squares(v)
     norm = float(np.linalg.norm(v))
     if norm == 0.0:
         raise ParameterError(option, "the zero vector has no direction")

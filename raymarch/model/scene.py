@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from dataclasses import dataclass
 from typing import Any, Union
 
@@ -89,6 +90,7 @@ class Scene:
     color_range: tuple[float, float] | None = None  # the scalar at the colormap's ends (None: found)
     colormap: str = "viridis"           # viridis, magma (perceptually uniform) or gray
     cap_color: Color = (0.86, 0.84, 0.78)  # the caps of solids and sheets on the clip box
+    ao_radius: float | None = None      # reach of ambient occlusion (None: a quarter period, or r)
 
     def __post_init__(self) -> None:
         get_surface(self.surface)
@@ -109,6 +111,8 @@ class Scene:
         if not math.isfinite(fog) or fog < 0.0:
             raise ParameterError("fog", f"{fog} is outside [0, inf)")
         object.__setattr__(self, "fog", fog)
+        if self.ao_radius is not None:
+            object.__setattr__(self, "ao_radius", _check_ao_radius(self.ao_radius))
         _check_texture(self.texture)
         if not isinstance(self.texture_kind, str) or self.texture_kind not in TEXTURE_KINDS:
             raise ParameterError("texture-kind", f"{shown(self.texture_kind)} is not one of {', '.join(TEXTURE_KINDS)}")
@@ -215,12 +219,25 @@ def show_type(value: Any) -> str:
     return type(value).__name__
 
 
+def _check_ao_radius(value: Any) -> float:
+    if not is_real(value):
+        raise ParameterError("ao-radius", f"{shown(value)} is not a number; allowed (0, {MAX_BOUNDS:g}]")
+    radius = to_float(value)
+    if not (math.isfinite(radius) and 0.0 < radius <= MAX_BOUNDS):
+        raise ParameterError("ao-radius", f"{radius:g} is outside (0, {MAX_BOUNDS:g}]")
+    return radius
+
+
 def _check_texture(value: Any) -> None:
     if value is None:
         return
     if not isinstance(value, str) or not value or "\0" in value or len(value) > MAX_TEXTURE_PATH:
         raise ParameterError("texture", f"{shown(value)} is not a pattern name or an image path "
                                         f"(a non-empty string of at most {MAX_TEXTURE_PATH} characters)")
+
+
+#: How far from 1 the length of a direction may be for it to count as a unit vector already.
+UNIT_SLACK = 4.0 * sys.float_info.epsilon
 
 
 def _check_light(value: Any) -> tuple[float, float, float]:
@@ -237,6 +254,8 @@ def _check_light(value: Any) -> tuple[float, float, float]:
     norm = math.sqrt(sum(x * x for x in scaled))
     if not norm > 0.0 or not math.isfinite(norm):
         raise ParameterError("light", f"{shown(value)} has no direction")
+    if abs(norm - 1.0) <= UNIT_SLACK:
+        return (scaled[0], scaled[1], scaled[2])  # a unit vector (a stored one) stays itself, bit for bit
     return (scaled[0] / norm, scaled[1] / norm, scaled[2] / norm)
 
 

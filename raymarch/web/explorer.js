@@ -11,6 +11,8 @@
 // is under way and "ready" once the full-resolution, fully supersampled frame is on the
 // canvas; window.raymarch.set({...}) and .state() in the standalone page.
 
+import { Fitter, bindGestures, fitSize } from "./viewport.js";
+
 // ---- raymarch.model, ported -------------------------------------------------------------------
 
 const TAU = 2.0 * Math.PI;
@@ -78,10 +80,16 @@ export function prelude(model, scene) {
     return model.surfaces[scene.surface].prelude[programKind(scene)];
 }
 
+/** raymarch.model.camera.in_range_of_squares: scaled by the largest component only where squares would underflow or overflow. */
+function inRangeOfSquares(v) {
+    const largest = Math.max(...v.map(Math.abs));
+    return largest > 0.0 && !(largest > 1e-150 && largest < 1e150) ? v.map((x) => x / largest) : v;
+}
+
 /** Camera.basis: unit forward, right and up (right = forward x up). */
 export function basis(camera) {
     const forward = normalize(sub(camera.target, camera.eye));
-    const right = normalize(cross(forward, camera.up));
+    const right = normalize(cross(forward, inRangeOfSquares(camera.up)));
     return [forward, right, cross(right, forward)];
 }
 
@@ -157,6 +165,7 @@ export function sceneUniforms(model, scene) {
         u_fog: scene.fog,
         u_feature_scale: featureScale(model, scene),
         u_shadows: Boolean(scene.shadows),
+        u_ao_radius: scene.ao_radius === null || scene.ao_radius === undefined ? featureScale(model, scene) : scene.ao_radius,
         u_texture_on: scene.texture !== null,
         u_texture_mode: model.texture_modes.indexOf(scene.texture_mode),
         u_texture_kind: model.texture_kinds.indexOf(scene.texture_kind),
@@ -200,14 +209,23 @@ export function tracingUniforms(model, tracing, camera, size) {
     };
 }
 
+/** raymarch.model.lighting.ao_samples: directions of occlusion in each pass of a still of ssaa x ssaa. */
+export function aoSamples(model, ssaa = 1) {
+    const passes = Math.max(ssaa, 1) ** 2;
+    return Math.max(model.ao_samples.least, Math.ceil(model.ao_samples.still / passes));
+}
+
 /** raymarch.gl.uniforms.frame_uniforms: every uniform of one pass over a picture of size. */
-export function frameUniforms(model, scene, camera, size, tracing, output, ssaa = 1) {
+export function frameUniforms(model, scene, camera, size, tracing, output, ssaa = 1, ao = model.ao_samples.still) {
     return {
         ...sceneUniforms(model, scene),
         ...cameraUniforms(model, scene, camera, size),
         ...tracingUniforms(model, tracing, camera, size),
         u_output: output,
         u_ssaa: ssaa,
+        u_ao_samples: ao,
+        u_ao_pass: 0,
+        u_ao_passes: 1,
         u_pixel_offset: [0.0, 0.0],
         u_subpixel: [0.0, 0.0],
     };
@@ -224,13 +242,15 @@ export function withDefines(source, defines, prelude = "") {
 }
 
 /** Renderer._variant: what a program is specialised for. */
-export function variant(model, scene, tracing, output) {
-    return {
+export function variant(model, scene, tracing, output, ao = null) {
+    const defines = {
         SURFACE_FIXED: shaderSurface(model, scene),
         OUTPUT_FIXED: output,
         TRACER_FIXED: model.tracers[tracing.tracer],
         TEXTURE_FIXED: scene.texture !== null ? 1 : 0,
     };
+    if (ao === 0) defines.AO_SAMPLES_FIXED = 0;  // a moving frame: compiled without occlusion (Renderer._variant)
+    return defines;
 }
 
 // ---- Python's text: float repr, json.dumps(sort_keys=True), shlex.quote ------------------------
@@ -311,6 +331,7 @@ export function reproduceCommand(model, defaults, scene, camera, size, ssaa = 1,
     if (scene.solid !== null) parts.push(`--solid ${scene.solid}`);
     if (scene.fog) parts.push(`--fog ${pyRepr(scene.fog)}`);
     if (!scene.shadows) parts.push("--no-shadows");
+    if (scene.ao_radius !== null && scene.ao_radius !== undefined) parts.push(`--ao-radius ${pyRepr(scene.ao_radius)}`);
     if (scene.light !== null) parts.push(`--light=${vec(scene.light)}`);
     for (const name of ["color_positive", "color_negative", "cap_color"]) {
         if (!sameVector(scene[name], defaults.scene[name])) parts.push(`--${name.replace("_", "-")}=${vec(scene[name])}`);
@@ -554,7 +575,8 @@ function checkCamera(camera) {
     if (!(camera.far > 0.0 && Number.isFinite(camera.far))) throw new OptionError("far", `${camera.far} is outside (0, inf)`);
     const forward = sub(camera.target, camera.eye);
     if (norm(forward) === 0.0) throw new OptionError("eye", "eye equals target; the camera needs a direction to look in");
-    if (norm(cross(forward, camera.up)) <= 1e-9 * norm(forward) * norm(camera.up)) {
+    const up = inRangeOfSquares(camera.up);
+    if (norm(cross(forward, up)) <= 1e-9 * norm(forward) * norm(up)) {
         throw new OptionError("up", `${camera.up} is zero or parallel to the viewing direction`);
     }
 }
@@ -755,11 +777,13 @@ class WebRenderer {
     }
 
     /** One pass of raymarch.frag over the picture of size, drawn into viewport of framebuffer. */
-    draw({ scene, camera, tracing, size, output, subpixel = [0.0, 0.0], framebuffer = null, viewport, pattern, blend = null }) {
+    draw({ scene, camera, tracing, size, output, subpixel = [0.0, 0.0], framebuffer = null, viewport, pattern, blend = null,
+           ao = this.model.ao_samples.still, aoPass = [0, 1] }) {
         const gl = this.gl;
         const entry = this.raymarchProgram(scene, tracing, output);
-        const uniforms = frameUniforms(this.model, scene, camera, size, tracing, output);
+        const uniforms = frameUniforms(this.model, scene, camera, size, tracing, output, 1, ao);
         uniforms.u_subpixel = subpixel;
+        [uniforms.u_ao_pass, uniforms.u_ao_passes] = aoPass;  // this pass's share of each pixel's occlusion directions
         uniforms.u_texture_size = pattern.size;
         this.setUniforms(entry, uniforms);
         gl.activeTexture(gl.TEXTURE0);
@@ -777,6 +801,7 @@ class WebRenderer {
             gl.colorMask(true, true, true, false);
         }
         this._run(framebuffer, viewport, blend);
+        entry.drawn = true;  // later draws find it compiled (a first draw may compile it: SwiftShader does)
         if (keepAlpha) gl.colorMask(true, true, true, true);
     }
 
@@ -910,7 +935,7 @@ function element(tag, attributes = {}, children = []) {
     return node;
 }
 
-const SCENE_OPTIONS = ["surface", "formula", "bounds", "thickness", "solid", "color_by", "color_range", "colormap", "fog", "shadows", "texture",
+const SCENE_OPTIONS = ["surface", "formula", "bounds", "thickness", "solid", "color_by", "color_range", "colormap", "fog", "shadows", "ao_radius", "texture",
                        "texture_kind", "texture_mode", "colors", "light", "color_positive", "color_negative", "sky_top",
                        "sky_bottom", "cap_color", "transparent"];
 const CAMERA_OPTIONS = ["eye", "target", "up", "fov", "far"];
@@ -934,7 +959,9 @@ export class Explorer {
         this.movingUntil = 0;
         this.running = false;
         this.failed = null;
-        this.secondsPerPixel = null;
+        this.passSecondsPerPixel = null;  // full-resolution passes that ran whole ("ms a pass")
+        this.workSecondsPerPixel = null;  // their work, without each band's own cost (band sizes)
+        this.previewSecondsPerPixel = null;  // previews, whose fixed costs per frame count
         this.progress = "";
         this.keys = new Set();
         this.cleanups = [];
@@ -947,9 +974,11 @@ export class Explorer {
             return;
         }
         this._listen(this.canvas, "webglcontextlost", (event) => { event.preventDefault(); this._fail(new Error("the WebGL context was lost")); });
+        this.fitter = new Fitter(this, config.fit);
+        this.fitter.apply();
         this._bindInput();
         if (this.standalone) this._bindFragment();
-        this._changed(false);
+        this._changed(false, false);  // a link refused on opening stays said
     }
 
     // -- the script interface --------------------------------------------------------------------
@@ -963,11 +992,11 @@ export class Explorer {
     settings() {
         return { size: this.size.slice(), ssaa: this.ssaa, tracing: { ...this.tracing },
                  renderer: this.renderer ? this.renderer.name : null, accumulation: this.renderer ? this.renderer.accumulation : null,
-                 last_frame: this.lastFrame || null };
+                 last_frame: this.lastFrame || null, fit: Boolean(this.fitter && this.fitter.fitting) };
     }
 
     /** Change options (render's names, - or _), redraw, and return the new state. */
-    set(changes, { moving = false } = {}) {
+    set(changes, { moving = false, fitted = false } = {}) {
         const scene = { ...this.scene };
         const camera = { ...this.camera };
         let size = this.size, ssaa = this.ssaa, wanted = this.wantedTexture;
@@ -996,6 +1025,12 @@ export class Explorer {
                 scene[key] = x;
             } else if (key === "shadows" || key === "transparent") {
                 scene[key] = toBoolean(key, value);
+            } else if (key === "ao_radius") {  // Scene's ao_radius: None for a quarter period
+                const x = value === null || String(value).trim().toLowerCase() === "none" ? null : toFinite(key, value);
+                if (x !== null && !(x > 0 && x <= this.model.limits.bounds)) {
+                    throw new OptionError(key, `${x} is outside (0, ${this.model.limits.bounds_text}]`);
+                }
+                scene.ao_radius = x;
             } else if (key === "texture") {
                 const text = value === null ? "none" : String(value);
                 if (text.toLowerCase() === "none" || text === "") wanted = null;
@@ -1048,6 +1083,8 @@ export class Explorer {
         for (const [key, value] of Object.entries(changes || {})) apply(key, value);
         this._checkScene(scene, given);
         checkCamera(camera);
+        const fit = !given.has("size") && this.fitter ? this.fitter.size(ssaa) : null;  // fitting: the size follows ssaa's budget
+        if (fit !== null) size = fit;
         checkSamples(size, ssaa, this.model.limits);
         if (this.renderer && (size[0] > this.renderer.maxSize || size[1] > this.renderer.maxSize)) {
             throw new OptionError("size", `${size[0]}x${size[1]} is more than this browser's ${this.renderer.maxSize} pixels per side`);
@@ -1062,6 +1099,7 @@ export class Explorer {
             this.canvas.height = size[1];
             this._canvasStyle();
         }
+        if (given.has("size") && !fitted && this.fitter) this.fitter.given(size);
         this.ssaa = ssaa;
         this._changed(moving);
         return this.state();
@@ -1195,11 +1233,16 @@ export class Explorer {
 
     // -- state changes and the frame loop ------------------------------------------------------------
 
-    _changed(moving) {
+    _changed(moving, succeeded = true) {
         this.version += 1;
         if (moving) this.movingUntil = performance.now() + MOVING_MS;
         if (!this.failed) this._status("drawing");
-        this._syncPanel();
+        const refused = succeeded && Boolean(this.refusal);
+        if (refused && this.errorLine) {
+            this.refusal = false;
+            this.errorLine.textContent = "";
+        }
+        this._syncPanel(refused);
         const state = this.state();
         for (const listener of this.listeners) {
             try { listener(state); } catch (error) { console.error(error); }
@@ -1259,9 +1302,31 @@ export class Explorer {
         }
     }
 
-    _measure(pixels, seconds) {
+    /** A whole full-resolution pass of pixels pixels in bands bands, drawn with a program already
+     * warm, took seconds: nothing else (previews, passes cut short, a first draw that compiles the
+     * program) is measured. "ms a pass" is the median of the last passes. Bands are sized by a
+     * pass's work alone: seconds = work + bands x (a band's own cost, waiting for the GPU
+     * included), fitted robustly (median slopes) over the last passes, so that more bands, each
+     * adding its cost, do not make the next pass's bands smaller still. */
+    _measurePass(pixels, bands, seconds) {
+        const recent = (this.passTimes || []).filter((m) => m.pixels === pixels).slice(-7);
+        recent.push({ pixels, bands, seconds });
+        this.passTimes = recent;
+        const median = (xs) => { const v = xs.slice().sort((a, b) => a - b), h = v.length >> 1; return v.length % 2 ? v[h] : (v[h - 1] + v[h]) / 2; };
+        const slopes = [];
+        for (const [i, a] of recent.entries()) {
+            for (const b of recent.slice(i + 1)) if (a.bands !== b.bands) slopes.push((a.seconds - b.seconds) / (a.bands - b.bands));
+        }
+        const typical = median(recent.map((m) => m.seconds));
+        const cost = slopes.length ? clamp(median(slopes), 0.0, 0.9 * median(recent.map((m) => m.seconds / m.bands))) : 0.0;
+        const work = Math.max(median(recent.map((m) => m.seconds - cost * m.bands)), 0.1 * typical);
+        this.passSecondsPerPixel = typical / Math.max(pixels, 1);
+        this.workSecondsPerPixel = work / Math.max(pixels, 1);
+    }
+
+    _measurePreview(pixels, seconds) {
         const spp = seconds / Math.max(pixels, 1);
-        this.secondsPerPixel = this.secondsPerPixel === null ? spp : 0.7 * this.secondsPerPixel + 0.3 * spp;
+        this.previewSecondsPerPixel = this.previewSecondsPerPixel === null ? spp : 0.7 * this.previewSecondsPerPixel + 0.3 * spp;
     }
 
     /** A quick frame while moving: fewer pixels, stretched over the canvas. */
@@ -1272,15 +1337,15 @@ export class Explorer {
         const pattern = await r.pattern(scene.texture);
         r.ensureTargets(width, height);
         r.prepare(scene, this.tracing, 1);
-        const spp = this.secondsPerPixel === null ? 1e-6 : this.secondsPerPixel;
+        const spp = this.previewSecondsPerPixel ?? this.passSecondsPerPixel ?? 1e-6;
         const k = clamp(Math.ceil(Math.sqrt(width * height * spp / PREVIEW_SECONDS)), 1, 8);
         const w = Math.max(1, Math.ceil(width / k)), h = Math.max(1, Math.ceil(height / k));
         const start = performance.now();
         r.draw({ scene, camera, tracing: this.tracing, size: [w, h], output: this.model.outputs.color,
-                 framebuffer: r.targets.preview.framebuffer, viewport: [0, 0, w, h], pattern });
+                 framebuffer: r.targets.preview.framebuffer, viewport: [0, 0, w, h], pattern, ao: this.model.ao_samples.moving });
         r.blit(w, h);
         await r.fence();
-        this._measure(w * h, (performance.now() - start) / 1000);
+        this._measurePreview(w * h, (performance.now() - start) / 1000);
         this.progress = `preview 1/${k}`;
         this._showProgress();
     }
@@ -1289,8 +1354,8 @@ export class Explorer {
      * costs a round trip to the GPU process). */
     _bandRows(width, height) {
         const fewest = Math.max(1, Math.ceil(height / MAX_BANDS));
-        if (this.secondsPerPixel === null) return clamp(Math.ceil(height / 4), fewest, height);
-        return clamp(Math.floor(BAND_SECONDS / (this.secondsPerPixel * width)), fewest, height);
+        if (this.workSecondsPerPixel === null) return clamp(Math.ceil(height / 4), fewest, height);
+        return clamp(Math.floor(BAND_SECONDS / (this.workSecondsPerPixel * width)), fewest, height);
     }
 
     /** The full frame: N x N passes in bands (top first), each band waited for; false when a change cut it short. */
@@ -1305,32 +1370,48 @@ export class Explorer {
         const samples = ssaa * ssaa;
         // Bands (top first) keep each draw short; a few are in flight at a time, so the GPU does not
         // wait for the page, and a change is noticed within a few bands.
+        // A pass is timed from the end of the one before (the GPU has the next pass's bands queued
+        // behind it) to the end of its last band; only whole passes with a warm program count.
         const queue = [];
         let bands = 0;
-        const submit = async () => {
-            queue.push(r.sync());
-            if (queue.length >= IN_FLIGHT) await r.wait(queue.shift());
+        const start = performance.now();
+        let passEnd = start;
+        const settle = async () => {
+            const { sync, last, warm, count } = queue.shift();
+            await r.wait(sync);
+            if (!last || version !== this.version) return;
+            const now = performance.now();
+            if (warm) this._measurePass(width * height, count, (now - passEnd) / 1000);
+            passEnd = now;
+        };
+        const submit = async (last, warm, count) => {
+            queue.push({ sync: r.sync(), last, warm, count });
+            if (queue.length >= IN_FLIGHT) await settle();
             if (version === this.version) return true;
-            r.drop(queue);
+            r.drop(queue.map((entry) => entry.sync));
+            queue.length = 0;
             return false;
         };
-        const pass = async (output, framebuffer, subpixel, blend) => {
+        const ao = aoSamples(this.model, ssaa);  // a still's occlusion, shared among its passes
+        const pass = async (output, framebuffer, subpixel, blend, aoPass = [0, 1]) => {
+            const warm = Boolean(r.raymarchProgram(scene, this.tracing, output).drawn);
+            let count = 0;
             for (let top = height; top > 0;) {
                 const rows = Math.min(this._bandRows(width, height), top);
                 r.draw({ scene, camera, tracing: this.tracing, size, output, subpixel, framebuffer,
-                         viewport: [0, top - rows, width, rows], pattern, blend });
+                         viewport: [0, top - rows, width, rows], pattern, blend, ao, aoPass });
                 bands += 1;
-                if (!(await submit())) return false;
+                count += 1;
                 top -= rows;
+                if (!(await submit(top === 0, warm, count))) return false;
             }
             return true;
         };
-        const start = performance.now();
         const finish = async () => {
-            while (queue.length) await r.wait(queue.shift());
+            while (queue.length) await settle();
             if (version !== this.version) return false;
-            this.lastFrame = { ms: performance.now() - start, bands, samples, size };
-            this._measure(width * height * samples, (performance.now() - start) / 1000);
+            const pass = this.passSecondsPerPixel === null ? null : this.passSecondsPerPixel * width * height * 1000;
+            this.lastFrame = { ms: performance.now() - start, bands, samples, size, pass_ms: pass };
             return true;
         };
         if (ssaa === 1) {
@@ -1344,7 +1425,7 @@ export class Explorer {
             // Renderer.color's grid: offset ((a + 1/2) / N - 1/2, (b + 1/2) / N - 1/2).
             const a = Math.floor(i / ssaa), b = i % ssaa;
             const subpixel = [(a + 0.5) / ssaa - 0.5, (b + 0.5) / ssaa - 0.5];
-            if (!(await pass(this.model.outputs.linear, r.targets.sum.framebuffer, subpixel, blend))) return false;
+            if (!(await pass(this.model.outputs.linear, r.targets.sum.framebuffer, subpixel, blend, [i, samples]))) return false;
             r.resolve(i + 1, samples, scene.transparent);  // the mean so far: refinement shows
             this.progress = `sample ${i + 1}/${samples}`;
             this._showProgress();
@@ -1354,9 +1435,12 @@ export class Explorer {
 
     // -- the page: canvas and panel ---------------------------------------------------------------
 
+    /** Fixed: the buffer's size in CSS pixels, scaled down (aspect kept) to a narrower box (CSS
+     * max-width: 100%); fitting: the box the stylesheet gives it. */
     _canvasStyle() {
-        this.canvas.style.width = `${this.size[0]}px`;
-        this.canvas.style.height = `${this.size[1]}px`;
+        const fit = Boolean(this.fitter && this.fitter.fitting);
+        this.canvas.style.width = fit ? "" : `${this.size[0]}px`;
+        this.canvas.style.height = fit ? "" : "auto";
     }
 
     _build() {
@@ -1394,9 +1478,16 @@ export class Explorer {
             action();
             this.errorLine.textContent = "";
         } catch (error) {
-            this.errorLine.textContent = error.message;
-            this._syncPanel();
+            this._refused(error.message);
         }
+    }
+
+    /** Says why a value was refused; the next change that succeeds clears it and puts the current
+     * values back in every box, the refused one too. */
+    _refused(message) {
+        this.errorLine.textContent = message;
+        this.refusal = true;
+        this._syncPanel();
     }
 
     _buildPanel() {
@@ -1485,12 +1576,58 @@ export class Explorer {
         const output = section("Picture");
         c.screenshot = element("button", { type: "button", name: "screenshot", className: "rm-screenshot", text: "save PNG" });
         if (this.standalone) c.screenshot.id = "screenshot";
-        c.screenshot.addEventListener("click", () => this.download().catch((error) => { this.errorLine.textContent = error.message; }));
+        c.screenshot.addEventListener("click", () => this.download().catch((error) => this._refused(error.message)));
         c.progress = element("div", { className: "rm-note rm-progress" });
-        output.append(c.screenshot, c.progress);
+        c.fullscreen = element("button", { type: "button", name: "fullscreen", className: "rm-fullscreen", text: "fullscreen",
+                                           title: "the explorer on the whole screen (key f)" });
+        c.fullscreen.addEventListener("click", () => this.toggleFullscreen());
+        c.fullscreen.hidden = !document.fullscreenEnabled;
+        output.append(c.screenshot, c.fullscreen);
+        if (this.standalone) {  // the page has an address to copy; a notebook's view does not
+            c.copyLink = element("button", { type: "button", name: "copy-link", className: "rm-copy-link", text: "copy link" });
+            c.copyLink.addEventListener("click", () => this.copyLink());
+            c.linkBox = element("input", { type: "text", name: "link", className: "rm-value rm-wide rm-link", readonly: "",
+                                           "aria-label": "the link to this view: copy it from here" });
+            c.linkBox.hidden = true;
+            output.append(c.copyLink, c.linkBox);
+        }
+        output.append(c.progress);
         this.errorLine = element("div", { className: "rm-error", role: "status" });
         panel.append(this.errorLine, element("div", { className: "rm-help",
-            text: "drag: orbit · right-drag or shift-drag: pan · wheel: zoom to the cursor · W A S D, Q E: fly · arrows: look around · shift: faster" }));
+            text: "drag: orbit · right-drag or shift-drag: pan · wheel: zoom to the cursor · W A S D, Q E: fly · arrows: look around · shift: faster · " +
+                  "two fingers: pinch to zoom, move to pan · f: fullscreen" }));
+    }
+
+    /** Enters or leaves fullscreen (the explorer's root: canvas and panel); the canvas fits the screen there. */
+    toggleFullscreen() {
+        return this.fitter.toggleFullscreen().catch((error) => this._refused(`fullscreen: ${error.message}`));
+    }
+
+    /** Copies the link to this view (the page's address with the fragment) to the clipboard; where
+     * the clipboard cannot be written (no secure context, no permission), shows it selected in a
+     * box beside the button instead. Resolves with the link. */
+    async copyLink() {
+        const text = this.fragment();
+        if (text !== this.written) {
+            this.written = text;
+            history.replaceState(null, "", `#${text}`);
+        }
+        const link = location.href;
+        const { copyLink: button, linkBox: box } = this.controls;
+        try {
+            if (!navigator.clipboard || typeof navigator.clipboard.writeText !== "function") throw new Error("no clipboard here");
+            await navigator.clipboard.writeText(link);
+            box.hidden = true;
+            button.textContent = "link copied";
+            setTimeout(() => { button.textContent = "copy link"; }, 2000);
+        } catch (error) {
+            box.hidden = false;
+            box.value = link;
+            box.title = `the clipboard is not available (${error.message}): copy the link from here`;
+            box.focus();
+            box.select();
+        }
+        return link;
     }
 
     /** A parameter's range on the current surface (the level c has each surface's own). */
@@ -1498,11 +1635,12 @@ export class Explorer {
         return name === "c" ? this.model.surfaces[this.scene.surface].level : this.model.parameters[name];
     }
 
-    _syncPanel() {
+    /** The controls show the current values; one being edited keeps its text unless all is true. */
+    _syncPanel(all = false) {
         if (!this.controls || !this.controls.surface) return;
         const c = this.controls, s = this.scene, model = this.model;
         const fam = model.surfaces[s.surface];
-        const put = (input, value) => { if (document.activeElement !== input) input.value = value; };
+        const put = (input, value) => { if (all || document.activeElement !== input) input.value = value; };
         put(c.surface, s.surface);
         c.title.textContent = fam.title;
         for (const [name, entry] of Object.entries(c.parameters)) {
@@ -1551,7 +1689,8 @@ export class Explorer {
     _showProgress() {
         if (!this.controls || !this.controls.progress) return;
         const status = this.root.dataset.raymarch;
-        const timing = this.secondsPerPixel === null ? "" : ` · ${(this.secondsPerPixel * this.size[0] * this.size[1] * 1000).toFixed(0)} ms a pass`;
+        const spp = this.passSecondsPerPixel;
+        const timing = spp === null ? "" : ` · ${(spp * this.size[0] * this.size[1] * 1000).toFixed(0)} ms a pass`;
         const text = status === "ready" ? `${this.size[0]}×${this.size[1]}, ${this.ssaa}×${this.ssaa} samples${timing}` : `${this.progress || "drawing"}${timing}`;
         this.controls.progress.textContent = text;
     }
@@ -1607,26 +1746,8 @@ export class Explorer {
 
     _bindInput() {
         const canvas = this.canvas;
-        let drag = null;
         this._listen(canvas, "contextmenu", (event) => event.preventDefault());
-        this._listen(canvas, "pointerdown", (event) => {
-            canvas.focus();
-            canvas.setPointerCapture(event.pointerId);
-            drag = { x: event.clientX, y: event.clientY, pan: event.button === 2 || event.button === 1 || event.shiftKey };
-            event.preventDefault();
-        });
-        this._listen(canvas, "pointermove", (event) => {
-            if (!drag) return;
-            const k = this._pixelScale();
-            const dx = (event.clientX - drag.x) * k, dy = (event.clientY - drag.y) * k;
-            drag.x = event.clientX;
-            drag.y = event.clientY;
-            if (dx === 0 && dy === 0) return;
-            this._move(drag.pan ? this.pan(dx, dy) : this.orbit(dx, dy));
-        });
-        const end = (event) => { if (drag) { drag = null; if (canvas.hasPointerCapture(event.pointerId)) canvas.releasePointerCapture(event.pointerId); } };
-        this._listen(canvas, "pointerup", end);
-        this._listen(canvas, "pointercancel", end);
+        bindGestures(this, canvas);
         this._listen(canvas, "wheel", (event) => {
             event.preventDefault();
             const lines = event.deltaMode === 1 ? 16 : event.deltaMode === 2 ? 400 : 1;
@@ -1637,59 +1758,86 @@ export class Explorer {
         }, { passive: false });
         const keyTarget = this.standalone ? window : canvas;
         const typing = (event) => event.target instanceof HTMLInputElement || event.target instanceof HTMLSelectElement || event.target instanceof HTMLTextAreaElement;
+        // Every change of the held keys or of Shift first flies the time up to it with the keys held
+        // until then, so the distance is the speed times the time held, whatever the frame rate.
+        const shift = (event) => {
+            if (event.shiftKey === this.fast) return;
+            this._flyTo(performance.now());
+            this.fast = event.shiftKey;
+        };
         this._listen(keyTarget, "keydown", (event) => {
             if (typing(event) || event.ctrlKey || event.metaKey || event.altKey) return;
+            shift(event);
             const key = event.key.length === 1 ? event.key.toLowerCase() : event.key;
+            if (key === "f" && !event.repeat) {
+                event.preventDefault();
+                this.toggleFullscreen();
+                return;
+            }
             if (!FLY_KEYS.has(key)) return;
             event.preventDefault();
-            this.fast = event.shiftKey;
             if (!this.keys.has(key)) {
+                this._flyTo(performance.now());
                 this.keys.add(key);
-                if (this.keys.size === 1) this._fly();
+                if (!this.flying) this._fly();
             }
         });
         this._listen(keyTarget, "keyup", (event) => {
+            shift(event);
             const key = event.key.length === 1 ? event.key.toLowerCase() : event.key;
+            if (!this.keys.has(key)) return;
+            this._flyTo(performance.now());
             this.keys.delete(key);
-            this.fast = event.shiftKey;
         });
         this._listen(window, "blur", () => this.keys.clear());
+        this._listen(document, "visibilitychange", () => { if (document.hidden) this.keys.clear(); });
     }
 
-    /** Flies while keys are held: W A S D Q E move the eye and target, arrows turn the view. */
+    /** Flies while keys are held, a step each frame: W A S D Q E move the eye and target, arrows turn the view. */
     _fly() {
-        let last = performance.now();
-        const step = (now) => {
-            if (this.keys.size === 0 || this.failed) return;
-            const dt = Math.min((now - last) / 1000, 0.1);
-            last = now;
-            const c = this.camera;
-            const [forward, right, up] = basis(c);
-            const feature = featureScale(this.model, this.scene);
-            const speed = 2.0 * feature * dt * (this.fast ? 4.0 : 1.0);
-            const has = (k) => this.keys.has(k);
-            let move = [0, 0, 0];
-            if (has("w")) move = add(move, forward);
-            if (has("s")) move = sub(move, forward);
-            if (has("d")) move = add(move, right);
-            if (has("a")) move = sub(move, right);
-            if (has("e")) move = add(move, up);
-            if (has("q")) move = sub(move, up);
-            let eye = add(c.eye, scale(move, speed));
-            let view = sub(c.target, c.eye);
-            const turn = 1.2 * dt;
-            const worldUp = normalize(c.up);
-            if (has("ArrowLeft")) view = rotate(view, worldUp, turn);
-            if (has("ArrowRight")) view = rotate(view, worldUp, -turn);
-            if (has("ArrowUp") || has("ArrowDown")) {
-                const angle = Math.acos(clamp(dot(normalize(view), worldUp), -1, 1));
-                const wanted = clamp(angle + (has("ArrowUp") ? -turn : turn), 0.02, Math.PI - 0.02);
-                view = rotate(view, normalize(cross(worldUp, view)), wanted - angle);
-            }
-            if (dt > 0) this._move({ eye, target: add(eye, view) });
+        this.flying = true;
+        this.flyLast = performance.now();
+        const step = () => {
+            if (this.keys.size === 0 || this.failed || this.destroyed) { this.flying = false; return; }
+            this._flyTo(performance.now());
             requestAnimationFrame(step);
         };
         requestAnimationFrame(step);
+    }
+
+    /** Moves the view as the held keys do from the last step to now (performance.now()'s
+     * milliseconds): 2 feature sizes a second, Shift 4 times that, turning 1.2 radians a second.
+     * Only a gap over MAX_FLY_STEP (a stalled page) counts as that much. */
+    _flyTo(now) {
+        const elapsed = (now - this.flyLast) / 1000;
+        if (!(elapsed > 0)) return;
+        this.flyLast = now;
+        if (this.keys.size === 0 || this.failed) return;
+        const dt = Math.min(elapsed, MAX_FLY_STEP);
+        const c = this.camera;
+        const [forward, right, up] = basis(c);
+        const feature = featureScale(this.model, this.scene);
+        const speed = 2.0 * feature * dt * (this.fast ? 4.0 : 1.0);
+        const has = (k) => this.keys.has(k);
+        let move = [0, 0, 0];
+        if (has("w")) move = add(move, forward);
+        if (has("s")) move = sub(move, forward);
+        if (has("d")) move = add(move, right);
+        if (has("a")) move = sub(move, right);
+        if (has("e")) move = add(move, up);
+        if (has("q")) move = sub(move, up);
+        let eye = add(c.eye, scale(move, speed));
+        let view = sub(c.target, c.eye);
+        const turn = 1.2 * dt;
+        const worldUp = normalize(c.up);
+        if (has("ArrowLeft")) view = rotate(view, worldUp, turn);
+        if (has("ArrowRight")) view = rotate(view, worldUp, -turn);
+        if (has("ArrowUp") || has("ArrowDown")) {
+            const angle = Math.acos(clamp(dot(normalize(view), worldUp), -1, 1));
+            const wanted = clamp(angle + (has("ArrowUp") ? -turn : turn), 0.02, Math.PI - 0.02);
+            view = rotate(view, normalize(cross(worldUp, view)), wanted - angle);
+        }
+        this._move({ eye, target: add(eye, view) });
     }
 
     // -- the URL fragment (standalone page) --------------------------------------------------------
@@ -1709,7 +1857,8 @@ export class Explorer {
                    ["colors", String(s.colors)], ["light", s.light === null ? "camera" : vec(s.light)], ["fog", pyRepr(s.fog)],
                    ["shadows", String(s.shadows)], ["color_positive", vec(s.color_positive)], ["color_negative", vec(s.color_negative)],
                    ["sky_top", vec(s.sky_top)], ["sky_bottom", vec(s.sky_bottom)], ["cap_color", vec(s.cap_color)],
-                   ["transparent", String(s.transparent)], ["size", `${this.size[0]}x${this.size[1]}`], ["ssaa", String(this.ssaa)]);
+                   ["transparent", String(s.transparent)], ["ssaa", String(this.ssaa)]);
+        if (!(this.fitter && this.fitter.fitting)) items.push(["size", `${this.size[0]}x${this.size[1]}`]);  // fitting: the window's
         return items.map(([k, v]) => `${k}=${encodeURIComponent(v).replace(/%2C/g, ",")}`).join("&");
     }
 
@@ -1727,7 +1876,7 @@ export class Explorer {
 
     _bindFragment() {
         if (location.hash.length > 1) {
-            try { this.applyFragment(location.hash); } catch (error) { this.errorLine.textContent = `link: ${error.message}`; }
+            try { this.applyFragment(location.hash); } catch (error) { this._refused(`link: ${error.message}`); }
         }
         this.written = location.hash.replace(/^#/, "");
         let timer = null;
@@ -1739,17 +1888,20 @@ export class Explorer {
                     this.written = text;
                     history.replaceState(null, "", `#${text}`);
                 }
+                if (this.controls.linkBox && !this.controls.linkBox.hidden) this.controls.linkBox.value = location.href;
             }, 150);
         });
         this._listen(window, "hashchange", () => {
             const text = location.hash.replace(/^#/, "");
             if (text === this.written) return;
             this.written = text;
-            try { this.applyFragment(text); } catch (error) { this.errorLine.textContent = `link: ${error.message}`; }
+            try { this.applyFragment(text); } catch (error) { this._refused(`link: ${error.message}`); }
         });
     }
 }
 
+/** The longest time one fly step integrates (seconds): only a gap such as a stalled page is cut. */
+const MAX_FLY_STEP = 1.0;
 const FLY_KEYS = new Set(["w", "a", "s", "d", "q", "e", "ArrowLeft", "ArrowRight", "ArrowUp", "ArrowDown"]);
 
 /** The explorer in root; in the standalone page also window.raymarch. */
@@ -1765,6 +1917,8 @@ export function createExplorer(root, config, options = {}) {
             screenshot: () => explorer.screenshot(),
             download: (name) => explorer.download(name),
             fragment: () => explorer.fragment(),
+            copyLink: () => explorer.copyLink(),
+            fullscreen: () => explorer.toggleFullscreen(),
             benchmark: (passes) => explorer.benchmark(passes),
             frameUniforms: (scene, camera, size, tracing, output) => frameUniforms(config.model, scene, camera, size, tracing, output),
             withDefines,
@@ -1774,7 +1928,7 @@ export function createExplorer(root, config, options = {}) {
             pngMetadata: (scene, camera, size, ssaa, tracing, renderer) => pngMetadata(config.model, config.defaults, config.version, scene, camera, size, ssaa, tracing, renderer),
             selfCheck: () => selfCheck(config),
             // The port of raymarch's Python, with the model tables passed in (tests/test_web.py).
-            lib: { frameUniforms, variant, withDefines, prelude, period, pyRepr, pyJson, reproduceCommand, pngMetadata },
+            lib: { frameUniforms, variant, withDefines, prelude, period, pyRepr, pyJson, reproduceCommand, pngMetadata, fitSize },
         };
     }
     return explorer;
@@ -1821,6 +1975,22 @@ export default {
             model.save_changes();
         }, 100);
         explorer.onChange(() => { if (!pulling) push(); });
+        // Once the view settles, its finished frame (a PNG with raymarch's metadata) goes to the
+        // kernel, which shows it beside the widget in the output: what viewers without a kernel see.
+        const limit = Number(model.get("_config").picture_pixels) || 0;
+        let sent = null;
+        const sendPicture = async () => {
+            try {
+                await explorer.ready();
+                const version = explorer.version;
+                if (version === sent || explorer.destroyed || explorer.size[0] * explorer.size[1] > limit) return;
+                sent = version;
+                const bytes = await explorer.screenshotBytes();
+                if (version === explorer.version && !explorer.destroyed) model.send({ type: "picture" }, undefined, [bytes.buffer]);
+            } catch (error) { /* no frame or no kernel to hear of it: the output keeps its picture */ }
+        };
+        explorer.onChange(sendPicture);
+        sendPicture();
         const pull = () => {
             pulling = true;
             try {

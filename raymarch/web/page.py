@@ -39,6 +39,7 @@ from ..model.camera import MAX_COORDINATE, Camera
 from ..model.color import COLORMAPS
 from ..model.errors import ParameterError
 from ..model.framing import default_camera
+from ..model.lighting import AO_SAMPLES_LEAST, AO_SAMPLES_MOVING, AO_SAMPLES_STILL
 from ..model.minimal import MINIMAL
 from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES, TRUE_DISTANCE_SURFACES
 from ..model.polys import default_color_range
@@ -63,9 +64,16 @@ def asset(name: str) -> str:
     return resources.files(__package__).joinpath(name).read_text(encoding="utf-8")
 
 
+#: ``import {...} from "./NAME.js";`` in explorer.js: a module beside it, inlined before it.
+_IMPORT = re.compile(r'^import \{[^}]*\} from "\./([A-Za-z0-9_-]+\.js)";\n', re.MULTILINE)
+
+
 def explorer_module() -> str:
-    """The explorer's ES module: the page imports it, anywidget runs it as the widget's ``_esm``."""
-    return asset("explorer.js")
+    """The explorer's ES module: explorer.js with the modules it imports from beside it
+    (viewport.js) inlined before it, so that it is one module that loads nothing: the page
+    inlines it, anywidget runs it as the widget's ``_esm``."""
+    main = asset("explorer.js")
+    return "".join(asset(name) + "\n" for name in _IMPORT.findall(main)) + _IMPORT.sub("", main)
 
 
 def stylesheet() -> str:
@@ -255,6 +263,9 @@ def model_tables(scene: Scene | None = None) -> dict[str, Any]:
         "curvature_colors": list(CURVATURE_COLORS),
         "outputs": {"color": OUTPUT_COLOR, "linear": OUTPUT_LINEAR},
         "max_ssaa": MAX_SSAA,
+        # Directions of ambient occlusion: moving frames, a still's over all its passes, and the
+        # fewest a pass of a still takes (raymarch.model.lighting.ao_samples).
+        "ao_samples": {"moving": AO_SAMPLES_MOVING, "still": AO_SAMPLES_STILL, "least": AO_SAMPLES_LEAST},
         # What Python refuses, the page refuses with the same words (raymarch.model.camera, scene, budget).
         "limits": {"coordinate": MAX_COORDINATE, "coordinate_text": f"{MAX_COORDINATE:g}", "bounds": MAX_BOUNDS,
                    "bounds_text": f"{MAX_BOUNDS:g}", "samples": MAX_SAMPLES},
@@ -413,7 +424,9 @@ _PAGE = """<!DOCTYPE html>
 <meta name="generator" content="raymarch {version}">
 <title>{title}</title>
 <style>
-body {{ margin: 16px; background: #eef0f3; }}
+html {{ height: 100%; color-scheme: light dark; }}
+body {{ margin: 0; padding: 16px; box-sizing: border-box; height: 100%; background: #eef0f3; }}
+@media (prefers-color-scheme: dark) {{ body {{ background: #16191f; }} }}
 {css}
 </style>
 </head>
@@ -442,9 +455,13 @@ def render_html(
     ssaa: int = DEFAULT_SSAA,
     tracing: Tracing | None = None,
     patterns: Iterable[str] | None = None,
+    fit: bool = False,
 ) -> str:
-    """The explorer page for the view, as text: no external URL anywhere."""
+    """The explorer page for the view, as text: no external URL anywhere. With ``fit`` the canvas
+    fills the window's free area and its drawing buffer follows it (``size`` is the first frame's
+    only); otherwise the buffer is ``size``, shown smaller in a narrower window."""
     config = page_config(scene, camera, size, ssaa, tracing, patterns)
+    config["fit"] = bool(fit)
     # Inside <script> only "</script" and "<!--" matter; JSON strings may spell every "<" as \u003c.
     text = json.dumps(config, separators=(",", ":"), allow_nan=False).replace("<", "\\u003c")
     module = explorer_module()

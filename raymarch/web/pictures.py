@@ -5,18 +5,26 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..gl.renderer import render
+from ..gl.renderer import Renderer
+from ..io.metadata import picture_metadata
 from ..io.png import encode_png
 from ..model.camera import Camera
 from ..model.scene import Scene
 
-#: The size of a notebook's picture of a scene or camera.
+#: The size of a notebook's picture of a scene or camera, and its supersampling.
 PICTURE_SIZE = (320, 240)
+PICTURE_SSAA = 2
 
 
 def scene_png(scene: Scene, camera: Camera | None = None) -> bytes:
-    """PNG bytes of ``scene`` from ``camera`` (the default camera) at :data:`PICTURE_SIZE`."""
-    return encode_png(render(scene, camera or Camera(), PICTURE_SIZE, ssaa=2), {"Software": "raymarch"})
+    """PNG bytes of ``scene`` from ``camera`` (the default camera) at :data:`PICTURE_SIZE`, with the
+    metadata ``raymarch render`` writes (so ``raymarch render --from-png`` draws it again)."""
+    camera = camera or Camera()
+    with Renderer() as renderer:
+        rgb = renderer.render(scene, camera, PICTURE_SIZE, "color", PICTURE_SSAA)
+        name = renderer.renderer_name
+    text = picture_metadata(PICTURE_SIZE, scene, camera, ssaa=PICTURE_SSAA, tracing=renderer.tracing, renderer_name=name)
+    return encode_png(rgb, text)
 
 
 def camera_png(camera: Camera) -> bytes:

@@ -14,6 +14,11 @@ Needs the ``notebook`` extra (from a clone, ``.venv/bin/pip install -e '.[notebo
 
 from __future__ import annotations
 
+import base64
+import json
+import struct
+import uuid
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -23,24 +28,28 @@ import traitlets
 
 from ..gl.renderer import Renderer, check_ssaa
 from ..io.files import check_writable
-from ..io.metadata import png_metadata, reproduce_command, write_picture
+from ..io.metadata import MetadataError, picture_metadata, png_bytes_metadata, write_picture
 from ..io.png import encode_png
 from ..io.textures import BUILTIN
 from ..model.camera import Camera
 from ..model.errors import ParameterError
 from ..model.scene import Scene
 from ..model.tracing import Tracing
-from ..version import __version__
-from .page import checked_view, page_config, page_scene, view_aspect
+from .page import checked_view, explorer_module, page_config, page_scene, view_aspect
 
 __all__ = ["Explorer", "Picture", "show"]
 
 _HERE = Path(__file__).resolve().parent
+#: The largest view (pixels) whose picture goes into the notebook's output beside the widget.
+PICTURE_PIXELS = 2048 * 2048
+#: The largest PNG of the view a front end may send (bytes).
+MAX_PICTURE_BYTES = 64 << 20
 
 
 class _Record(traitlets.TraitType):  # type: ignore[type-arg]
-    """A Scene or Camera kept as its ``to_dict()``: assign the dataclass or a dict of its fields;
-    a value the model refuses is a TraitError that says why."""
+    """A Scene or Camera kept as its ``to_dict()``: assign the dataclass or a dict of its fields
+    (the fields a dict leaves out keep their current values); a value the model refuses is a
+    TraitError that says why."""
 
     def __init__(self, kind: type, **kwargs: Any) -> None:
         self._kind = kind
@@ -52,8 +61,10 @@ class _Record(traitlets.TraitType):  # type: ignore[type-arg]
         if isinstance(value, self._kind):
             return _plain(value.to_dict())  # type: ignore[attr-defined]
         if isinstance(value, dict):
+            current = obj._trait_values.get(self.name) if obj is not None else None
+            fields = {**(current if isinstance(current, dict) else {}), **value}  # a partial dict changes what it names
             try:
-                return _plain(self._kind.from_dict(dict(value)).to_dict())  # type: ignore[attr-defined]
+                return _plain(self._kind.from_dict(fields).to_dict())  # type: ignore[attr-defined]
             except ParameterError as error:
                 raise traitlets.TraitError(f"{self.name}: --{error.option}: {error.detail}") from None
             except (TypeError, ValueError) as error:
@@ -88,11 +99,9 @@ class Picture:
         return int(self.array.shape[1]), int(self.array.shape[0])
 
     def png(self) -> bytes:
-        """The PNG bytes, with the scene, camera and settings as text chunks."""
-        settings = {"size": list(self.size), "aov": "color", "ssaa": self.ssaa, "tracer": self.tracing.tracer,
-                    "max_steps": self.tracing.max_steps, "tolerance": self.tracing.tolerance, "renderer": self.renderer_name}
-        command = reproduce_command(self.scene, self.camera, self.size, "color", self.ssaa, self.tracing)
-        return encode_png(self.array, png_metadata(self.scene, self.camera, settings, __version__, command))
+        """The PNG bytes, with the text chunks ``raymarch render`` writes (scene, camera, settings, command)."""
+        return encode_png(self.array, picture_metadata(self.size, self.scene, self.camera, ssaa=self.ssaa,
+                                                       tracing=self.tracing, renderer_name=self.renderer_name))
 
     def _repr_png_(self) -> bytes:
         return self.png()
@@ -137,7 +146,7 @@ class Explorer(anywidget.AnyWidget):  # type: ignore[misc]
     canvas in pixels and ``ssaa`` the supersampling it refines to when still.
     """
 
-    _esm = _HERE / "explorer.js"
+    _esm = explorer_module()  # explorer.js with the modules it imports inlined: one module, loaded from a blob
     _css = _HERE / "explorer.css"
     _config = traitlets.Dict().tag(sync=True)
     scene = _Record(Scene).tag(sync=True)
@@ -155,7 +164,90 @@ class Explorer(anywidget.AnyWidget):  # type: ignore[misc]
         camera = Camera.from_dict(config["camera"]) if camera is None else camera
         for key in ("scene", "camera", "size", "ssaa"):  # traits of their own
             config.pop(key)
+        config["picture_pixels"] = PICTURE_PIXELS  # the front end sends its settled view up to this size
         super().__init__(_config=config, scene=scene, camera=camera, size=list(size), ssaa=ssaa, **kwargs)
+        self._picture: tuple[str, str] | None = None  # (view key, base64 PNG): the latest picture of the view
+        self._display_id = f"raymarch-explorer-{uuid.uuid4().hex}"
+        self._displayed = False
+        self.on_msg(self._front_message)
+
+    # -- the picture in the notebook's output ----------------------------------------------------
+
+    def _view_key(self, scene: Any, camera: Any, size: Any, ssaa: Any) -> str:
+        return json.dumps([scene, camera, list(size), ssaa], sort_keys=True)
+
+    def _picture_base64(self) -> str | None:
+        """The current view as a base64 PNG with raymarch's metadata: the front end's picture once
+        its view has settled on it, else drawn headless (None when that cannot be done)."""
+        key = self._view_key(self.scene, self.camera, self.size, self.ssaa)
+        if self._picture is None or self._picture[0] != key:
+            if self.size[0] * self.size[1] > PICTURE_PIXELS:
+                return None
+            try:
+                png = self.picture().png()
+            except Exception as error:  # the picture is an extra: without a headless GL the widget still shows
+                warnings.warn(f"raymarch: no picture of the view in the output ({type(error).__name__}: {error})",
+                              RuntimeWarning, stacklevel=3)
+                return None
+            self._picture = (key, base64.b64encode(png).decode("ascii"))
+        return self._picture[1]
+
+    def _bundle(self, picture: str | None) -> tuple[dict[str, Any], dict[str, Any]]:
+        bundle = super()._repr_mimebundle_() if self.comm is not None else None  # a closed widget: no view
+        data, metadata = bundle if bundle is not None else ({"text/plain": repr(self)}, {})
+        return ({**data, "image/png": picture} if picture is not None else dict(data)), dict(metadata)
+
+    def _repr_mimebundle_(self, **kwargs: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+        """anywidget's bundle (the widget view) with an ``image/png`` of the current view beside it,
+        for viewers without a kernel (nbviewer, GitHub, nbconvert)."""
+        return self._bundle(self._picture_base64())
+
+    def _ipython_display_(self) -> None:
+        """Show the bundle under a display id, so that the picture follows the view."""
+        from IPython.display import display  # only a kernel displays
+
+        data, metadata = self._bundle(self._picture_base64())  # close() hides _repr_mimebundle_
+        display(data, metadata=metadata, raw=True, display_id=self._display_id)
+        self._displayed = True
+
+    def _update_displays(self, picture: str | None) -> None:
+        if self._displayed:
+            from IPython.display import update_display  # only a kernel displays
+
+            data, metadata = self._bundle(picture)
+            update_display(data, metadata=metadata, raw=True, display_id=self._display_id)
+
+    def update_picture(self) -> None:
+        """Draw the current view headless now and show it in every output of this widget (the front
+        end sends its own picture whenever its view settles; this is for a notebook run without one)."""
+        self._picture = None
+        self._update_displays(self._picture_base64())
+
+    def _front_message(self, _widget: Any, content: Any, buffers: Any) -> None:
+        """The front end's picture of its settled view: checked, kept, and put in the outputs."""
+        if not isinstance(content, dict) or content.get("type") != "picture" or not buffers:
+            return
+        png = bytes(buffers[0])
+        try:
+            key = self._picture_key(png)
+        except MetadataError as error:
+            self.log.warning("raymarch: a picture from the front end was refused: %s", error)
+            return
+        self._picture = (key, base64.b64encode(png).decode("ascii"))
+        self._update_displays(self._picture[1])
+
+    def _picture_key(self, png: bytes) -> str:
+        """The view key of a PNG from the front end, or a MetadataError: a PNG of at most
+        PICTURE_PIXELS pixels whose metadata Python reads as a scene and camera."""
+        if len(png) > MAX_PICTURE_BYTES or len(png) < 24 or png[12:16] != b"IHDR":
+            raise MetadataError("the picture is not a PNG of a size a notebook shows")
+        width, height = struct.unpack(">II", png[16:24])
+        if not 1 <= width * height <= PICTURE_PIXELS:
+            raise MetadataError(f"the picture is {width}x{height}, more than a notebook shows")
+        scene, camera, render = png_bytes_metadata(png, "the picture")
+        if render.get("size") != [width, height] or "ssaa" not in render:
+            raise MetadataError("the picture's metadata does not say its size and supersampling")
+        return self._view_key(_plain(scene.to_dict()), _plain(camera.to_dict()), render["size"], render["ssaa"])
 
     def current(self) -> tuple[Scene, Camera]:
         """The scene and camera the view shows now."""
