@@ -756,3 +756,63 @@ def test_the_page_takes_tiny_directions_as_python_does(page, renderer):
     scene, camera = scene_of(state), camera_of(state)
     assert camera.up == (0.0, 0.0, 1e-200) and scene.light == (1.0, 0.0, 0.0)
     assert (mean_difference(canvas_pixels(page), renderer.render(scene, camera, SIZE)) <= 2.0).all()
+
+
+# -- recording a sweep (issue 25) ------------------------------------------------------------------
+
+def test_the_sweep_takes_animates_values(page):
+    from raymarch.model.animation import Animation, Sweep
+
+    for start, stop, frames in ((-0.5, 0.5, 3), (0.1, 0.7, 7), (2.95, -2.95, 11), (0.3, 0.3, 1), (-1e-3, 1.3, 29)):
+        for easing in ("linear", "smooth"):
+            animation = Animation(Scene(), Camera(), frames, (Sweep("c", start, stop),), ease=easing)
+            expected = [animation.values(k)["c"] for k in range(frames)]
+            got = page.evaluate("([a, b, n, e]) => [...Array(n).keys()].map((k) => raymarch.lib.sweepValue(a, b, k, n, e))",
+                                [start, stop, frames, easing])
+            assert got == expected, (start, stop, frames, easing)
+
+
+def test_recorded_frames_are_the_frames_animate_draws(browser, tmp_path):
+    import zipfile
+
+    from raymarch.io.metadata import png_bytes_metadata
+    from raymarch.io.png import pixel_digest
+
+    size = (48, 36)
+    path = write_page(tmp_path, scene=Scene(), camera=Camera(eye=(7.0, -5.5, 4.0)), size=size, ssaa=1)
+    page = open_page(browser, path)
+    before = page.evaluate("raymarch.state()")
+    shots = [base64.b64decode(s) for s in page.evaluate("raymarch.recordFrames({param: 'c', from: -0.5, to: 0.5, frames: 3})")]
+    wait_ready(page)
+    assert page.evaluate("raymarch.state()") == before  # the view is given back
+    command = Image.open(io.BytesIO(shots[0])).text["raymarch:command"]
+    folder = tmp_path / "frames"
+    assert main(["animate", *shlex.split(command)[2:], "--param", "c", "--from=-0.5", "--to", "0.5", "--frames", "3",
+                 "-o", str(folder), "-q"]) == 0
+    for k, shot in enumerate(shots):
+        frame = folder / f"frame_{k:05d}.png"
+        scene, camera, render = png_bytes_metadata(shot, "frame")
+        desktop_scene, desktop_camera, desktop = read_png_metadata(frame)
+        assert scene == desktop_scene and camera == desktop_camera and scene.c == (-0.5, 0.0, 0.5)[k]
+        assert render["frame"] == desktop["frame"] == k and render["frames"] == 3 and render["fps"] == desktop["fps"]
+        assert render["size"] == list(size) and render["ssaa"] == 1
+        shown, drawn = np.asarray(Image.open(io.BytesIO(shot))), np.asarray(Image.open(frame))
+        assert render["animation"]["pixels"] == pixel_digest(shown)
+        assert {**desktop["animation"], "id": None, "pixels": None} == {**render["animation"], "id": None, "pixels": None}
+        difference = mean_difference(shown, drawn)
+        assert (difference <= 2.0).all(), f"frame {k}: mean |page - animate| = {difference} / 255"
+    # The panel's record control downloads the frames as a stored zip (and a WebM where the browser can).
+    page.fill("input[name=record-frames]", "2")
+    with page.expect_download() as download:
+        page.click("button[name=record]")
+    assert download.value.suggested_filename == "raymarch-frames.zip"
+    archive = tmp_path / "frames.zip"
+    download.value.save_as(archive)
+    with zipfile.ZipFile(archive) as zipped:
+        assert zipped.testzip() is None and zipped.namelist() == ["frame_00000.png", "frame_00001.png"]
+        assert all(info.compress_type == zipfile.ZIP_STORED for info in zipped.infolist())
+        ends = [png_bytes_metadata(zipped.read(name), name)[0].c for name in zipped.namelist()]
+    assert ends == [-0.5, 0.5]
+    wait_ready(page)
+    assert not page.problems, page.problems
+    page.close()

@@ -294,3 +294,28 @@ def test_a_scene_or_camera_at_the_end_of_a_cell_shows_its_picture():
         assert png_bytes_metadata(png)[2]["size"] == [320, 240]  # the metadata raymarch render writes
     assert png_bytes_metadata(base64.b64decode(notebook.cells[0].outputs[0]["data"]["image/png"]))[0] == Scene(surface="gyroid")
     assert png_bytes_metadata(base64.b64decode(notebook.cells[1].outputs[0]["data"]["image/png"]))[1] == Camera(eye=(5.0, 4.0, 3.0))
+
+
+def test_record_gives_animates_frames_with_their_metadata(renderer):
+    from PIL import Image
+    from raymarch.model.animation import Animation, Sweep
+
+    explorer = Explorer(Scene(), Camera(eye=(7.0, -5.5, 4.0)), size=(48, 36), ssaa=1)
+    pngs = explorer.record("c", -0.5, 0.5, 3)
+    assert len(pngs) == 3
+    animation = Animation(*explorer.current(), 3, (Sweep("c", -0.5, 0.5),))
+    for k, png in enumerate(pngs):
+        scene, camera, render = png_bytes_metadata(png, "frame")
+        assert scene == animation.frame(k).scene and scene.c == (-0.5, 0.0, 0.5)[k] and camera == explorer.current()[1]
+        assert render["frame"] == k and render["frames"] == 3 and render["animation"]["frame"] == k
+        assert render["size"] == [48, 36] and render["ssaa"] == 1 and render["fps"] == 25.0
+        pixels = np.asarray(Image.open(io.BytesIO(png)))
+        assert np.array_equal(pixels, renderer.render(scene, camera, (48, 36), "color", 1))
+    assert explorer.current()[0].c == Scene().c  # the view is not changed
+    with pytest.raises(ValueError, match="^param: "):
+        explorer.record("h", 0.0, 1.0, 2)  # schwarz does not read h
+    with pytest.raises(ValueError, match="^param: "):
+        explorer.record("section", 0.0, 1.0, 2)
+    with pytest.raises(ValueError, match="frames"):
+        explorer.record("c", 0.0, 1.0, 0)
+    explorer.close()

@@ -12,6 +12,7 @@
 // canvas; window.raymarch.set({...}) and .state() in the standalone page.
 
 import { Fitter, bindGestures, fitSize } from "./viewport.js";
+import { crc32, recordControl, recordFrames, recordDownload, sweepValue, zipStored } from "./record.js";
 
 // ---- raymarch.model, ported -------------------------------------------------------------------
 
@@ -364,13 +365,15 @@ export function reproduceCommand(model, defaults, scene, camera, size, ssaa = 1,
     return parts.join(" ");
 }
 
-/** The text chunks of a raymarch PNG (raymarch.io.metadata.png_metadata), in its order. */
-export function pngMetadata(model, defaults, version, scene, camera, size, ssaa, tracing, rendererName) {
+/** The text chunks of a raymarch PNG (raymarch.io.metadata.png_metadata), in its order; extra
+ * joins raymarch:render as picture_metadata's extra does (a recorded frame's record). */
+export function pngMetadata(model, defaults, version, scene, camera, size, ssaa, tracing, rendererName, extra = null) {
     const render = {
         size: [size[0], size[1]], aov: "color", ssaa, tracer: tracing.tracer, max_steps: tracing.max_steps,
         refine_steps: tracing.refine_steps, tolerance: tracing.tolerance === undefined ? null : tracing.tolerance, renderer: rendererName.slice(0, 256),
+        ...(extra || {}),
     };
-    const ints = new Set(["colors", "size", "ssaa", "max_steps", "refine_steps"]);
+    const ints = new Set(["colors", "size", "ssaa", "max_steps", "refine_steps", "frame", "frames"]);
     return [
         ["raymarch:scene", pyJson(scene, ints)],
         ["raymarch:camera", pyJson(camera, ints)],
@@ -382,22 +385,6 @@ export function pngMetadata(model, defaults, version, scene, camera, size, ssaa,
 }
 
 // ---- PNG with text chunks ---------------------------------------------------------------------
-
-const CRC_TABLE = (() => {
-    const table = new Uint32Array(256);
-    for (let n = 0; n < 256; n += 1) {
-        let c = n;
-        for (let k = 0; k < 8; k += 1) c = c & 1 ? 0xedb88320 ^ (c >>> 1) : c >>> 1;
-        table[n] = c >>> 0;
-    }
-    return table;
-})();
-
-function crc32(bytes) {
-    let c = 0xffffffff;
-    for (let i = 0; i < bytes.length; i += 1) c = CRC_TABLE[(c ^ bytes[i]) & 0xff] ^ (c >>> 8);
-    return (c ^ 0xffffffff) >>> 0;
-}
 
 function chunk(type, body) {
     const out = new Uint8Array(12 + body.length);
@@ -1168,8 +1155,9 @@ export class Explorer {
         return () => { this.listeners = this.listeners.filter((l) => l !== listener); };
     }
 
-    /** The finished frame as a PNG (bytes) with raymarch's metadata, so `raymarch render --from-png` redraws it. */
-    async screenshotBytes() {
+    /** The finished frame as a PNG (bytes) with raymarch's metadata, so `raymarch render --from-png` redraws it;
+     * extra(pixels, channels) may add to raymarch:render (record.js: a frame's animation record). */
+    async screenshotBytes(extra = null) {
         await this.ready();
         const [width, height] = this.size;
         const rgba = this.renderer.pixels(width, height);
@@ -1179,7 +1167,8 @@ export class Explorer {
             pixels = new Uint8Array(width * height * 3);
             for (let i = 0, j = 0; i < rgba.length; i += 4, j += 3) { pixels[j] = rgba[i]; pixels[j + 1] = rgba[i + 1]; pixels[j + 2] = rgba[i + 2]; }
         }
-        const text = pngMetadata(this.model, this.config.defaults, this.config.version, this.scene, this.camera, this.size, this.ssaa, this.tracing, this.renderer.name);
+        const more = extra ? await extra(pixels, channels) : null;
+        const text = pngMetadata(this.model, this.config.defaults, this.config.version, this.scene, this.camera, this.size, this.ssaa, this.tracing, this.renderer.name, more);
         return encodePng(width, height, channels, pixels, text);
     }
 
@@ -1582,7 +1571,7 @@ export class Explorer {
                                            title: "the explorer on the whole screen (key f)" });
         c.fullscreen.addEventListener("click", () => this.toggleFullscreen());
         c.fullscreen.hidden = !document.fullscreenEnabled;
-        output.append(c.screenshot, c.fullscreen);
+        output.append(c.screenshot, c.fullscreen, recordControl(this, (message) => this._refused(message)));
         if (this.standalone) {  // the page has an address to copy; a notebook's view does not
             c.copyLink = element("button", { type: "button", name: "copy-link", className: "rm-copy-link", text: "copy link" });
             c.copyLink.addEventListener("click", () => this.copyLink());
@@ -1915,6 +1904,8 @@ export function createExplorer(root, config, options = {}) {
             settings: () => explorer.settings(),
             ready: () => explorer.ready(),
             screenshot: () => explorer.screenshot(),
+            recordFrames: async (options) => (await recordFrames(explorer, options)).map(bytesBase64),
+            recordDownload: (options) => recordDownload(explorer, options),
             download: (name) => explorer.download(name),
             fragment: () => explorer.fragment(),
             copyLink: () => explorer.copyLink(),
@@ -1928,7 +1919,8 @@ export function createExplorer(root, config, options = {}) {
             pngMetadata: (scene, camera, size, ssaa, tracing, renderer) => pngMetadata(config.model, config.defaults, config.version, scene, camera, size, ssaa, tracing, renderer),
             selfCheck: () => selfCheck(config),
             // The port of raymarch's Python, with the model tables passed in (tests/test_web.py).
-            lib: { frameUniforms, variant, withDefines, prelude, period, pyRepr, pyJson, reproduceCommand, pngMetadata, fitSize },
+            lib: { frameUniforms, variant, withDefines, prelude, period, pyRepr, pyJson, reproduceCommand, pngMetadata, fitSize, sweepValue,
+                   zipStored: (files) => bytesBase64(zipStored(files.map((f) => ({ name: f.name, bytes: base64Bytes(f.bytes) })))) },
         };
     }
     return explorer;

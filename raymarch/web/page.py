@@ -70,7 +70,7 @@ _IMPORT = re.compile(r'^import \{[^}]*\} from "\./([A-Za-z0-9_-]+\.js)";\n', re.
 
 def explorer_module() -> str:
     """The explorer's ES module: explorer.js with the modules it imports from beside it
-    (viewport.js) inlined before it, so that it is one module that loads nothing: the page
+    (viewport.js, record.js) inlined before it, so that it is one module that loads nothing: the page
     inlines it, anywidget runs it as the widget's ``_esm``."""
     main = asset("explorer.js")
     return "".join(asset(name) + "\n" for name in _IMPORT.findall(main)) + _IMPORT.sub("", main)

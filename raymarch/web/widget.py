@@ -27,13 +27,17 @@ import numpy as np
 import traitlets
 
 from ..gl.renderer import Renderer, check_ssaa
+from ..io.encoders import frame_record
 from ..io.files import check_writable
 from ..io.metadata import MetadataError, picture_metadata, png_bytes_metadata, write_picture
-from ..io.png import encode_png
+from ..io.png import encode_png, pixel_digest
 from ..io.textures import BUILTIN
+from ..model.animation import DEFAULT_FPS, SECTION, SWEEPABLE, Animation, Sweep
 from ..model.camera import Camera
 from ..model.errors import ParameterError
+from ..model.keyframes import EASINGS
 from ..model.scene import Scene
+from ..model.surfaces import PARAMETERS
 from ..model.tracing import Tracing
 from .page import checked_view, explorer_module, page_config, page_scene, view_aspect
 
@@ -263,6 +267,40 @@ class Explorer(anywidget.AnyWidget):  # type: ignore[misc]
         """The current view drawn by the headless :class:`raymarch.Renderer`: (H, W, 3) uint8 sRGB
         (RGBA for a transparent background), ``size`` defaulting to the widget's."""
         return self.picture(size, ssaa).array
+
+    def record(self, param: str, start: float, stop: float, frames: int, size: tuple[int, int] | None = None,
+               ssaa: int | None = None, ease: str = "linear") -> list[bytes]:
+        """The frames of ``raymarch animate --param PARAM --from START --to STOP --frames FRAMES``
+        from the current view, drawn by the headless :class:`raymarch.Renderer` in the kernel (as
+        animate draws them), as PNG bytes with the metadata of animate's PNG frames (``frame``,
+        ``frames``, ``fps`` and the ``animation`` record in ``raymarch:render``). The view is not
+        changed; ``size`` and ``ssaa`` default to the widget's."""
+        names = [name for name in SWEEPABLE if name != SECTION]
+        if param not in names:
+            raise ParameterError("param", f"unknown parameter {param!r}; choose one of {', '.join(names)}")
+        if ease not in EASINGS:
+            raise ParameterError("ease", f"{ease!r} is not one of {', '.join(EASINGS)}")
+        scene, camera = self.current()
+        if param in PARAMETERS and param not in scene.family.parameters:
+            raise ParameterError("param", f"the {scene.surface} surface does not read {param}; "
+                                          f"it reads {', '.join(scene.family.parameters)}")
+        animation = Animation(scene, camera, frames, (Sweep(param, float(start), float(stop)),), ease=ease)
+        width, height = (int(size[0]), int(size[1])) if size is not None else (int(self.size[0]), int(self.size[1]))
+        ssaa = check_ssaa(self.ssaa if ssaa is None else ssaa)
+        for index in (0, frames - 1):  # both ends drawable before anything is drawn
+            animation.frame(index)
+        renderer = _renderer(self.tracing)
+        pngs = []
+        for index in range(frames):
+            frame = animation.frame(index)
+            assert frame.scene is not None and frame.camera is not None
+            rgb = renderer.render(frame.scene, frame.camera, (width, height), "color", ssaa)
+            record = frame_record(index, frames, (width, height), ssaa, self.tracing)
+            extra = {"frame": index, "frames": frames, "fps": DEFAULT_FPS, "animation": {**record, "pixels": pixel_digest(rgb)}}
+            text = picture_metadata((width, height), frame.scene, frame.camera, ssaa=ssaa, tracing=self.tracing,
+                                    renderer_name=renderer.renderer_name, extra=extra)
+            pngs.append(encode_png(rgb, text))
+        return pngs
 
 
 def show(scene: Scene | None = None, camera: Camera | None = None, size: tuple[int, int] = (640, 480), ssaa: int = 3,
