@@ -29,6 +29,13 @@ uniform float u_feature_scale; // size of the surface's features (a quarter peri
 uniform float u_pixel_angle;   // a pixel's width per unit distance, for texture filtering
 uniform int   u_ao_pass;       // this pass among the picture's u_ao_passes (supersamples): its share of
 uniform int   u_ao_passes;     // each pixel's occlusion directions
+uniform bool  u_ground;        // a shadow-catching plane under the clip box (bounded scenes)
+
+// The ground: the plane z = -b (1 + GROUND_GAP) under the clip box [-b, b]^3, of albedo
+// GROUND_ALBEDO (linear), faded into the sky from 2 to GROUND_FADE box half-sizes off the z axis.
+const float GROUND_GAP = 0.03;
+const float GROUND_FADE = 6.0;
+const vec3  GROUND_ALBEDO = vec3(0.55);
 
 out vec4 frag;
 
@@ -67,11 +74,34 @@ float scalar_at(vec3 p) {
     return u_color_by == COLOR_BY_X ? world.x : (u_color_by == COLOR_BY_Y ? world.y : world.z);
 }
 
+// Where a ray that meets no drawn geometry meets the ground, or -1: the eye above it, before u_far.
+float ground_t(vec3 rd) {
+    if (!u_ground || u_bounds < 0.0 || rd.z >= 0.0) return -1.0;
+    float t = (-u_bounds * (1.0 + GROUND_GAP) - u_eye.z) / rd.z;
+    return t > 0.0 && t < u_far ? t : -1.0;
+}
+
+// The ground's colour and coverage at distance t along rd: lit by the key light, shadowed by
+// the drawn geometry (the shadow march from the plane towards the light), and darkened near it
+// by ambient occlusion (the same directions as a surface point's, so its contact shadow).
+vec4 ground_radiance(vec3 rd, float t, vec3 sky) {
+    vec3 p = u_eye + t * rd;
+    vec3 up = vec3(0.0, 0.0, 1.0);
+    Light light = light_at(p, rd, up, u_feature_scale, u_far);
+    light.sky = 0.0;  // no rim on a plane: its grazing far part fades into the sky instead
+    vec3 c = apply_fog(shade(rd, up, GROUND_ALBEDO, u_up, light), sky, t);
+    float cover = 1.0 - smoothstep(2.0, GROUND_FADE, length(p.xy) / u_bounds);
+    return vec4(mix(sky, c, cover), cover);
+}
+
 // Linear colour and coverage (0 where the ray meets nothing, for transparent backgrounds).
 vec4 radiance(vec3 rd) {
     vec3 sky = background(rd, u_up);
     Hit hit = cast_ray(rd);
-    if (!hit.found) return vec4(sky, 0.0);
+    if (!hit.found) {
+        float t = ground_t(rd);
+        return t > 0.0 ? ground_radiance(rd, t, sky) : vec4(sky, 0.0);
+    }
     vec3 p = u_eye + hit.t * rd;
     vec3 n = hit_normal(p, hit);
     vec3 base = hit.side == CAP_SIDE ? u_cap_color : (hit.side > 0.0 ? u_color_positive : u_color_negative);

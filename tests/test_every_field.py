@@ -23,10 +23,11 @@ SIZE = (48, 36)
 # Scenes that between them move every field (a pattern and a solid do not go together).
 PATTERNED = Scene(surface="schwarz", c=0.3, bounds=2.5, color_positive=(0.9, 0.2, 0.3), color_negative=(0.1, 0.7, 0.4),
                   sky_top=(0.05, 0.1, 0.3), sky_bottom=(0.8, 0.6, 0.4), fog=0.02, shadows=False, texture="pinwheel",
-                  texture_kind="disk", texture_mode="kaleidoscope", colors=3, light=(0.3, -0.4, 0.85), ao_radius=1.25)
+                  texture_kind="disk", texture_mode="kaleidoscope", colors=3, light=(0.3, -0.4, 0.85), ao_radius=1.25,
+                  ground=True)
 SOLID = Scene(surface="gyroid", c=0.2, thickness=0.35, bounds=2.0, cap_color=(0.3, 0.3, 0.9), color_by="z",
               color_range=(-1.5, 1.25), colormap="magma", transparent=True, s=0.75, r=2.5, h=0.5, p=3.0, blend=0.5,
-              ao_radius=0.75)
+              ao_radius=0.75, outline=2)
 CARVED = Scene(surface="schwarz-d", c=-0.25, solid="negative", cap_color=(0.9, 0.9, 0.1), sky_top=(0.5, 0.5, 0.5),
                sky_bottom=(0.5, 0.5, 0.5))
 CAMERA = Camera(eye=(6.5, -5.25, 4.0), target=(0.25, 0.5, -0.125), up=(0.0, 0.1, 1.0), fov=50.0, far=60.0)

@@ -192,6 +192,8 @@ CHANGES: dict[str, tuple[list[str], list[str]]] = {
     "fog": ([], ["--fog", "0.5"]),
     "shadows": ([], ["--no-shadows"]),
     "ao_radius": ([], ["--ao-radius", "3"]),
+    "ground": ([], ["--ground"]),
+    "outline": ([], ["--outline", "1"]),
     "light": ([], ["--light", "0,0,1"]),
     "color_positive": ([], ["--color-positive", "#ff0000"]),
     "color_negative": ([], ["--color-negative", "#ff0000"]),

@@ -233,6 +233,11 @@ def _look_options(parser: argparse.ArgumentParser) -> None:
     scene.add_argument("--ao-radius", type=parse_real, metavar="R",
                        help="ambient occlusion: geometry within R of a point darkens its fill light "
                             "(default a quarter of the period, or r)")
+    scene.add_argument("--ground", action=argparse.BooleanOptionalAction, default=None,
+                       help="a plane under the clip box that catches the key light's shadow, darkened where the "
+                            "geometry comes close (bounded scenes only)")
+    scene.add_argument("--outline", type=int, metavar="PX",
+                       help="dark silhouette and crease lines PX pixels wide (default 0: none)")
     scene.add_argument("--light", type=parse_vector, metavar="X,Y,Z",
                        help="world-space direction towards the key light (default: tied to the camera, "
                             "from above, behind and to the right of the eye)")
@@ -395,7 +400,8 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
             scene = scene.replace(texture=None)  # a command that takes no pattern (export-mesh) draws none
         elif scene.texture is not None and texture is None:
             scene = scene.replace(texture=stored_texture(from_png, scene.texture))
-    names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "ao_radius", "texture_kind", "texture_mode", "colors", "light",
+    names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "ao_radius", "ground", "outline", "texture_kind",
+             "texture_mode", "colors", "light",
              "color_positive", "color_negative", "cap_color", "formula", "thickness", "solid", "color_by", "color_range",
              "colormap")
     scene_changes: dict[str, Any] = {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}

@@ -131,6 +131,8 @@ REQUIREMENTS: tuple[Requirement, ...] = (
     Requirement("--seed", "seed", _path_traced, "seeds the paths of a path-traced picture", "--path-samples N"),
     Requirement("--ssaa", "ssaa", _rastered, "is the raster's N x N supersampling", _RASTER),
     Requirement("--ao-radius", "ao_radius", _rastered, "is the reach of the raster's ambient occlusion", _RASTER),
+    Requirement("--ground", "ground", _rastered, "is the raster's shadow-catching plane", _RASTER),
+    Requirement("--outline", "outline", _rastered, "draws lines over the raster's picture", _RASTER),
     Requirement("--output", "output", _not_benched, "names what is written", _WRITTEN),
     Requirement("--range", "range", _not_benched, "picks the frames written", _WRITTEN),
     Requirement("--chunk-index", "chunk_index", _not_benched, "picks the chunk of frames written", _WRITTEN),

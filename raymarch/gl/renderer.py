@@ -21,6 +21,7 @@ from ..model.errors import ParameterError
 from ..model.lighting import AO_SAMPLES_AOV
 from ..model.lighting import ao_samples as still_ao_samples
 from ..model.nodal import SOLID_SURFACES
+from ..model.outline import apply_outline, outline_mask
 from ..model.polys import default_color_range
 from ..model.scene import TEXTURED_SURFACES, Scene
 from ..model.tracing import Tracing
@@ -223,6 +224,14 @@ class Renderer(GLPass):
         Supersampling averages an N x N grid of samples in each pixel in linear light; the
         ambient occlusion of a still takes :data:`~raymarch.model.lighting.AO_SAMPLES_STILL`
         directions per pixel over all of them (``ao_samples``: that many in each pass instead)."""
+        picture = self._shaded(scene, camera, size, ssaa, ao_samples)
+        if not scene.outline:
+            return picture
+        depth = self._depth_steps_side(scene, camera, size)[0]
+        return apply_outline(picture, outline_mask(depth, self._normals(scene, camera, size), scene.outline))
+
+    def _shaded(self, scene: Scene, camera: Camera, size: tuple[int, int], ssaa: int,
+                ao_samples: int | None) -> np.ndarray:
         channels = 4 if scene.transparent else 3
         if check_ssaa(ssaa) == 1:
             return np.ascontiguousarray(self._pass(scene, camera, size, OUTPUT_COLOR, ao_samples=ao_samples)[..., :channels])

@@ -84,6 +84,7 @@ def scene_uniforms(scene: Scene) -> dict[str, Any]:
         "u_feature_scale": feature_scale(scene),
         "u_shadows": bool(scene.shadows),
         "u_ao_radius": ao_radius(scene),
+        "u_ground": bool(scene.ground),
         "u_texture_on": scene.texture is not None,
         "u_texture_mode": TEXTURE_MODES.index(scene.texture_mode),
         "u_texture_kind": TEXTURE_KINDS.index(scene.texture_kind),

@@ -73,6 +73,10 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
         parts.append("--no-shadows")
     if scene.ao_radius is not None:
         parts.append(f"--ao-radius {scene.ao_radius!r}")
+    if scene.ground:
+        parts.append("--ground")
+    if scene.outline:
+        parts.append(f"--outline {scene.outline}")
     if scene.light is not None:
         parts.append(f"--light={vec(scene.light)}")
     for name in ("color_positive", "color_negative", "cap_color"):

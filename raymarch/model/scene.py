@@ -27,6 +27,8 @@ MAX_TEXTURE_PATH = 4096
 
 #: ``bounds`` may be this word (one period cell), a half-size B (the box [-B, B]^3) or None.
 CELL = "cell"
+#: Widest --outline, in pixels.
+MAX_OUTLINE = 32
 #: Largest half-size of the clip box: far beyond any ray's reach (rays end at --far).
 MAX_BOUNDS = 1e9
 Bounds = Union[float, str, None]
@@ -91,6 +93,8 @@ class Scene:
     colormap: str = "viridis"           # viridis, magma (perceptually uniform) or gray
     cap_color: Color = (0.86, 0.84, 0.78)  # the caps of solids and sheets on the clip box
     ao_radius: float | None = None      # reach of ambient occlusion (None: a quarter period, or r)
+    ground: bool = False                # a shadow-catching plane under the clip box (bounded scenes only)
+    outline: int = 0                    # silhouette and crease lines this many pixels wide (0: none)
 
     def __post_init__(self) -> None:
         get_surface(self.surface)
@@ -123,9 +127,14 @@ class Scene:
         object.__setattr__(self, "colors", int(self.colors))
         if self.light is not None:
             object.__setattr__(self, "light", _check_light(self.light))
-        for name in ("shadows", "transparent"):
+        for name in ("shadows", "transparent", "ground"):
             if not isinstance(getattr(self, name), bool):
                 raise ParameterError(name, f"{shown(getattr(self, name))} is not true or false")
+        if self.ground and self.bounds is None:
+            raise ParameterError("ground", "the ground lies under the clip box, and --bounds none has none")
+        if not is_integer(self.outline) or isinstance(self.outline, bool) or not 0 <= self.outline <= MAX_OUTLINE:
+            raise ParameterError("outline", f"{shown(self.outline)} is outside 0..{MAX_OUTLINE} pixels")
+        object.__setattr__(self, "outline", int(self.outline))
         if self.texture is not None and self.surface not in TEXTURED_SURFACES:
             raise ParameterError("texture", f"patterns follow the {{4,6}} tiling of {', '.join(TEXTURED_SURFACES)}, "
                                             f"not {self.surface}")

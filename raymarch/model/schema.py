@@ -282,6 +282,8 @@ SCENE_FIELDS: Mapping[str, Spec] = {
     "colormap": Choice(COLORMAPS),
     "cap_color": _color(),
     "ao_radius": Optional(Number(0.0, 1e9, low_open=True)),
+    "ground": Boolean(),
+    "outline": Integer(0, 32),
 }
 
 #: The fields of :class:`raymarch.Camera`.

@@ -167,6 +167,7 @@ export function sceneUniforms(model, scene) {
         u_feature_scale: featureScale(model, scene),
         u_shadows: Boolean(scene.shadows),
         u_ao_radius: scene.ao_radius === null || scene.ao_radius === undefined ? featureScale(model, scene) : scene.ao_radius,
+        u_ground: Boolean(scene.ground),
         u_texture_on: scene.texture !== null,
         u_texture_mode: model.texture_modes.indexOf(scene.texture_mode),
         u_texture_kind: model.texture_kinds.indexOf(scene.texture_kind),
@@ -333,6 +334,8 @@ export function reproduceCommand(model, defaults, scene, camera, size, ssaa = 1,
     if (scene.fog) parts.push(`--fog ${pyRepr(scene.fog)}`);
     if (!scene.shadows) parts.push("--no-shadows");
     if (scene.ao_radius !== null && scene.ao_radius !== undefined) parts.push(`--ao-radius ${pyRepr(scene.ao_radius)}`);
+    if (scene.ground) parts.push("--ground");
+    if (scene.outline) parts.push(`--outline ${scene.outline}`);
     if (scene.light !== null) parts.push(`--light=${vec(scene.light)}`);
     for (const name of ["color_positive", "color_negative", "cap_color"]) {
         if (!sameVector(scene[name], defaults.scene[name])) parts.push(`--${name.replace("_", "-")}=${vec(scene[name])}`);
@@ -373,7 +376,7 @@ export function pngMetadata(model, defaults, version, scene, camera, size, ssaa,
         refine_steps: tracing.refine_steps, tolerance: tracing.tolerance === undefined ? null : tracing.tolerance, renderer: rendererName.slice(0, 256),
         ...(extra || {}),
     };
-    const ints = new Set(["colors", "size", "ssaa", "max_steps", "refine_steps", "frame", "frames"]);
+    const ints = new Set(["colors", "outline", "size", "ssaa", "max_steps", "refine_steps", "frame", "frames"]);
     return [
         ["raymarch:scene", pyJson(scene, ints)],
         ["raymarch:camera", pyJson(camera, ints)],
@@ -924,7 +927,7 @@ function element(tag, attributes = {}, children = []) {
 
 const SCENE_OPTIONS = ["surface", "formula", "bounds", "thickness", "solid", "color_by", "color_range", "colormap", "fog", "shadows", "ao_radius", "texture",
                        "texture_kind", "texture_mode", "colors", "light", "color_positive", "color_negative", "sky_top",
-                       "sky_bottom", "cap_color", "transparent"];
+                       "sky_bottom", "cap_color", "transparent", "ground", "outline"];
 const CAMERA_OPTIONS = ["eye", "target", "up", "fov", "far"];
 const OPTIONS = [...SCENE_OPTIONS, ...CAMERA_OPTIONS, "background", "size", "ssaa", "scene", "camera"];
 
@@ -1010,8 +1013,12 @@ export class Explorer {
                 const x = toFinite(key, value);
                 if (x < 0 || (key === "thickness" && x > 1e6)) throw new OptionError(key, `${x} is outside [0, ${key === "fog" ? "inf)" : "1e6]"}`);
                 scene[key] = x;
-            } else if (key === "shadows" || key === "transparent") {
+            } else if (key === "shadows" || key === "transparent" || key === "ground") {
                 scene[key] = toBoolean(key, value);
+            } else if (key === "outline") {  // drawn by Python's post pass only; kept for the stored command
+                const n = toNumber("outline", value);
+                if (!Number.isInteger(n) || n < 0 || n > 32) throw new OptionError("outline", `${value} is outside 0..32 pixels`);
+                scene.outline = n;
             } else if (key === "ao_radius") {  // Scene's ao_radius: None for a quarter period
                 const x = value === null || String(value).trim().toLowerCase() === "none" ? null : toFinite(key, value);
                 if (x !== null && !(x > 0 && x <= this.model.limits.bounds)) {

@@ -21,6 +21,8 @@ uniform int   u_ao_samples;
 
 // Radians of clearance that a shadow ray needs to see the full light: the penumbra's width.
 const float SHADOW_SOFTNESS = 8.0;
+// 1 - cos(view angle) past which the rim light (its fourth power) is traced for occlusion.
+const float RIM_GRAZING = 0.3;
 
 // Ambient occlusion (docs/math.md §6): the fraction of the cosine-weighted hemisphere around the
 // normal n that is open, no drawn geometry within u_ao_radius. Each of u_ao_samples directions is
@@ -139,6 +141,7 @@ vec3 lift_off(vec3 p, vec3 nf, float scale) {
 struct Light {
     float visibility;  // the key light's: the factor its direct light is multiplied by
     float ambient;     // ambient occlusion: the factor of the ambient light
+    float sky;         // whether the rim's reflection sees the sky (1) or drawn geometry (0)
 };
 
 // scale: the size of the scene's features, which sets the lift off the surface; shadow_reach:
@@ -146,7 +149,19 @@ struct Light {
 Light light_at(vec3 p, vec3 rd, vec3 n, float scale, float shadow_reach) {
     vec3 nf = dot(n, rd) > 0.0 ? -n : n;
     vec3 lift = lift_off(p, nf, scale);
-    Light light = Light(1.0, occlusion(lift, nf));
+    Light light = Light(1.0, occlusion(lift, nf), 1.0);
+    // The rim is the sky reflected at grazing angles, along about the view ray itself: where
+    // that reflection meets drawn geometry (a tunnel's far wall behind a silhouette) there is no
+    // sky to reflect, and the rim would be light leaking in. Only grazing pixels, where the rim
+    // is more than 1% of its strength, trace it; whether, not how closely, it clears geometry
+    // counts (a convex silhouette's reflection leaves tangent to the surface).
+    if (1.0 - max(dot(nf, -rd), 0.0) > RIM_GRAZING) {
+        vec3 r = reflect(rd, nf);
+        vec2 span = clip_span(lift, r, shadow_reach);
+        Hit seen = trace(lift, r, span.x, span.y);  // no evaluations where it leaves the box at once
+        // A reflection that runs out of steps is crawling along a wall: it sees no sky either.
+        if (seen.found || seen.evals >= u_max_steps) light.sky = 0.0;
+    }
     if (!u_shadows) return light;
     // Facing clearly away from the light, the ray towards it enters the surface within about
     // 20 lifts (it drops 0.1 lift per lift travelled, the surface bends away by far less over
@@ -174,7 +189,7 @@ vec3 shade(vec3 rd, vec3 n, vec3 base, vec3 up, Light light) {
     vec3 ambient = mix(u_sky_bottom, u_sky_top, 0.5 + 0.5 * dot(nf, up)) * 0.7 * ao;
     vec3 halfway = normalize(u_light_dir - rd);
     float specular = pow(max(dot(nf, halfway), 0.0), 48.0) * 0.25 * diffuse;
-    float rim = pow(1.0 - max(dot(nf, -rd), 0.0), 4.0) * 0.10 * ao;
+    float rim = pow(1.0 - max(dot(nf, -rd), 0.0), 4.0) * 0.10 * ao * light.sky;
     return base * (0.85 * diffuse * mix(0.6, 1.0, ao) + ambient) + vec3(specular + rim);
 }
 
