@@ -1,6 +1,6 @@
 """Fit the true Schwarz P, D and gyroid (G) as nodal surfaces of Fourier series (Mackay's method).
 
-Writes ``raymarch/model/data/minimal_{p,d,g}.json``; see docs/minimal.md and docs/math.md §6.
+Writes ``raymarch/model/data/minimal_{p,d,g}.json``; see docs/minimal.md.
 Run from the repository root::
 
     .venv/bin/python scripts/fit_minimal.py            # fit, validate, write the three files
@@ -62,13 +62,11 @@ sys.path.insert(0, str(ROOT))
 from raymarch.model.measures import level_set_area  # noqa: E402
 from raymarch.model.nodal import BUILTINS  # noqa: E402
 from raymarch.model.trigpoly import Term, TrigPoly  # noqa: E402
+from raymarch.model.weierstrass import I_FLAT, SQRT3, TB, integral, quartic_part  # noqa: E402
 
 TAU = 2.0 * math.pi
-SQRT3 = math.sqrt(3.0)
-TB = math.sqrt(2.0 - SQRT3)  # the flat corner: τ_b⁴ = 7 − 4√3
-W2 = 7.0 + 4.0 * SQRT3  # the other root of w² − 14w + 1
 TC = (math.sqrt(2.0) - 1.0) * complex(math.cos(math.pi / 4), math.sin(math.pi / 4))  # the ⟨110⟩ corner
-#: Bonnet angle of the gyroid as given in docs/math.md §6; the fit uses THETA_G_CLOSURE (equal to 1e-8°).
+#: Bonnet angle of the gyroid as usually quoted (docs/minimal.md §2); the fit uses THETA_G_CLOSURE (equal to 1e-8°).
 THETA_G_DEGREES = 38.0147740
 #: Unit normals of the triangle's corners in the Weierstrass frame: ⟨111⟩, ⟨100⟩, ⟨110⟩.
 N111 = np.array([math.sqrt(2.0 / 3.0), 0.0, -1.0 / SQRT3])
@@ -105,29 +103,7 @@ class Spec:
 # ----------------------------------------------------------------------------------------------
 # 1. Weierstrass–Enneper
 
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(64)
-_S = 0.5 * (_GL_X + 1.0)
-_WS = 0.5 * _GL_W
-
-
-def quartic_part(t):
-    """h(t) with τ⁸ − 14τ⁴ + 1 = (t − τ_b)·h(t): the polynomial with the flat corner divided out."""
-    return (t**3 + TB * t**2 + TB**2 * t + TB**3) * (t**4 - W2)
-
-
-def _integrand(t, r):
-    """(1 − t²)R, i(1 + t²)R, 2tR with R given (shape (..., 3))."""
-    return np.stack([(1 - t * t) * r, 1j * (1 + t * t) * r, 2 * t * r], -1)
-
-
-def _leg_to_flat() -> np.ndarray:
-    """∫₀^{τ_b} (1 − t², i(1 + t²), 2t) R dt on the real axis, with t = τ_b(1 − s²)."""
-    t = TB * (1.0 - _S**2)
-    r_times_s = 1.0 / np.sqrt(-TB * quartic_part(t) + 0j)  # R·s: q = −τ_b s² h(t)
-    return (_integrand(t, r_times_s) * (2.0 * TB * _WS)[:, None]).sum(0)
-
-
-I_FLAT = _leg_to_flat()
+# The integration itself is raymarch.model.weierstrass's (the same 64-point rules).
 #: The gyroid's Bonnet angle from closure: the displacement from the ⟨100⟩ corner to the flat
 #: corner, Re(e^{iθ}(a, ib, c)) with a, b, c the integrals to τ_b, must point from a −4 site to a
 #: −3 site of the gyroid's group, which in the cube frame needs a cos θ = b sin θ.
@@ -138,25 +114,6 @@ SPECS = (
     Spec("minimal-d", "schwarz-d", 0.0, "minimal_d.json"),
     Spec("minimal-g", "gyroid", THETA_G_CLOSURE, "minimal_g.json"),
 )
-
-
-def integral(tau) -> np.ndarray:
-    """The complex integrals ∫₀^τ (1 − t², i(1 + t²), 2t) R dt, shape (..., 3), along 0 → τ_b → τ.
-
-    τ must lie in the triangle or its mirror image (|arg τ| ≤ π/4, |τ| ≤ τ_b); there R is the
-    principal branch 1/√q, continuous, and the loop 0 → τ_b → τ → 0 encloses no branch point.
-    """
-    tau = np.asarray(tau, dtype=complex)
-    d = tau - TB
-    t = TB + d[..., None] * _S**2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r_times_s = 1.0 / np.sqrt(d[..., None] * quartic_part(t))
-        principal = 1.0 / np.sqrt(tau**8 - 14 * tau**4 + 1)
-        factored = 1.0 / np.sqrt(d * quartic_part(tau))
-    sign = np.where(np.abs(factored - principal) <= np.abs(factored + principal), 1.0, -1.0)
-    leg = (_integrand(t, r_times_s * sign[..., None]) * (2.0 * d[..., None] * _WS)[..., None]).sum(-2)
-    leg = np.where((d == 0)[..., None], 0.0, np.nan_to_num(leg))
-    return I_FLAT + leg
 
 
 def we_points(tau, theta: float) -> np.ndarray:

@@ -35,7 +35,7 @@ _S = 0.5 * (_GL_X + 1.0)
 _WS = 0.5 * _GL_W
 
 
-def _quartic_part(t: Any) -> Any:
+def quartic_part(t: Any) -> Any:
     """h(t) with t⁸ − 14t⁴ + 1 = (t − τ_b)·h(t)."""
     return (t**3 + TB * t**2 + TB**2 * t + TB**3) * (t**4 - W2)
 
@@ -46,11 +46,11 @@ def _integrand(t: np.ndarray, r: np.ndarray) -> np.ndarray:
 
 def _leg_to_flat() -> np.ndarray:
     t = TB * (1.0 - _S**2)
-    r_times_s = 1.0 / np.sqrt(-TB * _quartic_part(t) + 0j)
+    r_times_s = 1.0 / np.sqrt(-TB * quartic_part(t) + 0j)
     return np.asarray((_integrand(t, r_times_s) * (2.0 * TB * _WS)[:, None]).sum(0))
 
 
-_I_FLAT = _leg_to_flat()
+I_FLAT = _leg_to_flat()
 
 
 def integral(tau: Any) -> np.ndarray:
@@ -59,13 +59,13 @@ def integral(tau: Any) -> np.ndarray:
     d = tau - TB
     t = TB + d[..., None] * _S**2
     with np.errstate(divide="ignore", invalid="ignore"):
-        r_times_s = 1.0 / np.sqrt(d[..., None] * _quartic_part(t))
+        r_times_s = 1.0 / np.sqrt(d[..., None] * quartic_part(t))
         principal = 1.0 / np.sqrt(tau**8 - 14 * tau**4 + 1)
-        factored = 1.0 / np.sqrt(d * _quartic_part(tau))
+        factored = 1.0 / np.sqrt(d * quartic_part(tau))
     sign = np.where(np.abs(factored - principal) <= np.abs(factored + principal), 1.0, -1.0)
     leg = (_integrand(t, r_times_s * sign[..., None]) * (2.0 * d[..., None] * _WS)[..., None]).sum(-2)
     leg = np.where((d == 0)[..., None], 0.0, np.nan_to_num(leg))
-    return np.asarray(_I_FLAT + leg)
+    return np.asarray(I_FLAT + leg)
 
 
 def derivative(tau: Any) -> np.ndarray:
@@ -98,7 +98,7 @@ def patch(w: Any, v: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
     dv = (a.imag + 1j * b.imag) / hc
     tau = a.real + 1j * b.real
     with np.errstate(divide="ignore", invalid="ignore"):
-        metric = (1 + np.abs(tau) ** 2) ** 2 / np.abs((tau - TB) * _quartic_part(tau))
+        metric = (1 + np.abs(tau) ** 2) ** 2 / np.abs((tau - TB) * quartic_part(tau))
         density = np.nan_to_num(metric * np.abs((np.conj(dw) * dv).imag))
     return tau, dw, dv, density
 
@@ -158,7 +158,7 @@ class Piece:
 
     def points(self, tau: Any) -> np.ndarray:
         """Cell coordinates of the points τ (shape (..., 3))."""
-        x = np.real(np.exp(1j * self.theta) * (integral(tau) - _I_FLAT))
+        x = np.real(np.exp(1j * self.theta) * (integral(tau) - I_FLAT))
         return np.asarray(self.scale * x @ self.rotation.T + self.flat_site)
 
     def _tangent(self, tau: np.ndarray, dtau: np.ndarray) -> np.ndarray:
