@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from typing import Any, Union
 
 from ..model.surfaces import PARAMETERS, ParameterError, Surface, get_surface
+from .camera import in_range_of_squares
 from .color import COLORMAPS
 from .nodal import NODAL_SHADER_ID, check_nodal, check_tiling, common_period
 from .polys import scene_poly, true_poly
@@ -255,11 +256,8 @@ def _check_light(value: Any) -> tuple[float, float, float]:
         raise ParameterError("light", f"{shown(value)} is not a direction X,Y,Z")
     if len(xyz) != 3 or not all(math.isfinite(x) for x in xyz) or not any(xyz):
         raise ParameterError("light", f"{shown(value)} must be three finite numbers, not all zero")
-    # Scaled by the largest component first where the squares would underflow or overflow, so that
-    # 1e-200,0,0 is a direction too; other vectors as they are, so that a unit vector stays itself.
-    # The page's checkLight does the same sums.
-    largest = max(abs(x) for x in xyz)
-    scaled = list(xyz) if 1e-150 < largest < 1e150 else [x / largest for x in xyz]
+    # 1e-200,0,0 is a direction too; a unit vector stays itself. The page's checkLight does the same sums.
+    scaled = [float(x) for x in in_range_of_squares(xyz)]
     norm = math.sqrt(sum(x * x for x in scaled))
     if not norm > 0.0 or not math.isfinite(norm):
         raise ParameterError("light", f"{shown(value)} has no direction")

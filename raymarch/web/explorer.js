@@ -550,10 +550,7 @@ function checkBounds(value, limits) {
 function checkLight(value) {
     if (value === null || value === undefined) return null;
     if (typeof value === "string" && ["camera", "none", ""].includes(value.trim().toLowerCase())) return null;
-    const raw = toVector("light", value);
-    // raymarch.model.scene._check_light: scaled by the largest component only where squares would underflow or overflow.
-    const largest = Math.max(...raw.map(Math.abs));
-    const xyz = largest > 0.0 && !(largest > 1e-150 && largest < 1e150) ? raw.map((x) => x / largest) : raw;
+    const xyz = inRangeOfSquares(toVector("light", value));  // raymarch.model.scene._check_light
     const n = Math.sqrt(xyz[0] * xyz[0] + xyz[1] * xyz[1] + xyz[2] * xyz[2]);
     if (!(n > 0.0) || !Number.isFinite(n)) throw new OptionError("light", `${xyz} has no direction`);
     if (Math.abs(n - 1.0) <= 4.0 * Number.EPSILON) return xyz;  // a unit vector stays itself (Python's UNIT_SLACK)
