@@ -57,6 +57,23 @@ def test_every_entry_shader_is_valid_in_both_dialects(name: str, dialect: str, t
     assert result.returncode == 0, result.stdout + result.stderr
 
 
+#: The programs outside ENTRY_SHADERS, in the dialects they are drawn in: the page's supersampling
+#: resolve (WebGL2) and raymarch bench's meshing route (desktop only: its "distance" output is a
+#: built-in's name, which GLSL ES refuses).
+OTHER_SHADERS = (("resolve.frag", "es"), ("resolve.frag", "core"), ("mesh.vert", "core"), ("mesh.frag", "core"))
+
+
+@pytest.mark.parametrize(("name", "dialect"), OTHER_SHADERS)
+def test_every_other_shader_is_valid(name: str, dialect: str, tmp_path: Path) -> None:
+    result = validate(load_source(name, dialect), name.rsplit(".", 1)[1], tmp_path)
+    assert result.returncode == 0, result.stdout + result.stderr
+
+
+def test_every_program_in_shaders_is_validated() -> None:
+    programs = {path.name for path in shader_dir().iterdir() if path.suffix in (".frag", ".vert")}
+    assert programs == set(ENTRY_SHADERS) | {name for name, _ in OTHER_SHADERS}
+
+
 @pytest.mark.parametrize("dialect", ["core", "es"])
 def test_every_specialisation_of_the_tracer_is_valid(dialect: str, tmp_path: Path) -> None:
     failures = []

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..gl.glpass import GLResource
 from ..gl.renderer import Renderer
+from ..gl.shaders import load_source
 from ..model.camera import Camera
 from ..model.errors import UsageError, install_hint
 from ..model.lighting import AO_SAMPLES_MOVING, camera_light
@@ -26,38 +27,6 @@ def check_mesh_support() -> None:
         import skimage  # noqa: F401
     except ImportError:
         raise UsageError(f"the meshing comparison needs scikit-image: {MESH_EXTRA} (or pass --no-mesh)") from None
-
-
-_MESH_VERTEX = """
-#version 330 core
-uniform mat4 u_view_projection;
-in vec3 in_position;
-in vec3 in_normal;
-out vec3 v_position;
-out vec3 v_normal;
-void main() {
-    v_position = in_position;
-    v_normal = in_normal;
-    gl_Position = u_view_projection * vec4(in_position, 1.0);
-}
-"""
-_MESH_FRAGMENT = """
-#version 330 core
-uniform vec3 u_eye;
-uniform vec3 u_light_dir;
-in vec3 v_position;
-in vec3 v_normal;
-layout(location = 0) out vec4 color;
-layout(location = 1) out vec4 distance;
-void main() {
-    vec3 n = normalize(v_normal);
-    vec3 to_eye = normalize(u_eye - v_position);
-    if (dot(n, to_eye) < 0.0) n = -n;
-    float light = 0.2 + 0.8 * max(dot(n, u_light_dir), 0.0);
-    color = vec4(vec3(0.8, 0.5, 0.2) * light, 1.0);
-    distance = vec4(length(v_position - u_eye), 1.0, 0.0, 0.0);
-}
-"""
 
 
 def view_projection(camera: Camera, size: tuple[int, int], near: float = 0.05, far: float = 100.0) -> np.ndarray:
@@ -105,7 +74,7 @@ class MeshRoute(GLResource):
         grid = np.meshgrid(self.axis, self.axis, self.axis, indexing="ij")
         self.cosines = np.cos(grid[0]) + np.cos(grid[1]) + np.cos(grid[2])
         with renderer.current():
-            self.program = self.ctx.program(vertex_shader=_MESH_VERTEX, fragment_shader=_MESH_FRAGMENT)
+            self.program = self.ctx.program(vertex_shader=load_source("mesh.vert"), fragment_shader=load_source("mesh.frag"))
             self.color = self.ctx.texture(size, 4)
             self.distance = self.ctx.texture(size, 4, dtype="f4")
             self.depth = self.ctx.depth_renderbuffer(size)

@@ -29,7 +29,7 @@ from ..gl.glpass import check_size
 from ..gl.ids import OUTPUT_COLOR, OUTPUT_LINEAR
 from ..gl.nodal import scene_prelude
 from ..gl.renderer import MAX_SSAA, check_ssaa
-from ..gl.shaders import DIALECTS, expand, load_source, shader_dir
+from ..gl.shaders import load_source
 from ..gl.uniforms import frame_uniforms
 from ..io import textures
 from ..io.files import atomic_path
@@ -60,20 +60,48 @@ DEFAULT_SSAA = 3
 
 
 def asset(name: str) -> str:
-    """The text of one of the web assets shipped beside this module (explorer.js, explorer.css, resolve.frag)."""
+    """The text of one of the web assets shipped beside this module (explorer.js and its modules, explorer.css)."""
     return resources.files(__package__).joinpath(name).read_text(encoding="utf-8")
 
 
-#: ``import {...} from "./NAME.js";`` in explorer.js: a module beside it, inlined before it.
-_IMPORT = re.compile(r'^import \{[^}]*\} from "\./([A-Za-z0-9_-]+\.js)";\n', re.MULTILINE)
+#: ``import {...} from "./NAME.js";`` or ``export {...} from "./NAME.js";``: a module beside
+#: explorer.js, inlined before the module that names it. Inlined, every module shares one scope,
+#: so these lines go: the names they bring in are already there, those they pass on already exported.
+_LINK = re.compile(r'^(?:import|export) \{[^}]*\} from "\./([A-Za-z0-9_-]+\.js)";[ \t]*\n', re.MULTILINE)
+#: Any other import or re-export would load a module at run time, which the page cannot.
+_LOADS = re.compile(r"^\s*(?:import\b|export\s*(?:\*|\{[^}]*\}\s*from\b))", re.MULTILINE)
+
+
+def module_order(main: str = "explorer.js") -> list[str]:
+    """``main`` and the modules beside it that it imports, directly or through others: each once,
+    every one after those it imports. An import cycle is refused: inlined in no order would
+    each module find the others' names defined."""
+    order: list[str] = []
+
+    def visit(name: str, path: tuple[str, ...]) -> None:
+        if name in path:
+            raise ValueError(f"web modules import each other in a cycle: {' -> '.join(path + (name,))}")
+        if name in order:
+            return
+        for linked in _LINK.findall(asset(name)):
+            visit(linked, path + (name,))
+        order.append(name)
+
+    visit(main, ())
+    return order
 
 
 def explorer_module() -> str:
-    """The explorer's ES module: explorer.js with the modules it imports from beside it
-    (viewport.js, record.js) inlined before it, so that it is one module that loads nothing: the page
+    """The explorer's ES module: explorer.js with the modules it imports from beside it (and
+    those they import) inlined before it, so that it is one module that loads nothing: the page
     inlines it, anywidget runs it as the widget's ``_esm``."""
-    main = asset("explorer.js")
-    return "".join(asset(name) + "\n" for name in _IMPORT.findall(main)) + _IMPORT.sub("", main)
+    parts = []
+    for name in module_order():
+        text = _LINK.sub("", asset(name))
+        if _LOADS.search(text):
+            raise ValueError(f"{name} may import only {{...}} from \"./NAME.js\" beside it: the page loads no module")
+        parts.append(text)
+    return "\n".join(parts)
 
 
 def stylesheet() -> str:
@@ -274,10 +302,8 @@ def model_tables(scene: Scene | None = None) -> dict[str, Any]:
 
 
 def resolve_source() -> str:
-    """The supersampling resolve (``resolve.frag`` beside this module) after shaders/lib/common.glsl."""
-    root = shader_dir()
-    common = expand(root / "lib" / "common.glsl", root, [])
-    return f"{DIALECTS['es']}\n{common}\n#line 1 1\n{asset('resolve.frag')}"
+    """The supersampling resolve, shaders/resolve.frag in the ``es`` dialect: the page's only."""
+    return load_source("resolve.frag", "es")
 
 
 def shader_sources() -> dict[str, str]:

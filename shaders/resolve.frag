@@ -1,7 +1,10 @@
 // The explorer's supersampling resolve: the sum of N x N linear-light passes (float, or 8-bit
 // with each sample pre-scaled) to sRGB on the canvas, as raymarch.gl.renderer.Renderer.color
-// averages them on the host. linear_to_srgb comes from shaders/lib/common.glsl, pasted in
-// before this file by raymarch.web.page.
+// averages them on the host. Not an entry shader of the desktop (raymarch.gl.shaders.ENTRY_SHADERS):
+// raymarch.web.page.resolve_source loads it in the es dialect for the page only.
+
+#include "lib/common.glsl"
+
 uniform sampler2D u_sum;
 uniform float u_norm;      // what the sum is multiplied by to make the mean of the samples so far
 uniform bool  u_weighted;  // a transparent scene: colours were summed weighted by coverage
