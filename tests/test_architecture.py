@@ -1,13 +1,16 @@
 """The house rules of the package, read from its source: layers that import downwards only, no
 import cycles, no function-local imports of the package's own modules, modules of a readable
-size, every public definition documented."""
+size, every public definition documented; the page's script modules of a readable size too,
+importing only modules that exist and never in a cycle; and no GLSL in Python (it lives in shaders/)."""
 
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
+from raymarch.web import page
 
 PACKAGE = Path(__file__).resolve().parent.parent / "raymarch"
 #: The layers, lowest first; a module may import its own layer and those below it. The
@@ -130,3 +133,79 @@ def test_every_layer_is_a_folder_and_the_command_line_starts_in_cli_main() -> No
     assert packages >= {"model", "io", "gl", "cli"}
     assert packages <= set(LAYERS), f"{packages - set(LAYERS)} has no place in the layers"
     assert "raymarch.cli.main" in MODULES and "raymarch.gl.renderer" in MODULES
+
+
+WEB = PACKAGE / "web"
+#: How one of the page's modules imports another (raymarch.web.page inlines what these name).
+JS_LINK = re.compile(r'^(?:import|export)\s*\{[^}]*\}\s*from\s*"([^"]+)"', re.MULTILINE)
+#: A top-level declaration of a page module; inlined, they all share one scope.
+JS_DECLARATION = re.compile(r"^(?:export\s+)?(?:async\s+)?(?:function\*?|class|const|let|var)\s+([A-Za-z_$][\w$]*)", re.MULTILINE)
+
+
+def js_modules() -> dict[str, Path]:
+    return {path.name: path for path in sorted(WEB.glob("*.js"))}
+
+
+@pytest.mark.parametrize("name", sorted(js_modules()))
+def test_web_modules_are_of_a_readable_size(name: str) -> None:
+    lines = len(js_modules()[name].read_text().splitlines())
+    assert lines <= MAX_LINES, f"raymarch/web/{name} has {lines} lines"
+
+
+def test_every_web_module_imported_exists_and_none_import_in_a_cycle() -> None:
+    modules = js_modules()
+    graph: dict[str, list[str]] = {}
+    for name, path in modules.items():
+        targets = JS_LINK.findall(path.read_text())
+        wrong = [t for t in targets if not t.startswith("./") or t[2:] not in modules]
+        assert not wrong, f"{name} imports {wrong}: only modules beside it (./NAME.js) that exist"
+        graph[name] = [t[2:] for t in targets]
+    done: set[str] = set()
+
+    def visit(name: str, path: tuple[str, ...]) -> None:
+        assert name not in path, f"import cycle: {' -> '.join(path + (name,))}"
+        if name in done:
+            return
+        for target in graph[name]:
+            visit(target, path + (name,))
+        done.add(name)
+
+    for name in graph:
+        visit(name, ())
+    assert "explorer.js" in graph and set(page.module_order()) == set(graph), "every module is inlined into the page"
+
+
+def test_web_modules_declare_each_top_level_name_once() -> None:
+    owners: dict[str, list[str]] = {}
+    for name, path in js_modules().items():
+        for declared in JS_DECLARATION.findall(path.read_text()):
+            owners.setdefault(declared, []).append(name)
+    twice = {declared: names for declared, names in owners.items() if len(names) > 1}
+    assert not twice, f"the page inlines every module into one scope: {twice}"
+
+
+def test_the_page_refuses_modules_that_import_in_a_cycle(monkeypatch: pytest.MonkeyPatch) -> None:
+    sources = {"explorer.js": 'import { a } from "./a.js";\n', "a.js": 'import { b } from "./b.js";\nexport const a = 1;\n',
+               "b.js": 'import { a } from "./a.js";\nexport const b = 2;\n'}
+    monkeypatch.setattr(page, "asset", sources.__getitem__)
+    with pytest.raises(ValueError, match="explorer.js -> a.js -> b.js -> a.js"):
+        page.explorer_module()
+    sources["b.js"] = "export const b = 2;\n"
+    assert page.explorer_module() == "export const b = 2;\n\nexport const a = 1;\n\n"
+
+
+def glsl_in(path: Path) -> list[int]:
+    """Lines of string constants in a Python file that hold GLSL: a #version line and more than
+    the header (#version, precision) that raymarch.gl.shaders.DIALECTS writes."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and re.search(r"^\s*#version\b", node.value, re.MULTILINE):
+            body = [line for line in node.value.split("\n") if line.strip() and not re.match(r"\s*(#version|precision)\b", line)]
+            if body:
+                found.append(node.lineno)
+    return found
+
+
+def test_no_glsl_source_inside_python_files() -> None:
+    found = [f"{path.relative_to(PACKAGE.parent)}:{line}" for path in MODULES.values() for line in glsl_in(path)]
+    assert not found, f"GLSL belongs in shaders/ (loaded by raymarch.gl.shaders.load_source): {found}"

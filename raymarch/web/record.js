@@ -1,7 +1,8 @@
 // Recording a parameter sweep in the explorer (docs/web.md): the frames `raymarch animate
 // --param P --from A --to B --frames N` draws, as PNGs with raymarch's metadata and the frame
 // record animate's PNG frames keep, a stored (uncompressed) zip of them, and a WebM where the
-// browser has MediaRecorder and canvas.captureStream. explorer.js imports it; page.py inlines it.
+// browser has MediaRecorder and canvas.captureStream. panel.js, capture.js and
+// metadata.js import it; page.py inlines it.
 
 /** Names a sweep may move on the page: raymarch.model.animation.SWEEPABLE less the section plane. */
 export const SWEEPABLE = ["c", "s", "r", "h", "p", "blend", "fog", "thickness", "fov", "far"];

@@ -1,8 +1,8 @@
 // raymarch's explorer: the canvas's size, fullscreen, and the pointers and touches on it.
 //
-// explorer.js imports this module; raymarch/web/page.py inlines it before explorer.js, so the
-// page stays one file and the notebook widget one ES module. Both share one scope there, so
-// the names here are not used in explorer.js.
+// navigation.js and capture.js import this module; raymarch/web/page.py inlines it before them,
+// so the page stays one file and the notebook widget one ES module. All the modules share one
+// scope there, so each top-level name is declared in one module only.
 
 /** The drawing buffer for a canvas box of css = [width, height] CSS pixels: css x ratio
  * (devicePixelRatio) device pixels, or device, the box in device pixels where the browser gives

@@ -1,0 +1,160 @@
+// raymarch's explorer: what Explorer.set accepts. Render's options read one by one, then the
+// checks of Scene.__post_init__ that a change can break, and where a pattern may be worn.
+
+import { OptionError, checkBounds, checkLight, checkParameter, parseSize, toBackground, toBoolean, toColor, toFinite, toNumber,
+         toVector } from "./checks.js";
+import { asSolid, clipHalfSize, period } from "./model.js";
+import { TAU, clamp, has } from "./vec.js";
+
+/** render's options a page's scene and camera take (the parameters besides), and those set takes. */
+export const SCENE_OPTIONS = ["surface", "formula", "bounds", "thickness", "solid", "color_by", "color_range", "colormap", "fog", "shadows", "ao_radius", "texture",
+                              "texture_kind", "texture_mode", "colors", "light", "color_positive", "color_negative", "sky_top",
+                              "sky_bottom", "cap_color", "transparent", "ground", "outline"];
+export const CAMERA_OPTIONS = ["eye", "target", "up", "fov", "far"];
+const OPTIONS = [...SCENE_OPTIONS, ...CAMERA_OPTIONS, "background", "size", "ssaa", "scene", "camera"];
+
+/** What changes (render's option names, - or _) make of the explorer's scene, camera, size, ssaa
+ * and wanted pattern, each value checked on its own (checkScene checks the scene's together);
+ * given: the names given. The explorer is left as it is. */
+export function readChanges(explorer, changes) {
+    const scene = { ...explorer.scene };
+    const camera = { ...explorer.camera };
+    let size = explorer.size, ssaa = explorer.ssaa, wanted = explorer.wantedTexture;
+    const given = new Set();
+    const apply = (rawKey, value) => {
+        const key = rawKey.replace(/-/g, "_");
+        given.add(key);
+        if (key === "scene" || key === "camera") {
+            if (value === null || typeof value !== "object") throw new OptionError(key, "is not a table of fields");
+            for (const [k, v] of Object.entries(value)) apply(k, v);
+        } else if (key === "surface") {
+            if (!has(explorer.model.surfaces, value)) throw new OptionError("surface", `unknown surface ${JSON.stringify(value)}; choose one of ${Object.keys(explorer.model.surfaces).join(", ")}`);
+            scene.surface = value;
+        } else if (has(explorer.model.parameters, key)) {
+            scene[key] = key === "c" ? toNumber("c", value) : checkParameter(explorer.model.parameters[key], value);
+            const fixed = has(explorer.model.fixed, key) ? explorer.model.fixed[key] : undefined;
+            if (fixed !== undefined && scene[key] !== fixed) {
+                throw new OptionError(key, `this page draws ${key} = ${fixed} only: the surfaces' GLSL is written with it ` +
+                                           `(raymarch export-html --${key} ...)`);
+            }
+        } else if (key === "bounds") {
+            scene.bounds = checkBounds(value, explorer.model.limits);
+        } else if (key === "fog" || key === "thickness") {
+            const x = toFinite(key, value);
+            if (x < 0 || (key === "thickness" && x > 1e6)) throw new OptionError(key, `${x} is outside [0, ${key === "fog" ? "inf)" : "1e6]"}`);
+            scene[key] = x;
+        } else if (key === "shadows" || key === "transparent" || key === "ground") {
+            scene[key] = toBoolean(key, value);
+        } else if (key === "outline") {  // drawn by Python's post pass only; kept for the stored command
+            const n = toNumber("outline", value);
+            if (!Number.isInteger(n) || n < 0 || n > 32) throw new OptionError("outline", `${value} is outside 0..32 pixels`);
+            scene.outline = n;
+        } else if (key === "ao_radius") {  // Scene's ao_radius: None for a quarter period
+            const x = value === null || String(value).trim().toLowerCase() === "none" ? null : toFinite(key, value);
+            if (x !== null && !(x > 0 && x <= explorer.model.limits.bounds)) {
+                throw new OptionError(key, `${x} is outside (0, ${explorer.model.limits.bounds_text}]`);
+            }
+            scene.ao_radius = x;
+        } else if (key === "texture") {
+            const text = value === null ? "none" : String(value);
+            if (text.toLowerCase() === "none" || text === "") wanted = null;
+            else if (has(explorer.config.patterns, text)) wanted = text;
+            else throw new OptionError("texture", `${JSON.stringify(text)} is not one of this page's patterns (${Object.keys(explorer.config.patterns).join(", ")})`);
+        } else if (key === "texture_kind" || key === "texture_mode" || key === "color_by" || key === "colormap") {
+            const choices = { texture_kind: explorer.model.texture_kinds, texture_mode: explorer.model.texture_modes, color_by: explorer.model.color_by,
+                              colormap: explorer.model.colormaps }[key];
+            if (typeof value !== "string" || !choices.includes(value)) throw new OptionError(key, `${JSON.stringify(value)} is not one of ${choices.join(", ")}`);
+            scene[key] = value;
+        } else if (key === "solid") {
+            const text = value === null ? "none" : String(value).trim().toLowerCase();
+            if (!["none", "positive", "negative"].includes(text)) throw new OptionError("solid", `${JSON.stringify(value)} is not positive or negative`);
+            scene.solid = text === "none" ? null : text;
+        } else if (key === "color_range") {
+            if (value === null || value === "none" || value === "") { scene.color_range = null; return; }
+            const items = typeof value === "string" ? value.split(",") : value;
+            if (!Array.isArray(items) || items.length !== 2) throw new OptionError("color_range", `${JSON.stringify(value)} is not LOW,HIGH`);
+            const range = items.map((x) => toFinite("color_range", x));
+            if (!(range[0] < range[1])) throw new OptionError("color_range", `${range} is not LOW,HIGH with LOW < HIGH`);
+            scene.color_range = range;
+        } else if (key === "formula") {
+            const own = explorer.model.surfaces.formula ? explorer.model.surfaces.formula.formula : null;
+            if (value !== null && value !== own) throw new OptionError("formula", "this page draws only the formula it was written with (raymarch export-html --formula ...)");
+        } else if (key === "colors") {
+            const n = toNumber("colors", value);
+            if (!Number.isInteger(n) || n < 0 || n > 64) throw new OptionError("colors", `${value} is outside 0..64`);
+            scene.colors = n;
+        } else if (key === "light") {
+            scene.light = checkLight(value);
+        } else if (["color_positive", "color_negative", "sky_top", "sky_bottom", "cap_color"].includes(key)) {
+            scene[key] = toColor(key, value);
+        } else if (key === "background") {
+            if (String(value).trim().toLowerCase() === "transparent") scene.transparent = true;
+            else { [scene.sky_top, scene.sky_bottom] = toBackground(value); scene.transparent = false; }
+        } else if (key === "eye" || key === "target" || key === "up") {
+            camera[key] = toVector(key, value, explorer.model.limits);
+        } else if (key === "fov" || key === "far") {
+            camera[key] = toFinite(key, value);
+        } else if (key === "size") {
+            size = parseSize(value);
+        } else if (key === "ssaa") {
+            const n = toNumber("ssaa", value);
+            if (!Number.isInteger(n) || n < 1 || n > explorer.model.max_ssaa) throw new OptionError("ssaa", `${value} is outside 1..${explorer.model.max_ssaa}`);
+            ssaa = n;
+        } else {
+            throw new OptionError(key, `unknown option; known: ${OPTIONS.concat(Object.keys(explorer.model.parameters)).join(", ")}`);
+        }
+    };
+    for (const [key, value] of Object.entries(changes || {})) apply(key, value);
+    return { scene, camera, size, ssaa, wanted, given };
+}
+
+/** Scene.__post_init__'s checks that a change can break; a new surface takes the level into its range. */
+export function checkScene(model, scene, given) {
+    const facts = model.surfaces[scene.surface];
+    const level = facts.level;
+    if (!given.has("c") && given.has("surface")) scene.c = clamp(scene.c, level.low, level.high);
+    scene.c = checkParameter(level, scene.c);
+    scene.formula = facts.formula;
+    if (asSolid(scene) && !facts.solids) {
+        if (given.has("thickness") || given.has("solid")) {
+            throw new OptionError(given.has("thickness") ? "thickness" : "solid",
+                                  `sheets and solids are drawn for ${surfacesWhere(model, "solids")}, not ${scene.surface}`);
+        }
+        scene.thickness = 0.0;  // a new surface without sheets draws the bare surface
+        scene.solid = null;
+    }
+    if (scene.thickness > 0.0 && scene.solid !== null) {
+        throw new OptionError("solid", "a sheet (--thickness) is already a solid; give one of --thickness and --solid");
+    }
+    if (scene.color_by === "true-distance" && !facts.true_distance) {
+        if (given.has("color_by")) {
+            throw new OptionError("color_by", `true-distance needs a sham with a known true surface (${surfacesWhere(model, "true_distance")}), not ${scene.surface}`);
+        }
+        scene.color_by = "side";
+    }
+    if (model.curvature_colors.includes(scene.color_by) && !facts.curvatures) {
+        if (given.has("color_by")) throw new OptionError("color_by", `curvatures are exact for ${surfacesWhere(model, "curvatures")}, not ${scene.surface}`);
+        scene.color_by = "side";
+    }
+    if (scene.color_by !== "side" && scene.color_range === null) {
+        // raymarch.model.polys.default_color_range for x, y and z; curvatures and distances need sampling in Python.
+        if (model.curvature_colors.includes(scene.color_by) || scene.color_by === "true-distance") {
+            throw new OptionError("color_range", `give LOW,HIGH for --color-by ${scene.color_by} (raymarch export-html finds it)`);
+        }
+        const half = clipHalfSize(model, scene) || (period(model, scene) || TAU) / 2.0;
+        scene.color_range = [-half, half];
+    }
+}
+
+/** The surfaces that have fact (solids, curvatures, true_distance, textured), for refusals. */
+export function surfacesWhere(model, fact) {
+    return Object.keys(model.surfaces).filter((name) => model.surfaces[name][fact]).join(", ");
+}
+
+/** The pattern the scene may wear (raymarch.model.nodal.check_tiling): where the fold draws the {4,6} tiling. */
+export function allowedTexture(model, scene, wanted) {
+    if (wanted === null || !model.surfaces[scene.surface].textured || asSolid(scene)) return null;
+    if (scene.surface === "triple-cos" && !(scene.s === 1.0 && scene.h > 0.0 && scene.h < 2.0)) return null;
+    if (scene.surface === "schwarz" && !(Math.abs(scene.c) < 1.0)) return null;
+    return wanted;
+}
