@@ -125,8 +125,8 @@ vec4 path(vec2 pixel) {
     float travelled = 0.0;
     for (int bounce = 0; bounce < u_max_bounces; ++bounce) {
         vec3 p = ro + hit.t * rd;
-        // Fog as the raster draws it, on every segment: the sky's light in, the rest out.
-        float kept = exp(-u_fog * hit.t);
+        // The air as the raster draws it, on every segment: the sky's light in, the rest out.
+        float kept = air_transmittance(hit.t);
         radiance += throughput * (1.0 - kept) * background(rd, u_up);
         throughput *= kept;
         travelled += hit.t;

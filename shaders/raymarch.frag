@@ -89,7 +89,7 @@ vec4 ground_radiance(vec3 rd, float t, vec3 sky) {
     vec3 up = vec3(0.0, 0.0, 1.0);
     Light light = light_at(p, rd, up, u_feature_scale, u_far);
     light.sky = 0.0;  // no rim on a plane: its grazing far part fades into the sky instead
-    vec3 c = apply_fog(shade(rd, up, GROUND_ALBEDO, u_up, light), sky, t);
+    vec3 c = seen_through_air(shade(rd, up, GROUND_ALBEDO, u_up, light), sky, t);
     float cover = 1.0 - smoothstep(2.0, GROUND_FADE, length(p.xy) / u_bounds);
     return vec4(mix(sky, c, cover), cover);
 }
@@ -113,7 +113,7 @@ vec4 radiance(vec3 rd) {
         base = mix(base, tile.rgb, tile.a);
     }
     Light light = light_at(p, rd, n, u_feature_scale, u_far);
-    return vec4(apply_fog(shade(rd, n, base, u_up, light), sky, hit.t), 1.0);
+    return vec4(seen_through_air(shade(rd, n, base, u_up, light), sky, hit.t), 1.0);
 }
 
 void main() {

@@ -1,5 +1,6 @@
-// Shading: two colours for the two sides of the surface, a soft key light, hemispheric ambient
-// and a background gradient. Everything here is in linear light; sRGB encoding comes last.
+// Shading: two colours for the two sides of the surface, a light rig (key, fill, rim and a
+// hemisphere ambient), the background gradient and the air between the eye and what it sees.
+// Everything here is in linear light; sRGB encoding comes last.
 #include "camera.glsl"
 #include "trace.glsl"
 
@@ -23,6 +24,21 @@ uniform int   u_ao_samples;
 const float SHADOW_SOFTNESS = 8.0;
 // 1 - cos(view angle) past which the rim light (its fourth power) is traced for occlusion.
 const float RIM_GRAZING = 0.3;
+
+// The light rig (docs/guide.md, "Light"), in units of the base colour's reflectance. The key is
+// u_light_dir, wrapped (a broad source) and shadowed; the fill and the rim are derived from the
+// key and the camera, so they turn with the view and cost no uniform and no shadow ray.
+const float KEY_WEIGHT = 0.90;
+const float KEY_WRAP = 0.10;
+const float FILL_WEIGHT = 0.12;
+// The rim: a back light seen along silhouettes, (1 - cos view angle)^4 times its Lambert term,
+// plus a faint sheen all round (the sky's reflection at grazing angles).
+const float RIM_WEIGHT = 0.6;
+const float RIM_SHEEN = 0.06;
+// The hemisphere ambient: light from the sky above (the camera's up) and bounced off the
+// ground below, mixed by the normal's height.
+const vec3  SKY_LIGHT = vec3(0.32, 0.34, 0.38);
+const vec3  GROUND_LIGHT = vec3(0.07, 0.065, 0.06);
 
 // Ambient occlusion (docs/math.md §6): the fraction of the cosine-weighted hemisphere around the
 // normal n that is open, no drawn geometry within u_ao_radius. Each of u_ao_samples directions is
@@ -141,7 +157,7 @@ vec3 lift_off(vec3 p, vec3 nf, float scale) {
 struct Light {
     float visibility;  // the key light's: the factor its direct light is multiplied by
     float ambient;     // ambient occlusion: the factor of the ambient light
-    float sky;         // whether the rim's reflection sees the sky (1) or drawn geometry (0)
+    float sky;         // whether the rim's light reaches the point (1) or drawn geometry blocks it (0)
 };
 
 // scale: the size of the scene's features, which sets the lift off the surface; shadow_reach:
@@ -150,11 +166,13 @@ Light light_at(vec3 p, vec3 rd, vec3 n, float scale, float shadow_reach) {
     vec3 nf = dot(n, rd) > 0.0 ? -n : n;
     vec3 lift = lift_off(p, nf, scale);
     Light light = Light(1.0, occlusion(lift, nf), 1.0);
-    // The rim is the sky reflected at grazing angles, along about the view ray itself: where
-    // that reflection meets drawn geometry (a tunnel's far wall behind a silhouette) there is no
-    // sky to reflect, and the rim would be light leaking in. Only grazing pixels, where the rim
+    // The rim (a back light along silhouettes, and the sky's sheen) arrives at grazing angles
+    // from behind the surface, from about where the view ray's reflection goes: where that
+    // reflection meets drawn geometry (a tunnel's far wall behind a silhouette) the rim's light
+    // is blocked, and drawing it would be light leaking in. Only grazing pixels, where the rim
     // is more than 1% of its strength, trace it; whether, not how closely, it clears geometry
-    // counts (a convex silhouette's reflection leaves tangent to the surface).
+    // counts (a convex silhouette's reflection leaves tangent to the surface). This one ray is
+    // the rim's occlusion: the fill and the rim trace no shadow rays of their own.
     if (1.0 - max(dot(nf, -rd), 0.0) > RIM_GRAZING) {
         vec3 r = reflect(rd, nf);
         vec2 span = clip_span(lift, r, shadow_reach);
@@ -175,26 +193,56 @@ vec3 background(vec3 rd, vec3 up) {
     return mix(u_sky_bottom, u_sky_top, smoothstep(0.0, 1.0, h));
 }
 
-// The colour of a hit with normal n seen along rd, of colour `base`, lit by `light`.
+// The fill light: from the eye's side of the object and the other side of the picture from the
+// key, a little below the horizon: the key mirrored in the view's vertical plane (its right
+// component negated), its height cut to a fifth and negated, its depth component towards the
+// eye by at least 0.3. Faces turned away from the key are lit by it instead of left flat.
+vec3 fill_direction(vec3 key, vec3 up) {
+    return normalize(-max(abs(dot(key, u_forward)), 0.3) * u_forward - dot(key, u_right) * u_right
+                     - 0.2 * dot(key, up) * up);
+}
+
+// The rim light: from behind the object (away from the eye), above it, and on the fill's side.
+vec3 rim_direction(vec3 key, vec3 up) {
+    float side = dot(key, u_right) >= 0.0 ? 1.0 : -1.0;
+    return normalize(0.75 * u_forward + 0.6 * up - 0.3 * side * u_right);
+}
+
+// The colour of a hit with normal n seen along rd, of colour `base`, lit by `light`:
+//   base (KEY_WEIGHT key mix(0.6, 1, ao) + (FILL_WEIGHT fill + hemisphere) ao) + specular + rim
+// with key = max((n.l + KEY_WRAP) / (1 + KEY_WRAP), 0) visibility, fill = max(n.fill, 0),
+// hemisphere = mix(GROUND_LIGHT, SKY_LIGHT, (1 + n.up) / 2), specular the key's Blinn-Phong
+// lobe, rim = (1 - n.v)^4 (RIM_SHEEN + RIM_WEIGHT max(n.rim, 0)) ao sky, n facing the eye.
 vec3 shade(vec3 rd, vec3 n, vec3 base, vec3 up, Light light) {
     // Light the side that faces the eye; the stored normal keeps the field's orientation.
     vec3 nf = dot(n, rd) > 0.0 ? -n : n;
     float ao = light.ambient;
     // Wrapped diffuse reads as a broad, soft key light rather than a point.
-    float wrap = 0.25;
-    float diffuse = max((dot(nf, u_light_dir) + wrap) / (1.0 + wrap), 0.0) * light.visibility;
-    // The fill light comes from the whole sky, so the open fraction of the hemisphere scales it;
-    // the key light is broad (wrapped), so occlusion dims it too, by up to 40%: creases and
-    // tunnels darken. Its own visibility (the shadow) is the factor for the light's centre.
-    vec3 ambient = mix(u_sky_bottom, u_sky_top, 0.5 + 0.5 * dot(nf, up)) * 0.7 * ao;
+    float key = max((dot(nf, u_light_dir) + KEY_WRAP) / (1.0 + KEY_WRAP), 0.0) * light.visibility;
+    // The fill and the ambient come from broad parts of the sky, so the open fraction of the
+    // hemisphere scales them; the key light is broad (wrapped), so occlusion dims it too, by up
+    // to 40%: creases and tunnels darken. Its own visibility (the shadow) is the factor for the
+    // light's centre.
+    float fill = max(dot(nf, fill_direction(u_light_dir, up)), 0.0);
+    vec3 ambient = mix(GROUND_LIGHT, SKY_LIGHT, 0.5 + 0.5 * dot(nf, up));
     vec3 halfway = normalize(u_light_dir - rd);
-    float specular = pow(max(dot(nf, halfway), 0.0), 48.0) * 0.25 * diffuse;
-    float rim = pow(1.0 - max(dot(nf, -rd), 0.0), 4.0) * 0.10 * ao * light.sky;
-    return base * (0.85 * diffuse * mix(0.6, 1.0, ao) + ambient) + vec3(specular + rim);
+    float specular = pow(max(dot(nf, halfway), 0.0), 48.0) * 0.25 * key;
+    float grazing = 1.0 - max(dot(nf, -rd), 0.0);
+    float back = max(dot(nf, rim_direction(u_light_dir, up)), 0.0);
+    float rim = pow(grazing, 4.0) * (RIM_SHEEN + RIM_WEIGHT * back) * ao * light.sky;
+    return base * (KEY_WEIGHT * key * mix(0.6, 1.0, ao) + (FILL_WEIGHT * fill + ambient) * ao) + vec3(specular + rim);
 }
 
-vec3 apply_fog(vec3 color, vec3 sky, float t) {
-    return mix(sky, color, exp(-u_fog * t));
+// The air between the eye and a point t away: u_fog is its extinction per unit distance, and
+// what it scatters towards the eye is the sky's light. The fraction of a point's light that
+// reaches the eye:
+float air_transmittance(float t) {
+    return exp(-u_fog * t);
+}
+
+// A colour seen t away through the air, whose in-scattered light is `sky`.
+vec3 seen_through_air(vec3 color, vec3 sky, float t) {
+    return mix(sky, color, air_transmittance(t));
 }
 
 // Mean and Gaussian curvature of the level set through a point, from the field's gradient and

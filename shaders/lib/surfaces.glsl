@@ -141,6 +141,10 @@ float hart_step_mucube(vec3 p, float g) {
 uniform float u_thickness;     // sheet: T > 0; 0 for no sheet
 uniform float u_solid_sign;    // solid: +1 for f > c, -1 for f < c; 0 for none
 
+// Whether the drawn field is a sheet's T - |f - c| (the tracer's steps and the sides need to
+// know; the half-width T itself stays in this file).
+bool drawn_as_sheet() { return u_thickness > 0.0; }
+
 // The direction of the ray being traced, and its bounds sum a_k |w_k . d|^n (n = 1..4):
 // set once per ray by the tracer, read by every step.
 vec3 g_ray_dir = vec3(0.0, 0.0, 1.0);

@@ -118,7 +118,7 @@ float cosine_step(vec3 p, vec3 rd, Sample here) {
 float nodal_step(vec3 rd, Sample here) {
     vec4 m = g_nodal_bounds;
     float directional = abs(here.value) / max(m.x, 1e-30);
-    if (u_thickness > 0.0 && here.value > 0.0) return directional;
+    if (drawn_as_sheet() && here.value > 0.0) return directional;
     return ordered_step(here.value, dot(here.grad, rd), directional, here.cosines.x, m.y, here.cosines.y, m.z, m.w);
 }
 #endif
@@ -158,7 +158,7 @@ struct Hit {
 float seen_side(vec3 p, float drawn) {
 #ifdef NODAL_SURFACE
     if (u_surface == SURFACE_NODAL) {
-        if (u_thickness > 0.0) return nodal_field(fold(p)) - u_level >= 0.0 ? 1.0 : -1.0;
+        if (drawn_as_sheet()) return nodal_field(fold(p)) - u_level >= 0.0 ? 1.0 : -1.0;
         return u_solid_sign < 0.0 ? -drawn : drawn;
     }
 #endif
