@@ -12,20 +12,20 @@ import math
 import re
 import shlex
 from pathlib import Path
-from typing import Any, NoReturn, Sequence
+from typing import Any, Callable, NoReturn, Sequence
 
 from ..gl.context import BACKENDS
 from ..io.files import InputError, file_inside
 from ..io.metadata import KEY_SCENE, read_png_metadata
 from ..io.textures import BUILTIN, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE
 from ..model.camera import Camera
-from ..model.color import COLORMAPS
+from ..model.declare import Param, declarations, option_of, value_kind
 from ..model.errors import ParameterError, UsageError
 from ..model.framing import default_camera
-from ..model.nodal import COLOR_BY
 from ..model.planes import Plane
 from ..model.scene import Scene
-from ..model.surfaces import PARAMETERS, SURFACES
+from ..model.specs import Optional
+from ..model.surfaces import PARAMETERS
 from ..model.tracing import TRACERS, Tracing
 from ..model.trigpoly import MAX_TERMS
 from ..model.values import parse_number
@@ -201,78 +201,42 @@ def add_scene_options(parser: argparse.ArgumentParser, parts: Sequence[str] = SC
             _PARTS[part](parser)
 
 
-def _shape_options(parser: argparse.ArgumentParser) -> None:
-    scene = parser.add_argument_group("scene")
-    scene.add_argument("--surface", choices=list(SURFACES), help="surface family (default schwarz; formula with --formula)")
-    scene.add_argument("--formula", metavar="EXPR",
-                       help="draw f(x, y, z) = c for a formula of your own: numbers, pi, x, y, z, + - *, / by a "
-                            f"constant, ^ a whole power, sin, cos, parentheses (at most {MAX_TERMS} terms once expanded); "
-                            "implies --surface formula")
-    scene.add_argument("--thickness", type=parse_real, metavar="T",
-                       help="a sheet: the solid between f = c - T and f = c + T, capped on the clip box")
-    scene.add_argument("--solid", choices=["positive", "negative"],
-                       help="the solid f > c (positive) or f < c (negative), capped on the clip box")
-    for name, parameter in PARAMETERS.items():
-        scene.add_argument(f"--{name}", type=parse_real, metavar=name.upper(),
-                           help=f"{parameter.meaning}, in {parameter.describe_range()}")
-    scene.add_argument("--bounds", metavar="B|cell|none",
-                       help="clip to [-B, B]^3; 'cell' (default) is one period cell, 'none' the unbounded lattice")
+#: The option groups of the declared parts, by part.
+_GROUPS = {"shape": "scene", "look": "colour and light", "pattern": "pattern (the {4,6} tiling of schwarz, triple-cos, mucube)",
+           "camera": "camera"}
+
+#: Numbers the declarations' help names, filled in where the help is printed.
+_HELP_VALUES = {"max_terms": MAX_TERMS, "builtin_patterns": ", ".join(BUILTIN), "max_image_side": MAX_IMAGE_SIDE,
+                "max_image_megapixels": MAX_IMAGE_PIXELS // 2**20}
 
 
-def _look_options(parser: argparse.ArgumentParser) -> None:
-    scene = parser.add_argument_group("colour and light")
-    scene.add_argument("--color-by", choices=list(COLOR_BY),
-                       help="colour hits by a scalar through the viridis colormap instead of by their side")
-    scene.add_argument("--colormap", choices=list(COLORMAPS),
-                       help="the colormap of --color-by: viridis (default) or magma, both perceptually uniform, or gray")
-    scene.add_argument("--color-range", type=parse_range_pair, metavar="LOW,HIGH",
-                       help="the scalar's values at the colormap's ends (default: found from the picture)")
-    scene.add_argument("--fog", type=parse_real, help="fog density per unit distance (default 0)")
-    scene.add_argument("--shadows", action=argparse.BooleanOptionalAction, default=None,
-                       help="soft shadows from the key light (default on)")
-    scene.add_argument("--ao-radius", type=parse_real, metavar="R",
-                       help="ambient occlusion: geometry within R of a point darkens its fill light "
-                            "(default a quarter of the period, or r)")
-    scene.add_argument("--ground", action=argparse.BooleanOptionalAction, default=None,
-                       help="a plane under the clip box that catches the key light's shadow, darkened where the "
-                            "geometry comes close (bounded scenes only)")
-    scene.add_argument("--outline", type=int, metavar="PX",
-                       help="dark silhouette and crease lines PX pixels wide (default 0: none)")
-    scene.add_argument("--light", type=parse_vector, metavar="X,Y,Z",
-                       help="world-space direction towards the key light (default: tied to the camera, "
-                            "from above, behind and to the right of the eye)")
-    scene.add_argument("--color-positive", type=parse_color, metavar="COLOR",
-                       help="colour of the side where f > c (a sheet's face towards f > c + T): #rrggbb or R,G,B in 0..1")
-    scene.add_argument("--color-negative", type=parse_color, metavar="COLOR",
-                       help="colour of the side where f < c (a sheet's face towards f < c - T): #rrggbb or R,G,B in 0..1")
-    scene.add_argument("--background", type=parse_background, metavar="COLOR|TOP,BOTTOM|transparent",
-                       help="a flat background colour; the sky's top and bottom colours (#rrggbb,#rrggbb or "
-                            "R,G,B,R,G,B); or 'transparent' (a PNG with alpha where nothing is hit)")
-    scene.add_argument("--cap-color", type=parse_color, metavar="COLOR",
-                       help="colour of the caps where a sheet or solid meets the clip box: #rrggbb or R,G,B in 0..1")
+def _value_options(kind: str, param: Param) -> dict[str, Any]:
+    """argparse's arguments for a value of ``kind`` (:func:`raymarch.model.declare.value_kind`)."""
+    if kind == "bool":
+        return {"action": argparse.BooleanOptionalAction, "default": None}
+    if kind == "choice":
+        spec = param.spec.spec if isinstance(param.spec, Optional) else param.spec
+        return {"choices": list(spec.words)}  # type: ignore[attr-defined]
+    return {"type": _PARSERS[kind]} if kind in _PARSERS else {}
 
 
-def _pattern_options(parser: argparse.ArgumentParser) -> None:
-    pattern = parser.add_argument_group("pattern (the {4,6} tiling of schwarz, triple-cos, mucube)")
-    pattern.add_argument("--texture", metavar="NAME|PATH",
-                         help="a built-in pattern (tiling46, triangles246, pinwheel) or an image file (PNG, JPEG, ...; "
-                              f"at most {MAX_IMAGE_SIDE} px per side and {MAX_IMAGE_PIXELS // 2**20} megapixels); "
-                              "'none' for plain sides")
-    pattern.add_argument("--texture-kind", choices=["tile", "disk"],
-                         help="tile: the Klein picture of one square (default); disk: a Poincare-disk picture")
-    pattern.add_argument("--texture-mode", choices=["kaleidoscope", "chiral"],
-                         help="chiral keeps the pattern's handedness (default); kaleidoscope mirrors it")
-    pattern.add_argument("--colors", type=int, metavar="N",
-                         help="recolour the squares in N classes (3 follows each square's plane); 0 for none")
+def _declared_options(part: str) -> Callable[[argparse.ArgumentParser], None]:
+    """Register the options of the declared fields of ``part``, each as its declaration says."""
+    def add(parser: argparse.ArgumentParser) -> None:
+        group = parser.add_argument_group(_GROUPS[part])
+        for owner in (Scene, Camera):
+            for name, param in declarations(owner).items():
+                if param.part == part:
+                    kind = value_kind(param)
+                    group.add_argument(option_of(name, param), dest=_dest(name, param), metavar=param.metavar,
+                                       help=param.help.format(**_HELP_VALUES) if "{" in param.help else param.help,
+                                       **_value_options(kind, param))
+    return add
 
 
-def _camera_options(parser: argparse.ArgumentParser) -> None:
-    camera = parser.add_argument_group("camera")
-    camera.add_argument("--eye", type=parse_vector, metavar="X,Y,Z", help="camera position")
-    camera.add_argument("--target", type=parse_vector, metavar="X,Y,Z", help="point looked at")
-    camera.add_argument("--up", type=parse_vector, metavar="X,Y,Z", help="vertical direction (default 0,0,1)")
-    camera.add_argument("--fov", type=parse_real, metavar="DEG", help="vertical field of view (default 45)")
-    camera.add_argument("--far", type=parse_real, help="distance where rays end (default 100)")
+def _dest(name: str, param: Param) -> str:
+    """The argparse dest of a declared option (``--background`` sets the sky's colours)."""
+    return option_of(name, param).removeprefix("--").replace("-", "_")
 
 
 def _size_option(parser: argparse.ArgumentParser) -> None:
@@ -302,8 +266,13 @@ def _backend_option(parser: argparse.ArgumentParser) -> None:
                         help="headless GL: egl, osmesa, or auto (EGL, then OSMesa)")
 
 
-_PARTS = {"shape": _shape_options, "look": _look_options, "pattern": _pattern_options, "camera": _camera_options,
-          "size": _size_option, "from-png": _from_png_option, "tracing": _tracing_options, "backend": _backend_option}
+#: How the command line reads a value of each kind that argparse does not read by itself.
+_PARSERS: dict[str, Callable[[str], Any]] = {"real": parse_real, "int": int, "color": parse_color, "vector": parse_vector,
+                                              "pair": parse_range_pair, "background": parse_background}
+
+_PARTS = {"shape": _declared_options("shape"), "look": _declared_options("look"), "pattern": _declared_options("pattern"),
+          "camera": _declared_options("camera"), "size": _size_option, "from-png": _from_png_option,
+          "tracing": _tracing_options, "backend": _backend_option}
 
 
 def stored_texture(png: Path, texture: str) -> str:
@@ -383,6 +352,11 @@ def restore_settings(args: argparse.Namespace, stored: dict[str, Any]) -> None:
         args.tracer = None  # the benchmark's floor shader draws no picture worth redrawing
 
 
+#: Options read into more than their field: --background sets the sky's two colours and
+#: transparency, --texture none clears the pattern.
+_OWN_KINDS = ("background", "texture")
+
+
 def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
     """The scene and camera the options describe, on top of ``--from-png``'s when given; the
     options that the scene makes irrelevant are refused (:func:`raymarch.cli.rules.check_requirements`).
@@ -400,11 +374,8 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
             scene = scene.replace(texture=None)  # a command that takes no pattern (export-mesh) draws none
         elif scene.texture is not None and texture is None:
             scene = scene.replace(texture=stored_texture(from_png, scene.texture))
-    names = ("surface", *PARAMETERS, "bounds", "fog", "shadows", "ao_radius", "ground", "outline", "texture_kind",
-             "texture_mode", "colors", "light",
-             "color_positive", "color_negative", "cap_color", "formula", "thickness", "solid", "color_by", "color_range",
-             "colormap")
-    scene_changes: dict[str, Any] = {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
+    scene_changes: dict[str, Any] = {name: getattr(args, name) for name, param in declarations(Scene).items()
+                                     if value_kind(param) not in _OWN_KINDS and getattr(args, name, None) is not None}
     if "formula" in scene_changes:
         scene_changes.setdefault("surface", "formula")
     elif scene_changes.get("surface", "formula") != "formula":
@@ -417,9 +388,8 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
         scene_changes.update(sky_top=top, sky_bottom=bottom, transparent=False)
     if texture is not None:
         scene_changes["texture"] = None if texture.lower() == "none" else texture
-    camera_changes: dict[str, Any] = {
-        name: getattr(args, name) for name in ("eye", "target", "up", "fov", "far") if getattr(args, name, None) is not None
-    }
+    camera_changes: dict[str, Any] = {name: getattr(args, name) for name in declarations(Camera)
+                                      if getattr(args, name, None) is not None}
     scene, camera = scene.replace(**scene_changes), camera.replace(**camera_changes)
     check_parameters_read(args, scene)
     check_requirements(args, scene)

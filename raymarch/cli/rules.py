@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Callable, Mapping
 
 from ..io.encoders import APNG, FOLDER, MP4, WEBP
+from ..model.declare import When, holds, read_rules
 from ..model.errors import UsageError
 from ..model.scene import Scene
 
@@ -70,16 +71,9 @@ def given(args: argparse.Namespace) -> Mapping[str, str]:
     return dict(getattr(args, GIVEN, None) or {})
 
 
-def _textured(facts: Facts) -> bool | None:
-    return None if facts.scene is None else facts.scene.texture is not None
-
-
-def _capped(facts: Facts) -> bool | None:
-    return None if facts.scene is None else facts.scene.thickness > 0.0 or facts.scene.solid is not None
-
-
-def _scalar_colored(facts: Facts) -> bool | None:
-    return None if facts.scene is None else facts.scene.color_by != "side"
+def _scene_holds(when: When) -> Test:
+    """A scene option's own rule (its declaration's ``read_when``), known once the scene is."""
+    return lambda facts: None if facts.scene is None else holds(when, facts.scene)
 
 
 def _output_in(*kinds: str) -> Test:
@@ -108,19 +102,11 @@ def _figure_still(facts: Facts) -> bool | None:
 
 
 _WRITTEN = "an animation that is written, not --bench (the benchmark times frames of its own and keeps none)"
-_TEXTURE = "a pattern: --texture NAME|PATH (or a --from-png picture drawn with one)"
-_COLOR_BY = "a scalar colouring: --color-by NAME (or a --from-png picture drawn with one)"
 _STILL = "the still figure, not --animate (the animated figure 9 is the animator's fixed sweep h = 0..3)"
 _RASTER = "the raster renderer, not --path-samples (a path-traced picture samples its pixels and the sky's light itself)"
 
 REQUIREMENTS: tuple[Requirement, ...] = (
-    Requirement("--colors", "colors", _textured, "recolours the squares of a pattern", _TEXTURE),
-    Requirement("--texture-kind", "texture_kind", _textured, "says how a pattern image is read", _TEXTURE),
-    Requirement("--texture-mode", "texture_mode", _textured, "mirrors or keeps a pattern's handedness", _TEXTURE),
-    Requirement("--cap-color", "cap_color", _capped, "colours the caps of a sheet or solid on the clip box",
-                "a sheet or solid: --thickness T or --solid positive|negative (or a --from-png picture drawn with one)"),
-    Requirement("--colormap", "colormap", _scalar_colored, "is the colormap of a scalar colouring", _COLOR_BY),
-    Requirement("--color-range", "color_range", _scalar_colored, "is the scalar range of a colouring", _COLOR_BY),
+    *(Requirement(option, dest, _scene_holds(when), does, needs) for option, dest, when, does, needs in read_rules(Scene)),
     Requirement("--quality", "quality", _output_in(WEBP), "is the WebP quality", "a WebP output: -o FILE.webp"),
     Requirement("--crf", "crf", _output_in(MP4, BENCH), "is the MP4 rate factor", "an MP4 output: -o FILE.mp4"),
     Requirement("--compress-level", "compress_level", _output_in(FOLDER, APNG, BENCH), "is the zlib level of PNGs",

@@ -12,11 +12,11 @@ from typing import Any
 import numpy as np
 
 from ..model.camera import Camera
-from ..model.color import COLORMAPS, srgb_to_linear
+from ..model.declare import declared_uniforms
 from ..model.lighting import AO_SAMPLES_STILL, camera_light
 from ..model.minimal import MINIMAL, blend_weights
-from ..model.nodal import COLOR_BY, NODAL_SHADER_ID
-from ..model.scene import TEXTURE_KINDS, TEXTURE_MODES, Scene
+from ..model.nodal import NODAL_SHADER_ID
+from ..model.scene import Scene
 from ..model.tracing import TRACERS, Tracing
 from .ids import OUTPUT_COLOR, OUTPUT_DEPTH, OUTPUT_LINEAR, OUTPUT_NORMAL, OUTPUT_UV
 
@@ -56,39 +56,23 @@ def ao_radius(scene: Scene) -> float:
 
 
 def scene_uniforms(scene: Scene) -> dict[str, Any]:
-    """The uniforms that describe the scene: surface, parameters, clip box, colours, light and pattern."""
+    """The uniforms that describe the scene: those its declarations feed
+    (:func:`raymarch.model.declare.declared_uniforms`), and those computed from several fields."""
     bounds = scene.clip_half_size()
     return {
+        **declared_uniforms(scene),
         "u_surface": shader_surface(scene),
-        "u_thickness": float(scene.thickness),
         "u_solid_sign": {None: 0.0, "positive": 1.0, "negative": -1.0}[scene.solid],
-        "u_caps": scene.thickness > 0.0 or scene.solid is not None,
-        "u_cap_color": srgb_to_linear(scene.cap_color),
-        "u_color_by": COLOR_BY.index(scene.color_by),
-        "u_colormap": COLORMAPS.index(scene.colormap),
+        "u_caps": scene.capped,
         "u_color_range": scene.color_range or (0.0, 1.0),
         "u_blend_weights": blend_weights(scene.surface, scene.blend) if scene.surface in MINIMAL else (0.0, 0.0),
-        "u_level": scene.c,
-        "u_squareness": scene.s,
-        "u_radius": scene.r,
-        "u_overshoot": scene.h,
         "u_power": scene.p if math.isfinite(scene.p) else 1.0,
         "u_power_inf": not math.isfinite(scene.p),
         "u_bounds": -1.0 if bounds is None else bounds,
         "u_period": scene.period() or 0.0,
-        "u_color_positive": srgb_to_linear(scene.color_positive),
-        "u_color_negative": srgb_to_linear(scene.color_negative),
-        "u_sky_top": srgb_to_linear(scene.sky_top),
-        "u_sky_bottom": srgb_to_linear(scene.sky_bottom),
-        "u_fog": scene.fog,
         "u_feature_scale": feature_scale(scene),
-        "u_shadows": bool(scene.shadows),
         "u_ao_radius": ao_radius(scene),
-        "u_ground": bool(scene.ground),
         "u_texture_on": scene.texture is not None,
-        "u_texture_mode": TEXTURE_MODES.index(scene.texture_mode),
-        "u_texture_kind": TEXTURE_KINDS.index(scene.texture_kind),
-        "u_colors": scene.colors,
         "u_texture": 0,
     }
 
@@ -107,7 +91,7 @@ def camera_uniforms(scene: Scene, camera: Camera, size: tuple[int, int]) -> dict
         "u_right": tuple(right),
         "u_up": tuple(up),
         "u_tan_half_fov": camera.tan_half_fov(),
-        "u_far": camera.far,
+        **declared_uniforms(camera),
         "u_light_dir": tuple(light / np.linalg.norm(light)),
     }
 

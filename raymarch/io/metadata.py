@@ -5,7 +5,6 @@ from __future__ import annotations
 import io
 import json
 import math
-import shlex
 import struct
 from pathlib import Path
 from typing import Any, Mapping
@@ -14,6 +13,7 @@ import numpy as np
 
 from ..model import schema
 from ..model.camera import Camera
+from ..model.declare import stored_options
 from ..model.errors import ParameterError
 from ..model.pathtracing import MAX_PATH_SAMPLES, MAX_SEED, PathTracing
 from ..model.scene import Scene
@@ -54,55 +54,10 @@ def reproduce_command(scene: Scene, camera: Camera, size: tuple[int, int], aov: 
     "bottom"; None: nothing said, for commands that draw none), said where it is not what
     ``render`` does by itself (right with --color-by). ``paths``: a path-traced picture, drawn
     again with its samples and seed instead of supersampling."""
-    default = Scene()
-    q = shlex.quote
-    vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
-    parts = ["raymarch", "render", f"--surface {scene.surface}"]
-    if scene.formula is not None:
-        parts.append(f"--formula {q(scene.formula)}")
-    parts += [f"--{name} {getattr(scene, name)!r}" for name in scene.family.parameters]
-    bounds = scene.bounds
-    parts.append(f"--bounds {'none' if bounds is None else bounds}")
-    if scene.thickness:
-        parts.append(f"--thickness {scene.thickness!r}")
-    if scene.solid is not None:
-        parts.append(f"--solid {scene.solid}")
-    if scene.fog:
-        parts.append(f"--fog {scene.fog!r}")
-    if not scene.shadows:
-        parts.append("--no-shadows")
-    if scene.ao_radius is not None:
-        parts.append(f"--ao-radius {scene.ao_radius!r}")
-    if scene.ground:
-        parts.append("--ground")
-    if scene.outline:
-        parts.append(f"--outline {scene.outline}")
-    if scene.light is not None:
-        parts.append(f"--light={vec(scene.light)}")
-    for name in ("color_positive", "color_negative", "cap_color"):
-        if getattr(scene, name) != getattr(default, name):
-            parts.append(f"--{name.replace('_', '-')}={vec(getattr(scene, name))}")
-    if scene.transparent:
-        parts.append("--background transparent")
-    elif scene.sky_top == scene.sky_bottom and scene.sky_top != default.sky_top:
-        parts.append(f"--background={vec(scene.sky_top)}")
-    elif (scene.sky_top, scene.sky_bottom) != (default.sky_top, default.sky_bottom):
-        parts.append(f"--background={vec(scene.sky_top)},{vec(scene.sky_bottom)}")
-    if scene.color_by != "side":
-        parts.append(f"--color-by {scene.color_by}")
-        if scene.color_range is not None:
-            parts.append(f"--color-range={vec(scene.color_range)}")
-        if scene.colormap != default.colormap:
-            parts.append(f"--colormap {scene.colormap}")
-        if colorbar is not None and colorbar != "right" and aov == "color":
-            parts.append(f"--colorbar {colorbar}")
-    if scene.texture is not None:
-        parts += [f"--texture {q(scene.texture)}", f"--texture-kind {scene.texture_kind}",
-                  f"--texture-mode {scene.texture_mode}"]
-    if scene.colors:
-        parts.append(f"--colors {scene.colors}")
-    parts += [f"--eye={vec(camera.eye)}", f"--target={vec(camera.target)}", f"--up={vec(camera.up)}",
-              f"--fov {camera.fov!r}", f"--far {camera.far!r}", f"--size {size[0]}x{size[1]}"]
+    parts = ["raymarch", "render", *stored_options(scene)]
+    if scene.color_by != "side" and colorbar is not None and colorbar != "right" and aov == "color":
+        parts.append(f"--colorbar {colorbar}")
+    parts += [*stored_options(camera), f"--size {size[0]}x{size[1]}"]
     if tracing is not None and tracing != Tracing():
         parts += [f"--tracer {tracing.tracer}", f"--max-steps {tracing.max_steps}"]
         if tracing.refine_steps != Tracing.refine_steps:

@@ -17,12 +17,12 @@ from typing import Any
 import numpy as np
 
 from .camera import Camera
+from .declare import sweepable
 from .errors import ParameterError, UsageError
 from .keyframes import CAMERA_NAMES, MAX_FRAMES, ORBIT, SCENE_NAMES, KeyTrack, ease, lerp
 from .navigation import rotate
 from .planes import Plane
 from .scene import Scene
-from .surfaces import PARAMETERS
 
 #: The paper's Figure 9: the overshoot h of the triple cos surface (s = 1, r = pi) from 0 to 3. Its
 #: surface, cos x + cos y + cos z = 1 - h, shrinks to the cell's corners and vanishes at h = 4, so
@@ -40,9 +40,9 @@ MIN_FPS = 0.01
 
 #: The swept name that moves an animation's section plane along its normal (its offset n . p).
 SECTION = "section"
-#: Names ``--param`` can sweep: the surface parameters, the fog, the camera's fov and far, and
-#: the section plane's offset.
-SWEEPABLE = (*PARAMETERS, "fog", "thickness", "fov", "far", SECTION)
+#: Names ``--param`` can sweep: the declared sweepable fields of the scene and camera, and the
+#: section plane's offset.
+SWEEPABLE = (*sweepable(Scene), *sweepable(Camera), SECTION)
 
 
 @dataclass(frozen=True)

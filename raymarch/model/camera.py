@@ -10,6 +10,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..model.errors import ParameterError
+from .declare import declare
+from .specs import Number, point_spec
 from .values import is_real, shown, to_float
 
 Vector = tuple[float, float, float]
@@ -57,11 +59,17 @@ class Camera:
     Rays end at ``far``: hits further away than that count as misses.
     """
 
-    eye: Vector = (8.2, 6.4, 5.4)
-    target: Vector = (0.0, 0.0, 0.0)
-    up: Vector = (0.0, 0.0, 1.0)
-    fov: float = 45.0
-    far: float = 100.0
+    eye: Vector = declare((8.2, 6.4, 5.4), help="camera position", metavar="X,Y,Z", spec=point_spec(), part="camera",
+                          kind="vector", store="always", owner_checks=True)
+    target: Vector = declare((0.0, 0.0, 0.0), help="point looked at", metavar="X,Y,Z", spec=point_spec(),
+                             part="camera", kind="vector", store="always", owner_checks=True)
+    up: Vector = declare((0.0, 0.0, 1.0), help="vertical direction (default 0,0,1)", metavar="X,Y,Z", spec=point_spec(),
+                         part="camera", kind="vector", store="always", owner_checks=True)
+    fov: float = declare(45.0, help="vertical field of view (default 45)", metavar="DEG",
+                         spec=Number(0.0, 180.0, low_open=True, high_open=True), part="camera", store="always",
+                         sweep=True, owner_checks=True)
+    far: float = declare(100.0, help="distance where rays end (default 100)", spec=Number(0.0, math.inf, low_open=True),
+                         part="camera", store="always", sweep=True, owner_checks=True, uniform="u_far")
 
     def __post_init__(self) -> None:
         for name in ("eye", "target", "up"):

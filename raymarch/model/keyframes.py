@@ -34,8 +34,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
+from ..model.camera import Camera
+from ..model.declare import sweepable
 from ..model.errors import ParameterError
-from ..model.scene import CELL
+from ..model.scene import CELL, Scene
 from ..model.surfaces import PARAMETERS, SURFACES
 from .schema import CAMERA, CAMERA_FIELDS, SCENE, SCENE_FIELDS, Choice, Integer, Number, Record, SchemaError, Spec, show
 from .values import is_integer
@@ -52,8 +54,9 @@ def _smooth(t: float) -> float:
 #: Easing curves, each mapping [0, 1] onto [0, 1] with both ends fixed.
 EASINGS: Mapping[str, Callable[[float], float]] = {"linear": _linear, "smooth": _smooth}
 
-SCENE_NUMBERS = (*PARAMETERS, "fog", "thickness")
-CAMERA_NUMBERS = ("fov", "far")
+#: The numbers keyframes may key: the declared sweepable fields (:func:`raymarch.model.declare.sweepable`).
+SCENE_NUMBERS = sweepable(Scene)
+CAMERA_NUMBERS = sweepable(Camera)
 VECTORS = ("eye", "target", "up")
 HELD = ("surface", "bounds", "shadows")
 ORBIT = "orbit"

@@ -8,13 +8,16 @@ import sys
 from dataclasses import dataclass
 from typing import Any, Union
 
-from ..model.surfaces import PARAMETERS, ParameterError, Surface, get_surface
+from ..model.surfaces import PARAMETERS, SURFACES, ParameterError, Surface, get_surface
 from .camera import in_range_of_squares
 from .color import COLORMAPS
-from .nodal import NODAL_SHADER_ID, check_nodal, check_tiling, common_period
+from .declare import check_declared, declare, holds
+from .nodal import COLOR_BY, NODAL_SHADER_ID, check_nodal, check_tiling, common_period
 from .polys import scene_poly, true_poly
-from .trigpoly import TrigPoly
-from .values import is_integer, is_real, parse_number, shown, to_float
+from .specs import CELL, MAX_TEXT, Boolean, Choice, Integer, Number, Optional, Text, Vector, color_spec
+from .specs import Bounds as BoundsSpec
+from .trigpoly import MAX_FORMULA_LENGTH, TrigPoly
+from .values import is_real, parse_number, shown, to_float
 
 Color = tuple[float, float, float]
 
@@ -26,8 +29,6 @@ TEXTURE_MODES = ("kaleidoscope", "chiral")
 #: Longest texture path a scene takes.
 MAX_TEXTURE_PATH = 4096
 
-#: ``bounds`` may be this word (one period cell), a half-size B (the box [-B, B]^3) or None.
-CELL = "cell"
 #: Widest --outline, in pixels.
 MAX_OUTLINE = 32
 #: Largest half-size of the clip box: far beyond any ray's reach (rays end at --far).
@@ -58,89 +59,170 @@ def _check_color(option: str, value: Any) -> Color:
     return rgb  # type: ignore[return-value]
 
 
+def _parameter(name: str, **param: Any) -> Any:
+    """The declaration of a surface parameter: its range is the surface's (``PARAMETERS``), and
+    the stored command spells it when the scene's surface reads it."""
+    parameter = PARAMETERS[name]
+    return dict(help=f"{parameter.meaning}, in {parameter.describe_range()}", part="shape", metavar=name.upper(),
+                spec=Number(-1e9, 1e9) if name == "c" else Number.of(parameter), sweep=True, store="own",
+                owner_checks=True, spell=lambda scene: [f"--{name} {getattr(scene, name)!r}"]
+                if name in scene.family.parameters else [], **param)
+
+
+def _spell_bounds(scene: "Scene") -> list[str]:
+    return [f"--bounds {'none' if scene.bounds is None else scene.bounds}"]
+
+
+def _spell_background(scene: "Scene") -> list[str]:
+    """The sky's two colours and transparency, as the one ``--background`` that sets them."""
+    vec = lambda v: ",".join(repr(float(x)) for x in v)  # noqa: E731
+    if scene.transparent:
+        return ["--background transparent"]
+    if scene.sky_top == scene.sky_bottom and scene.sky_top != SKY_TOP:
+        return [f"--background={vec(scene.sky_top)}"]
+    if (scene.sky_top, scene.sky_bottom) != (SKY_TOP, SKY_BOTTOM):
+        return [f"--background={vec(scene.sky_top)},{vec(scene.sky_bottom)}"]
+    return []
+
+
+SKY_TOP: Color = (0.16, 0.19, 0.26)
+SKY_BOTTOM: Color = (0.62, 0.64, 0.68)
+#: A scalar colouring is read (the colormap and its range) only where hits are coloured by a scalar.
+_SCALAR_COLORED = (("color_by", "!=", "side"),)
+_COLOR_BY = "a scalar colouring: --color-by NAME (or a --from-png picture drawn with one)"
+_TEXTURED = (("texture", "!=", None),)
+_TEXTURE = "a pattern: --texture NAME|PATH (or a --from-png picture drawn with one)"
+_CAPPED = (("thickness", ">", 0.0), ("solid", "!=", None))
+_COLOR_HELP = "#rrggbb or R,G,B in 0..1"
+
+
 @dataclass(frozen=True)
 class Scene:
     """A surface of the paper's family and how to show it.
 
-    Parameters a surface does not read are kept (so switching surfaces keeps them) but ignored.
-    Colours are sRGB in [0, 1].
+    Every field is declared once here (:func:`raymarch.model.declare.declare`): its range, option,
+    uniform and how it is stored come from the declaration. Parameters a surface does not read
+    are kept (so switching surfaces keeps them) but ignored. Colours are sRGB in [0, 1].
     """
 
-    surface: str = "schwarz"
-    c: float = 0.0
-    s: float = 1.0
-    r: float = math.pi
-    h: float = 1.0
-    p: float = 4.0
-    blend: float = 1.0                  # minimal-*: 0 the sham, 1 the true minimal surface
-    bounds: Bounds = CELL
-    color_positive: Color = (0.93, 0.55, 0.22)
-    color_negative: Color = (0.20, 0.52, 0.80)
-    sky_top: Color = (0.16, 0.19, 0.26)
-    sky_bottom: Color = (0.62, 0.64, 0.68)
-    fog: float = 0.0
-    shadows: bool = True
-    texture: str | None = None          # a built-in pattern's name or an image path
-    texture_kind: str = "tile"          # tile: Klein picture of one square; disk: Poincare disk
-    texture_mode: str = "chiral"        # chiral keeps handedness; kaleidoscope mirrors
-    colors: int = 0                     # colour classes for the squares (0: none)
-    light: tuple[float, float, float] | None = None  # towards the key light, world space; None: tied to the camera
-    transparent: bool = False           # no background: alpha 0 where nothing is hit
-    formula: str | None = None          # surface "formula": f of f = c, in the grammar of model.formula
-    thickness: float = 0.0              # sheet |f - c| < thickness (0: the bare surface)
-    solid: str | None = None            # "positive" (f > c) or "negative" (f < c): a solid with caps
-    color_by: str = "side"              # side, mean-curvature, gaussian-curvature, x, y or z
-    color_range: tuple[float, float] | None = None  # the scalar at the colormap's ends (None: found)
-    colormap: str = "viridis"           # viridis, magma (perceptually uniform) or gray
-    cap_color: Color = (0.86, 0.84, 0.78)  # the caps of solids and sheets on the clip box
-    ao_radius: float | None = None      # reach of ambient occlusion (None: a quarter period, or r)
-    ground: bool = False                # a shadow-catching plane under the clip box (bounded scenes only)
-    outline: int = 0                    # silhouette and crease lines this many pixels wide (0: none)
+    surface: str = declare("schwarz", help="surface family (default schwarz; formula with --formula)",
+                           spec=Choice(SURFACES), part="shape", store="always", owner_checks=True)
+    formula: str | None = declare(None, help="draw f(x, y, z) = c for a formula of your own: numbers, pi, x, y, z, "
+                                  "+ - *, / by a constant, ^ a whole power, sin, cos, parentheses (at most {max_terms} "
+                                  "terms once expanded); implies --surface formula", metavar="EXPR",
+                                  spec=Optional(Text(MAX_FORMULA_LENGTH)), part="shape", owner_checks=True)
+    c: float = declare(0.0, **_parameter("c", uniform="u_level"))
+    s: float = declare(1.0, **_parameter("s", uniform="u_squareness"))
+    r: float = declare(math.pi, **_parameter("r", uniform="u_radius"))
+    h: float = declare(1.0, **_parameter("h", uniform="u_overshoot"))
+    p: float = declare(4.0, **_parameter("p"))
+    #: minimal-*: 0 the sham, 1 the true minimal surface
+    blend: float = declare(1.0, **_parameter("blend"))
+    bounds: Bounds = declare(CELL, help="clip to [-B, B]^3; 'cell' (default) is one period cell, 'none' the unbounded "
+                             "lattice", metavar="B|cell|none", kind="bounds", spec=BoundsSpec(), part="shape",
+                             store="own", spell=_spell_bounds, check=lambda option, value: _check_bounds(value))
+    #: sheet |f - c| < thickness (0: the bare surface)
+    thickness: float = declare(0.0, help="a sheet: the solid between f = c - T and f = c + T, capped on the clip box",
+                               metavar="T", spec=Number(0.0, 1e6), part="shape", uniform="u_thickness", sweep=True)
+    #: "positive" (f > c) or "negative" (f < c): a solid with caps
+    solid: str | None = declare(None, help="the solid f > c (positive) or f < c (negative), capped on the clip box",
+                                spec=Optional(Choice(("positive", "negative"))), part="shape")
+    fog: float = declare(0.0, help="fog density per unit distance (default 0)", spec=Number(0.0, math.inf), part="look",
+                         uniform="u_fog", sweep=True)
+    shadows: bool = declare(True, help="soft shadows from the key light (default on)", spec=Boolean(), part="look",
+                            uniform="u_shadows", transform="bool")
+    #: reach of ambient occlusion (None: a quarter period, or r)
+    ao_radius: float | None = declare(None, help="ambient occlusion: geometry within R of a point darkens its fill "
+                                      "light (default a quarter of the period, or r)", metavar="R",
+                                      spec=Optional(Number(0.0, MAX_BOUNDS, low_open=True)), part="look")
+    ground: bool = declare(False, help="a plane under the clip box that catches the key light's shadow, darkened where "
+                           "the geometry comes close (bounded scenes only)", spec=Boolean(), part="look",
+                           uniform="u_ground", transform="bool")
+    outline: int = declare(0, help="dark silhouette and crease lines PX pixels wide (default 0: none)", metavar="PX",
+                           spec=Integer(0, MAX_OUTLINE), part="look")
+    #: towards the key light, world space; None: tied to the camera
+    light: tuple[float, float, float] | None = declare(
+        None, help="world-space direction towards the key light (default: tied to the camera, from above, behind and "
+        "to the right of the eye)", metavar="X,Y,Z", kind="vector",
+        spec=Optional(Vector(3, Number(), "three numbers [x, y, z], not all zero", nonzero=True)), part="look",
+        check=lambda option, value: None if value is None else _check_light(value))
+    color_positive: Color = declare((0.93, 0.55, 0.22), help="colour of the side where f > c (a sheet's face towards "
+                                    f"f > c + T): {_COLOR_HELP}", metavar="COLOR", spec=color_spec(), part="look",
+                                    uniform="u_color_positive", transform="linear", check=_check_color)
+    color_negative: Color = declare((0.20, 0.52, 0.80), help="colour of the side where f < c (a sheet's face towards "
+                                    f"f < c - T): {_COLOR_HELP}", metavar="COLOR", spec=color_spec(), part="look",
+                                    uniform="u_color_negative", transform="linear", check=_check_color)
+    #: the caps of solids and sheets on the clip box
+    cap_color: Color = declare((0.86, 0.84, 0.78), help="colour of the caps where a sheet or solid meets the clip box: "
+                               f"{_COLOR_HELP}", metavar="COLOR", spec=color_spec(), part="look", uniform="u_cap_color",
+                               transform="linear", check=_check_color, read_when=_CAPPED,
+                               does="colours the caps of a sheet or solid on the clip box",
+                               needs="a sheet or solid: --thickness T or --solid positive|negative (or a --from-png "
+                                     "picture drawn with one)")
+    sky_top: Color = declare(SKY_TOP, help="a flat background colour; the sky's top and bottom colours (#rrggbb,#rrggbb "
+                             "or R,G,B,R,G,B); or 'transparent' (a PNG with alpha where nothing is hit)",
+                             flag="--background", metavar="COLOR|TOP,BOTTOM|transparent", kind="background",
+                             spec=color_spec(), part="look", uniform="u_sky_top", transform="linear", check=_check_color,
+                             store="own", spell=_spell_background)
+    sky_bottom: Color = declare(SKY_BOTTOM, help="the sky's bottom colour (set with --background TOP,BOTTOM)",
+                                spec=color_spec(), uniform="u_sky_bottom", transform="linear", check=_check_color)
+    #: no background: alpha 0 where nothing is hit (set with --background transparent)
+    transparent: bool = declare(False, help="alpha 0 where nothing is hit (set with --background transparent)",
+                                spec=Boolean())
+    #: side, mean-curvature, gaussian-curvature, x, y or z
+    color_by: str = declare("side", help="colour hits by a scalar through the viridis colormap instead of by their side",
+                            spec=Choice(COLOR_BY), part="look", uniform="u_color_by", transform="index")
+    #: the scalar at the colormap's ends (None: found)
+    color_range: tuple[float, float] | None = declare(
+        None, help="the scalar's values at the colormap's ends (default: found from the picture)", metavar="LOW,HIGH",
+        kind="pair", spec=Optional(Vector(2, Number(), "two numbers [low, high]")), part="look", owner_checks=True,
+        read_when=_SCALAR_COLORED, does="is the scalar range of a colouring", needs=_COLOR_BY)
+    colormap: str = declare("viridis", help="the colormap of --color-by: viridis (default) or magma, both perceptually "
+                            "uniform, or gray", spec=Choice(COLORMAPS), part="look", uniform="u_colormap",
+                            transform="index", read_when=_SCALAR_COLORED, does="is the colormap of a scalar colouring",
+                            needs=_COLOR_BY)
+    #: a built-in pattern's name or an image path
+    texture: str | None = declare(None, help="a built-in pattern ({builtin_patterns}) or an image file (PNG, JPEG, ...; "
+                                  "at most {max_image_side} px per side and {max_image_megapixels} megapixels); 'none' "
+                                  "for plain sides", metavar="NAME|PATH", kind="texture",
+                                  spec=Optional(Text(MAX_TEXT, path=True)), part="pattern",
+                                  check=lambda option, value: _check_texture(value))
+    #: tile: Klein picture of one square; disk: Poincare disk
+    texture_kind: str = declare("tile", help="tile: the Klein picture of one square (default); disk: a Poincare-disk "
+                                "picture", spec=Choice(TEXTURE_KINDS), part="pattern", uniform="u_texture_kind",
+                                transform="index", store="always", read_when=_TEXTURED,
+                                does="says how a pattern image is read", needs=_TEXTURE)
+    #: chiral keeps handedness; kaleidoscope mirrors
+    texture_mode: str = declare("chiral", help="chiral keeps the pattern's handedness (default); kaleidoscope mirrors it",
+                                spec=Choice(TEXTURE_MODES), part="pattern", uniform="u_texture_mode", transform="index",
+                                store="always", read_when=_TEXTURED, does="mirrors or keeps a pattern's handedness",
+                                needs=_TEXTURE)
+    #: colour classes for the squares (0: none)
+    colors: int = declare(0, help="recolour the squares in N classes (3 follows each square's plane); 0 for none",
+                          metavar="N", spec=Integer(0, 64), part="pattern", uniform="u_colors", transform="int",
+                          read_when=_TEXTURED, does="recolours the squares of a pattern", needs=_TEXTURE)
 
     def __post_init__(self) -> None:
         get_surface(self.surface)
         for name, parameter in PARAMETERS.items():
             checked = self.family.level(self.formula) if name == "c" else parameter
             object.__setattr__(self, name, checked.check(getattr(self, name)))
+        check_declared(self)
         check_nodal(self)
-        if not isinstance(self.colormap, str) or self.colormap not in COLORMAPS:
-            raise ParameterError("colormap", f"{shown(self.colormap)} is not one of {', '.join(COLORMAPS)}")
-        object.__setattr__(self, "bounds", _check_bounds(self.bounds))
         if self.surface == "formula" and self.bounds == CELL:
             _check_cell(self.period())
-        for name in ("color_positive", "color_negative", "sky_top", "sky_bottom", "cap_color"):
-            object.__setattr__(self, name, _check_color(name.replace("_", "-"), getattr(self, name)))
-        if not is_real(self.fog):
-            raise ParameterError("fog", f"{shown(self.fog)} is not a number; allowed [0, inf)")
-        fog = to_float(self.fog)
-        if not math.isfinite(fog) or fog < 0.0:
-            raise ParameterError("fog", f"{fog} is outside [0, inf)")
-        object.__setattr__(self, "fog", fog)
-        if self.ao_radius is not None:
-            object.__setattr__(self, "ao_radius", _check_ao_radius(self.ao_radius))
-        _check_texture(self.texture)
-        if not isinstance(self.texture_kind, str) or self.texture_kind not in TEXTURE_KINDS:
-            raise ParameterError("texture-kind", f"{shown(self.texture_kind)} is not one of {', '.join(TEXTURE_KINDS)}")
-        if not isinstance(self.texture_mode, str) or self.texture_mode not in TEXTURE_MODES:
-            raise ParameterError("texture-mode", f"{shown(self.texture_mode)} is not one of {', '.join(TEXTURE_MODES)}")
-        if not is_integer(self.colors) or not 0 <= self.colors <= 64:
-            raise ParameterError("colors", f"{shown(self.colors)} is outside 0..64")
-        object.__setattr__(self, "colors", int(self.colors))
-        if self.light is not None:
-            object.__setattr__(self, "light", _check_light(self.light))
-        for name in ("shadows", "transparent", "ground"):
-            if not isinstance(getattr(self, name), bool):
-                raise ParameterError(name, f"{shown(getattr(self, name))} is not true or false")
         if self.ground and self.bounds is None:
             raise ParameterError("ground", "the ground lies under the clip box, and --bounds none has none")
-        if not is_integer(self.outline) or isinstance(self.outline, bool) or not 0 <= self.outline <= MAX_OUTLINE:
-            raise ParameterError("outline", f"{shown(self.outline)} is outside 0..{MAX_OUTLINE} pixels")
-        object.__setattr__(self, "outline", int(self.outline))
         if self.texture is not None and self.surface not in TEXTURED_SURFACES:
             raise ParameterError("texture", f"patterns follow the {{4,6}} tiling of {', '.join(TEXTURED_SURFACES)}, "
                                             f"not {self.surface}")
         if self.texture is not None:
             check_tiling(self)
+
+    @property
+    def capped(self) -> bool:
+        """Whether a sheet or solid is drawn (and capped on the clip box), not the bare surface."""
+        return holds(_CAPPED, self)
 
     def poly(self) -> TrigPoly | None:
         """The trigonometric polynomial f that this scene draws through the nodal engine, or None
@@ -229,21 +311,13 @@ def show_type(value: Any) -> str:
     return type(value).__name__
 
 
-def _check_ao_radius(value: Any) -> float:
-    if not is_real(value):
-        raise ParameterError("ao-radius", f"{shown(value)} is not a number; allowed (0, {MAX_BOUNDS:g}]")
-    radius = to_float(value)
-    if not (math.isfinite(radius) and 0.0 < radius <= MAX_BOUNDS):
-        raise ParameterError("ao-radius", f"{radius:g} is outside (0, {MAX_BOUNDS:g}]")
-    return radius
-
-
-def _check_texture(value: Any) -> None:
+def _check_texture(value: Any) -> str | None:
     if value is None:
-        return
+        return None
     if not isinstance(value, str) or not value or "\0" in value or len(value) > MAX_TEXTURE_PATH:
         raise ParameterError("texture", f"{shown(value)} is not a pattern name or an image path "
                                         f"(a non-empty string of at most {MAX_TEXTURE_PATH} characters)")
+    return value
 
 
 #: How far from 1 the length of a direction may be for it to count as a unit vector already.
