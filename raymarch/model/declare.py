@@ -92,6 +92,10 @@ class Param:
     check: Callable[[str, Any], Any] | None = None
     owner_checks: bool = False
     spell: Callable[[Any], list[str]] | None = None
+    #: How the page's panel offers it: ("slider", section, low, high, step, label) for a number
+    #: (a value typed elsewhere may go past the slider's ends, within the spec); None: the
+    #: panel's own control, or none.
+    control: tuple[Any, ...] | None = None
 
 
 def declare(default: T, **param: Any) -> T:
@@ -266,5 +270,6 @@ def page_declarations(cls: type) -> list[dict[str, Any]]:
             else default, "uniform": param.uniform, "transform": param.transform, "sweep": param.sweep,
             "store": param.store if param.part is not None else "own", "help": param.help,
             "read_when": None if param.read_when is None else [list(c) for c in param.read_when],
+            "control": None if param.control is None else list(param.control),
         })
     return items

@@ -128,7 +128,7 @@ class Scene:
     solid: str | None = declare(None, help="the solid f > c (positive) or f < c (negative), capped on the clip box",
                                 spec=Optional(Choice(("positive", "negative"))), part="shape")
     fog: float = declare(0.0, help="fog density per unit distance (default 0)", spec=Number(0.0, math.inf), part="look",
-                         uniform="u_fog", sweep=True)
+                         uniform="u_fog", sweep=True, control=("slider", "light", 0.0, 0.5, 0.001, "fog density"))
     shadows: bool = declare(True, help="soft shadows from the key light (default on)", spec=Boolean(), part="look",
                             uniform="u_shadows", transform="bool")
     #: reach of ambient occlusion (None: a quarter period, or r)

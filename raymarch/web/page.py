@@ -37,6 +37,7 @@ from ..io.png import encode_png
 from ..model.budget import MAX_SAMPLES
 from ..model.camera import MAX_COORDINATE, Camera
 from ..model.color import COLORMAPS
+from ..model.declare import page_declarations
 from ..model.errors import ParameterError
 from ..model.framing import default_camera
 from ..model.lighting import AO_SAMPLES_LEAST, AO_SAMPLES_MOVING, AO_SAMPLES_STILL
@@ -298,6 +299,9 @@ def model_tables(scene: Scene | None = None) -> dict[str, Any]:
         "limits": {"coordinate": MAX_COORDINATE, "coordinate_text": f"{MAX_COORDINATE:g}", "bounds": MAX_BOUNDS,
                    "bounds_text": f"{MAX_BOUNDS:g}", "samples": MAX_SAMPLES},
         "cell": CELL,
+        # Every scene and camera field as declared (raymarch.model.declare): the page's checks,
+        # fragment keys, uniforms, stored command and sweeps are read from these.
+        "declarations": {"scene": page_declarations(Scene), "camera": page_declarations(Camera)},
     }
 
 
