@@ -1,6 +1,7 @@
 // raymarch's explorer: the values of render's options, read and checked as Python checks them
 // (raymarch.cli.options, raymarch.model), refused with Python's words.
 
+import { pyRepr } from "./metadata.js";
 import { inRangeOfSquares } from "./model.js";
 import { cross, norm, sub } from "./vec.js";
 
@@ -37,14 +38,6 @@ export function toVector(option, value, limits = null) {
     return vector;
 }
 
-export function toBoolean(option, value) {
-    if (typeof value === "boolean") return value;
-    const text = String(value).trim().toLowerCase();
-    if (["1", "true", "yes", "on"].includes(text)) return true;
-    if (["0", "false", "no", "off"].includes(text)) return false;
-    throw new OptionError(option, `${JSON.stringify(value)} is not true or false`);
-}
-
 export function toColor(option, value) {
     if (typeof value === "string" && /^#[0-9a-fA-F]{6}$/.test(value.trim())) {
         const hex = value.trim();
@@ -62,6 +55,97 @@ export function toBackground(value) {
     if (parts !== null && parts.length === 6) return [toColor("background", parts.slice(0, 3)), toColor("background", parts.slice(3))];
     const color = toColor("background", value);
     return [color, color.slice()];
+}
+
+// ---- a declared field, checked by its spec (raymarch.model.specs, raymarch.model.declare.check_value) ----
+
+/** raymarch.model.specs.show: a value as a file spells it (JSON, floats as repr), cut to 40 characters. */
+export function showValue(value) {
+    let text;
+    if (typeof value === "number") text = Number.isInteger(value) && Math.abs(value) < 1e16 ? String(value) : pyRepr(value);
+    else if (Array.isArray(value)) text = `[${value.map(showValue).join(", ")}]`;
+    else {
+        try { text = JSON.stringify(value) ?? String(value); } catch (error) { text = typeof value; }
+    }
+    return text.length <= 40 ? text : `${text.slice(0, 37)}...`;
+}
+
+const bound = (x) => (x === "inf" ? Infinity : x === "-inf" ? -Infinity : x);
+
+/** Spec.description: what a value of the spec may be (Optional adds "or null"). */
+export function describeSpec(spec) {
+    const unbounded = bound(spec.low) === -Infinity && bound(spec.high) === Infinity && !spec.infinity;
+    const text = {
+        number: () => (unbounded ? "a finite number" : `a number in ${spec.range}`),
+        integer: () => `a whole number in ${spec.low}..${spec.high}`,
+        boolean: () => "true or false",
+        choice: () => `one of ${spec.words.join(", ")}`,
+        text: () => `${spec.path ? "a path" : "a string"} of at most ${spec.limit} characters`,
+        vector: () => `${spec.length} numbers`,
+        bounds: () => "a number in (0, inf), 'cell' or 'none'",
+    }[spec.type];
+    return `${text ? text() : "a value"}${spec.optional ? " or null" : ""}`;
+}
+
+/** A number a spec takes as an option does: a number, or text that reads as one (inf too). */
+function readNumber(value) {
+    if (typeof value === "number") return value;
+    if (typeof value === "string") {
+        const text = value.trim().toLowerCase();
+        if (["inf", "infinity", "+inf"].includes(text)) return Infinity;
+        if (["-inf", "-infinity"].includes(text)) return -Infinity;
+        if (text !== "" && !Number.isNaN(Number(text))) return Number(text);
+    }
+    return null;
+}
+
+/** A number checked by a number spec: Number.check's and Integer.check's refusals, with Python's words. */
+function checkNumber(option, spec, value, whole) {
+    const x = readNumber(value);
+    const shown = x === null ? showValue(value) : typeof value === "number" ? showValue(value) : whole ? String(x) : pyRepr(x);
+    const fail = () => new OptionError(option, `${shown} is not ${describeSpec(spec)}`);
+    if (x === null || Number.isNaN(x) || (whole && !Number.isInteger(x))) throw fail();
+    if (!Number.isFinite(x) && !(spec.infinity && x > 0)) throw fail();
+    const low = bound(spec.low), high = bound(spec.high);
+    const tooLow = spec.low_open ? x <= low : x < low;
+    const tooHigh = whole ? x > high : spec.high_open ? x >= high : x > high;
+    if (tooLow || tooHigh) throw new OptionError(option, `${shown} is outside ${whole ? `${spec.low}..${spec.high}` : spec.range}`);
+    return x;
+}
+
+/** A declared field's value as an option gives it (text, or the value itself), checked by the field's spec
+ * as raymarch.model.declare.check_value does, refused with its words: "outline: 40 is outside 0..32". */
+export function checkDeclared(param, value) {
+    const option = param.option.replace(/^--/, "");
+    const spec = param.spec;
+    if (spec.optional && (value === null || value === undefined || (typeof value === "string" && ["none", ""].includes(value.trim().toLowerCase())))) {
+        return null;
+    }
+    const fail = () => new OptionError(option, `${showValue(value)} is not ${describeSpec(spec)}`);
+    if (spec.type === "number" || spec.type === "integer") return checkNumber(option, spec, value, spec.type === "integer");
+    if (spec.type === "boolean") {
+        if (typeof value === "boolean") return value;
+        const text = typeof value === "string" ? value.trim().toLowerCase() : null;
+        if (["1", "true", "yes", "on"].includes(text)) return true;
+        if (["0", "false", "no", "off"].includes(text)) return false;
+        throw fail();
+    }
+    if (spec.type === "choice") {
+        if (typeof value !== "string" || !spec.words.includes(value)) throw fail();
+        return value;
+    }
+    if (spec.type === "text") {
+        if (typeof value !== "string" || value.length > spec.limit || (spec.path && (value.includes("\0") || !value))) throw fail();
+        return value;
+    }
+    if (spec.type === "vector") {
+        const items = typeof value === "string" ? value.split(",") : value;
+        if (!Array.isArray(items) || items.length !== spec.length) throw fail();
+        const vector = items.map((x) => checkNumber(option, spec.item, x, spec.item.type === "integer"));
+        if (spec.nonzero && vector.every((x) => x === 0)) throw new OptionError(option, `${showValue(vector)} is all zero`);
+        return vector;
+    }
+    throw fail();
 }
 
 export function describeRange(parameter) {

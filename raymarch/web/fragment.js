@@ -1,10 +1,14 @@
 // raymarch's explorer: the view in the standalone page's address (#surface=...&eye=...), so a
 // link reopens it: written as the view changes, read on opening and when it is edited.
 
+import { declared } from "./declared.js";
 import { pyRepr } from "./metadata.js";
-import { CAMERA_OPTIONS, SCENE_OPTIONS } from "./options.js";
+import { optionNames } from "./options.js";
 import { refuse } from "./panel.js";
 import { real } from "./vec.js";
+
+/** The fields a link does not carry: a page draws only the formula it was written with. */
+const UNLINKED = ["formula"];
 
 /** Copies the link to this view (the page's address with the fragment) to the clipboard; where
  * the clipboard cannot be written (no secure context, no permission), shows it selected in a
@@ -37,22 +41,25 @@ function writeAddress(explorer) {
     history.replaceState(null, "", `#${text}`);
 }
 
-/** The view as a URL fragment: render's option names, values that read back exactly. */
+/** A declared field's value as a link writes it, to read back exactly: none for null, numbers as repr. */
+function linkValue(param, value) {
+    if (value === null || value === undefined) return "none";
+    if (Array.isArray(value)) return value.map(pyRepr).join(",");
+    if (typeof value === "number") return param.kind === "int" ? String(value) : pyRepr(value);
+    if (typeof value === "boolean") return String(value);
+    return param.kind === "real" ? pyRepr(real(value)) : String(value);
+}
+
+/** The view as a URL fragment: every declared scene and camera field by its name, the
+ * supersampling and the size, in values that read back exactly. */
 export function viewFragment(explorer) {
-    const s = explorer.scene, c = explorer.camera;
-    const num = (x) => pyRepr(real(x));
-    const vec = (v) => v.map(pyRepr).join(",");
-    const items = [["surface", s.surface]];
-    for (const name of Object.keys(explorer.model.parameters)) items.push([name, num(s[name])]);
-    items.push(["bounds", s.bounds === null ? "none" : typeof s.bounds === "number" ? pyRepr(s.bounds) : s.bounds],
-               ["thickness", pyRepr(s.thickness)], ["solid", s.solid === null ? "none" : s.solid], ["color_by", s.color_by],
-               ["color_range", s.color_range === null ? "none" : vec(s.color_range)], ["colormap", s.colormap],
-               ["eye", vec(c.eye)], ["target", vec(c.target)], ["up", vec(c.up)], ["fov", pyRepr(c.fov)], ["far", pyRepr(c.far)],
-               ["texture", s.texture === null ? "none" : s.texture], ["texture_kind", s.texture_kind], ["texture_mode", s.texture_mode],
-               ["colors", String(s.colors)], ["light", s.light === null ? "camera" : vec(s.light)], ["fog", pyRepr(s.fog)],
-               ["shadows", String(s.shadows)], ["color_positive", vec(s.color_positive)], ["color_negative", vec(s.color_negative)],
-               ["sky_top", vec(s.sky_top)], ["sky_bottom", vec(s.sky_bottom)], ["cap_color", vec(s.cap_color)],
-               ["transparent", String(s.transparent)], ["ssaa", String(explorer.ssaa)]);
+    const items = [];
+    for (const [owner, values] of [["scene", explorer.scene], ["camera", explorer.camera]]) {
+        for (const param of declared(explorer.model, owner)) {
+            if (!UNLINKED.includes(param.name)) items.push([param.name, linkValue(param, values[param.name])]);
+        }
+    }
+    items.push(["ssaa", String(explorer.ssaa)]);
     if (!(explorer.fitter && explorer.fitter.fitting)) items.push(["size", `${explorer.size[0]}x${explorer.size[1]}`]);  // fitting: the window's
     return items.map(([k, v]) => `${k}=${encodeURIComponent(v).replace(/%2C/g, ",")}`).join("&");
 }
@@ -61,8 +68,7 @@ export function viewFragment(explorer) {
 export function applyFragment(explorer, text) {
     const params = new URLSearchParams(text.replace(/^#/, ""));
     const changes = {};
-    const known = new Set([...Object.keys(explorer.model.parameters), ...SCENE_OPTIONS, ...CAMERA_OPTIONS, "background", "ssaa", "size"]);
-    known.delete("formula");
+    const known = new Set(optionNames(explorer.model).filter((name) => !["scene", "camera", ...UNLINKED].includes(name)));
     for (const [key, value] of params) {
         if (known.has(key.replace(/-/g, "_"))) changes[key] = value;
     }

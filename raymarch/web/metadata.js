@@ -1,8 +1,9 @@
 // raymarch's explorer: the text and PNGs Python writes: float repr, json.dumps(sort_keys=True),
 // shlex.quote, the reproducing command, raymarch's PNG text chunks, and base64.
 
+import { declaration, declared, isRead, sameValue } from "./declared.js";
 import { crc32 } from "./record.js";
-import { real } from "./vec.js";
+import { has, real } from "./vec.js";
 
 /** repr(float(x)) as Python writes it: the shortest digits that read back, 'e' past 1e16. */
 export function pyRepr(x) {
@@ -65,46 +66,58 @@ export function shellQuote(text) {
     return "'" + text.replace(/'/g, "'\"'\"'") + "'";
 }
 
-const sameVector = (a, b) => a.length === b.length && a.every((x, i) => x === b[i]);
+/** raymarch.model.declare._spell: a declared field's option and value, by the way its kind is written. */
+function spellOption(option, kind, value) {
+    if (kind === "bool") return value ? option : `--no-${option.slice(2)}`;
+    if (kind === "color" || kind === "vector" || kind === "pair") return `${option}=${value.map(pyRepr).join(",")}`;
+    if (kind === "real") return `${option} ${pyRepr(real(value))}`;
+    if (kind === "text") return `${option} ${shellQuote(String(value))}`;
+    return `${option} ${value}`;
+}
+
+/** The fields stored as they are spelled themselves ("own"): the scene's surface parameters where its
+ * surface reads them, the clip bounds and the sky (raymarch.model.scene._parameter, _spell_bounds,
+ * _spell_background). Any other "own" field (the sky's bottom, transparency) is spelled by one of these. */
+const OWN_SPELLING = {
+    parameter: (model, scene, param) => (model.surfaces[scene.surface].parameters.includes(param.name)
+        ? [`${param.option} ${pyRepr(real(scene[param.name]))}`] : []),
+    bounds: (model, scene, param) => [`${param.option} ${scene.bounds === null ? "none" : typeof scene.bounds === "number" ? pyRepr(scene.bounds) : scene.bounds}`],
+    sky_top: (model, scene, param) => {
+        const vec = (v) => v.map(pyRepr).join(",");
+        const bottom = declaration(model, "scene", "sky_bottom");
+        if (scene.transparent) return [`${param.option} transparent`];
+        if (sameValue(scene.sky_top, scene.sky_bottom) && !sameValue(scene.sky_top, param.default)) return [`${param.option}=${vec(scene.sky_top)}`];
+        if (!sameValue(scene.sky_top, param.default) || !sameValue(scene.sky_bottom, bottom.default)) {
+            return [`${param.option}=${vec(scene.sky_top)},${vec(scene.sky_bottom)}`];
+        }
+        return [];
+    },
+};
+
+/** raymarch.model.declare.stored_options: the options that set owner's declared fields, in their
+ * order: those stored always, and those changed from the default that the values read. */
+export function storedOptions(model, owner, values) {
+    const parts = [];
+    for (const param of declared(model, owner)) {
+        const value = values[param.name];
+        if (param.store === "own") {
+            const spell = has(model.parameters, param.name) ? OWN_SPELLING.parameter : has(OWN_SPELLING, param.name) ? OWN_SPELLING[param.name] : null;
+            if (spell !== null) parts.push(...spell(model, values, param));
+            continue;
+        }
+        if (value === null || value === undefined) continue;
+        if (param.store === "changed" && sameValue(value, param.default)) continue;
+        if (!isRead(param, values)) continue;
+        parts.push(spellOption(param.option, param.kind, value));
+    }
+    return parts;
+}
 
 /** raymarch.io.metadata.reproduce_command: a `raymarch render` line that draws the picture again
- * (defaults holds Scene().to_dict() and the default tracing). */
+ * (defaults holds the default tracing). */
 export function reproduceCommand(model, defaults, scene, camera, size, ssaa = 1, tracing = null) {
-    const vec = (v) => v.map(pyRepr).join(",");
-    const parts = ["raymarch", "render", `--surface ${scene.surface}`];
-    if (scene.formula !== null) parts.push(`--formula ${shellQuote(scene.formula)}`);
-    for (const name of model.surfaces[scene.surface].parameters) parts.push(`--${name} ${pyRepr(real(scene[name]))}`);
-    const bounds = scene.bounds;
-    parts.push(`--bounds ${bounds === null ? "none" : typeof bounds === "number" ? pyRepr(bounds) : bounds}`);
-    if (scene.thickness) parts.push(`--thickness ${pyRepr(scene.thickness)}`);
-    if (scene.solid !== null) parts.push(`--solid ${scene.solid}`);
-    if (scene.fog) parts.push(`--fog ${pyRepr(scene.fog)}`);
-    if (!scene.shadows) parts.push("--no-shadows");
-    if (scene.ao_radius !== null && scene.ao_radius !== undefined) parts.push(`--ao-radius ${pyRepr(scene.ao_radius)}`);
-    if (scene.ground) parts.push("--ground");
-    if (scene.outline) parts.push(`--outline ${scene.outline}`);
-    if (scene.light !== null) parts.push(`--light=${vec(scene.light)}`);
-    for (const name of ["color_positive", "color_negative", "cap_color"]) {
-        if (!sameVector(scene[name], defaults.scene[name])) parts.push(`--${name.replace("_", "-")}=${vec(scene[name])}`);
-    }
-    if (scene.transparent) parts.push("--background transparent");
-    else if (sameVector(scene.sky_top, scene.sky_bottom) && !sameVector(scene.sky_top, defaults.scene.sky_top)) {
-        parts.push(`--background=${vec(scene.sky_top)}`);
-    } else if (!sameVector(scene.sky_top, defaults.scene.sky_top) || !sameVector(scene.sky_bottom, defaults.scene.sky_bottom)) {
-        parts.push(`--background=${vec(scene.sky_top)},${vec(scene.sky_bottom)}`);
-    }
-    if (scene.color_by !== "side") {
-        parts.push(`--color-by ${scene.color_by}`);
-        if (scene.color_range !== null) parts.push(`--color-range=${vec(scene.color_range)}`);
-        if (scene.colormap !== defaults.scene.colormap) parts.push(`--colormap ${scene.colormap}`);
-    }
-    if (scene.texture !== null) {
-        parts.push(`--texture ${shellQuote(scene.texture)}`, `--texture-kind ${scene.texture_kind}`,
-                   `--texture-mode ${scene.texture_mode}`);
-    }
-    if (scene.colors) parts.push(`--colors ${scene.colors}`);
-    parts.push(`--eye=${vec(camera.eye)}`, `--target=${vec(camera.target)}`, `--up=${vec(camera.up)}`,
-               `--fov ${pyRepr(camera.fov)}`, `--far ${pyRepr(camera.far)}`, `--size ${size[0]}x${size[1]}`);
+    const parts = ["raymarch", "render", ...storedOptions(model, "scene", scene), ...storedOptions(model, "camera", camera),
+                   `--size ${size[0]}x${size[1]}`];
     const t = tracing, d = defaults.tracing;
     if (t && (t.tracer !== d.tracer || t.max_steps !== d.max_steps || t.refine_steps !== d.refine_steps || t.tolerance !== d.tolerance)) {
         parts.push(`--tracer ${t.tracer}`, `--max-steps ${t.max_steps}`);

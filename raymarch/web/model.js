@@ -2,16 +2,13 @@
 // page's model tables (raymarch.web.page.model_tables) and Python's Scene.to_dict / Camera.to_dict
 // shapes; tests/test_web.py checks them against Python, and selfCheck does on start-up.
 
+import { capped, declared } from "./declared.js";
 import { add, cross, has, norm, normalize, real, roundHalfEven, scale, sub } from "./vec.js";
 
-/** Whether the scene is drawn as a sheet or a solid (through the nodal engine, with caps). */
-export function asSolid(scene) {
-    return scene.thickness > 0.0 || scene.solid !== null;
-}
-
-/** Which of a surface's programs the scene needs (raymarch.web.page._surface writes each one). */
-export function programKind(scene) {
-    return (asSolid(scene) ? "solid" : "bare") + (scene.color_by === "true-distance" ? "_true" : "");
+/** Which of a surface's programs the scene needs (raymarch.web.page._surface writes each one):
+ * a sheet or solid is drawn through the nodal engine, with caps. */
+export function programKind(model, scene) {
+    return (capped(model, scene) ? "solid" : "bare") + (scene.color_by === "true-distance" ? "_true" : "");
 }
 
 /** Scene.period: the page's model gives each surface's period, fixed or "ratio" (2 r / s). */
@@ -32,12 +29,12 @@ export function clipHalfSize(model, scene) {
 
 /** raymarch.gl.uniforms.shader_surface: surfaces drawn through the nodal engine are SURFACE_NODAL. */
 export function shaderSurface(model, scene) {
-    return model.surfaces[scene.surface].shader[programKind(scene)];
+    return model.surfaces[scene.surface].shader[programKind(model, scene)];
 }
 
 /** The generated GLSL (raymarch.gl.nodal.nodal_prelude) the scene's program is compiled with. */
 export function prelude(model, scene) {
-    return model.surfaces[scene.surface].prelude[programKind(scene)];
+    return model.surfaces[scene.surface].prelude[programKind(model, scene)];
 }
 
 /** raymarch.model.camera.in_range_of_squares: scaled by the largest component only where squares would underflow or overflow. */
@@ -96,41 +93,36 @@ export function blendWeights(model, scene) {
     return scales ? [(1.0 - scene.blend) / scales[0], scene.blend / scales[1]] : [0.0, 0.0];
 }
 
-/** raymarch.gl.uniforms.scene_uniforms. */
+/** raymarch.model.declare.declared_uniforms: the uniforms owner's declared fields feed, each through its transform. */
+export function declaredUniforms(model, owner, values) {
+    const uniforms = {};
+    for (const param of declared(model, owner)) {
+        if (param.uniform === null) continue;
+        const value = values[param.name];
+        uniforms[param.uniform] = param.transform === "index" ? param.spec.words.indexOf(value)
+            : param.transform === "linear" ? srgbToLinear(value) : param.transform === "bool" ? Boolean(value) : real(value);
+    }
+    return uniforms;
+}
+
+/** raymarch.gl.uniforms.scene_uniforms: the declared ones, and those computed from several fields. */
 export function sceneUniforms(model, scene) {
     const bounds = clipHalfSize(model, scene);
     const p = real(scene.p);
     return {
+        ...declaredUniforms(model, "scene", scene),
         u_surface: shaderSurface(model, scene),
-        u_thickness: scene.thickness,
         u_solid_sign: scene.solid === "positive" ? 1.0 : scene.solid === "negative" ? -1.0 : 0.0,
-        u_caps: asSolid(scene),
-        u_cap_color: srgbToLinear(scene.cap_color),
-        u_color_by: model.color_by.indexOf(scene.color_by),
+        u_caps: capped(model, scene),
         u_color_range: scene.color_range || [0.0, 1.0],
-        u_colormap: model.colormaps.indexOf(scene.colormap),
         u_blend_weights: blendWeights(model, scene),
-        u_level: scene.c,
-        u_squareness: scene.s,
-        u_radius: scene.r,
-        u_overshoot: scene.h,
         u_power: Number.isFinite(p) ? p : 1.0,
         u_power_inf: !Number.isFinite(p),
         u_bounds: bounds === null ? -1.0 : bounds,
         u_period: period(model, scene) || 0.0,
-        u_color_positive: srgbToLinear(scene.color_positive),
-        u_color_negative: srgbToLinear(scene.color_negative),
-        u_sky_top: srgbToLinear(scene.sky_top),
-        u_sky_bottom: srgbToLinear(scene.sky_bottom),
-        u_fog: scene.fog,
         u_feature_scale: featureScale(model, scene),
-        u_shadows: Boolean(scene.shadows),
         u_ao_radius: scene.ao_radius === null || scene.ao_radius === undefined ? featureScale(model, scene) : scene.ao_radius,
-        u_ground: Boolean(scene.ground),
         u_texture_on: scene.texture !== null,
-        u_texture_mode: model.texture_modes.indexOf(scene.texture_mode),
-        u_texture_kind: model.texture_kinds.indexOf(scene.texture_kind),
-        u_colors: scene.colors,
         u_texture: 0,
     };
 }
@@ -149,7 +141,7 @@ export function cameraUniforms(model, scene, camera, size) {
         u_right: right,
         u_up: up,
         u_tan_half_fov: tanHalfFov(camera),
-        u_far: camera.far,
+        ...declaredUniforms(model, "camera", camera),
         u_light_dir: scale(light, 1.0 / norm(light)),
     };
 }

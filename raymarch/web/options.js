@@ -1,22 +1,25 @@
 // raymarch's explorer: what Explorer.set accepts. Render's options read one by one, then the
 // checks of Scene.__post_init__ that a change can break, and where a pattern may be worn.
 
-import { OptionError, checkBounds, checkLight, checkParameter, parseSize, toBackground, toBoolean, toColor, toFinite, toNumber,
+import { OptionError, checkBounds, checkDeclared, checkLight, checkParameter, parseSize, toBackground, toColor, toFinite, toNumber,
          toVector } from "./checks.js";
-import { asSolid, clipHalfSize, period } from "./model.js";
+import { capped, declaration, declared } from "./declared.js";
+import { clipHalfSize, period } from "./model.js";
 import { TAU, clamp, has } from "./vec.js";
 
-/** render's options a page's scene and camera take (the parameters besides), and those set takes. */
-export const SCENE_OPTIONS = ["surface", "formula", "bounds", "thickness", "solid", "color_by", "color_range", "colormap", "fog", "shadows", "ao_radius", "texture",
-                              "texture_kind", "texture_mode", "colors", "light", "color_positive", "color_negative", "sky_top",
-                              "sky_bottom", "cap_color", "transparent", "ground", "outline"];
-export const CAMERA_OPTIONS = ["eye", "target", "up", "fov", "far"];
-const OPTIONS = [...SCENE_OPTIONS, ...CAMERA_OPTIONS, "background", "size", "ssaa", "scene", "camera"];
+/** The names set takes: the declared scene and camera fields, then the rest of render's options it takes. */
+export function optionNames(model) {
+    return [...declared(model, "scene"), ...declared(model, "camera")].map((param) => param.name)
+        .concat(["background", "size", "ssaa", "scene", "camera"]);
+}
 
 /** What changes (render's option names, - or _) make of the explorer's scene, camera, size, ssaa
- * and wanted pattern, each value checked on its own (checkScene checks the scene's together);
+ * and wanted pattern, each value checked on its own (checkScene checks the scene's together):
+ * a declared field by its spec, those whose checks are not in specs (a level's range, the bounds,
+ * the light's direction, colours, a pattern's name, the camera) as Python checks them;
  * given: the names given. The explorer is left as it is. */
 export function readChanges(explorer, changes) {
+    const model = explorer.model;
     const scene = { ...explorer.scene };
     const camera = { ...explorer.camera };
     let size = explorer.size, ssaa = explorer.ssaa, wanted = explorer.wantedTexture;
@@ -24,51 +27,27 @@ export function readChanges(explorer, changes) {
     const apply = (rawKey, value) => {
         const key = rawKey.replace(/-/g, "_");
         given.add(key);
+        const param = declaration(model, "scene", key);
         if (key === "scene" || key === "camera") {
             if (value === null || typeof value !== "object") throw new OptionError(key, "is not a table of fields");
             for (const [k, v] of Object.entries(value)) apply(k, v);
         } else if (key === "surface") {
-            if (!has(explorer.model.surfaces, value)) throw new OptionError("surface", `unknown surface ${JSON.stringify(value)}; choose one of ${Object.keys(explorer.model.surfaces).join(", ")}`);
+            if (!has(model.surfaces, value)) throw new OptionError("surface", `unknown surface ${JSON.stringify(value)}; choose one of ${Object.keys(model.surfaces).join(", ")}`);
             scene.surface = value;
-        } else if (has(explorer.model.parameters, key)) {
-            scene[key] = key === "c" ? toNumber("c", value) : checkParameter(explorer.model.parameters[key], value);
-            const fixed = has(explorer.model.fixed, key) ? explorer.model.fixed[key] : undefined;
+        } else if (has(model.parameters, key)) {
+            scene[key] = key === "c" ? toNumber("c", value) : checkParameter(model.parameters[key], value);
+            const fixed = has(model.fixed, key) ? model.fixed[key] : undefined;
             if (fixed !== undefined && scene[key] !== fixed) {
                 throw new OptionError(key, `this page draws ${key} = ${fixed} only: the surfaces' GLSL is written with it ` +
                                            `(raymarch export-html --${key} ...)`);
             }
         } else if (key === "bounds") {
-            scene.bounds = checkBounds(value, explorer.model.limits);
-        } else if (key === "fog" || key === "thickness") {
-            const x = toFinite(key, value);
-            if (x < 0 || (key === "thickness" && x > 1e6)) throw new OptionError(key, `${x} is outside [0, ${key === "fog" ? "inf)" : "1e6]"}`);
-            scene[key] = x;
-        } else if (key === "shadows" || key === "transparent" || key === "ground") {
-            scene[key] = toBoolean(key, value);
-        } else if (key === "outline") {  // drawn by Python's post pass only; kept for the stored command
-            const n = toNumber("outline", value);
-            if (!Number.isInteger(n) || n < 0 || n > 32) throw new OptionError("outline", `${value} is outside 0..32 pixels`);
-            scene.outline = n;
-        } else if (key === "ao_radius") {  // Scene's ao_radius: None for a quarter period
-            const x = value === null || String(value).trim().toLowerCase() === "none" ? null : toFinite(key, value);
-            if (x !== null && !(x > 0 && x <= explorer.model.limits.bounds)) {
-                throw new OptionError(key, `${x} is outside (0, ${explorer.model.limits.bounds_text}]`);
-            }
-            scene.ao_radius = x;
+            scene.bounds = checkBounds(value, model.limits);
         } else if (key === "texture") {
             const text = value === null ? "none" : String(value);
             if (text.toLowerCase() === "none" || text === "") wanted = null;
             else if (has(explorer.config.patterns, text)) wanted = text;
             else throw new OptionError("texture", `${JSON.stringify(text)} is not one of this page's patterns (${Object.keys(explorer.config.patterns).join(", ")})`);
-        } else if (key === "texture_kind" || key === "texture_mode" || key === "color_by" || key === "colormap") {
-            const choices = { texture_kind: explorer.model.texture_kinds, texture_mode: explorer.model.texture_modes, color_by: explorer.model.color_by,
-                              colormap: explorer.model.colormaps }[key];
-            if (typeof value !== "string" || !choices.includes(value)) throw new OptionError(key, `${JSON.stringify(value)} is not one of ${choices.join(", ")}`);
-            scene[key] = value;
-        } else if (key === "solid") {
-            const text = value === null ? "none" : String(value).trim().toLowerCase();
-            if (!["none", "positive", "negative"].includes(text)) throw new OptionError("solid", `${JSON.stringify(value)} is not positive or negative`);
-            scene.solid = text === "none" ? null : text;
         } else if (key === "color_range") {
             if (value === null || value === "none" || value === "") { scene.color_range = null; return; }
             const items = typeof value === "string" ? value.split(",") : value;
@@ -77,31 +56,27 @@ export function readChanges(explorer, changes) {
             if (!(range[0] < range[1])) throw new OptionError("color_range", `${range} is not LOW,HIGH with LOW < HIGH`);
             scene.color_range = range;
         } else if (key === "formula") {
-            const own = explorer.model.surfaces.formula ? explorer.model.surfaces.formula.formula : null;
+            const own = model.surfaces.formula ? model.surfaces.formula.formula : null;
             if (value !== null && value !== own) throw new OptionError("formula", "this page draws only the formula it was written with (raymarch export-html --formula ...)");
-        } else if (key === "colors") {
-            const n = toNumber("colors", value);
-            if (!Number.isInteger(n) || n < 0 || n > 64) throw new OptionError("colors", `${value} is outside 0..64`);
-            scene.colors = n;
         } else if (key === "light") {
             scene.light = checkLight(value);
-        } else if (["color_positive", "color_negative", "sky_top", "sky_bottom", "cap_color"].includes(key)) {
+        } else if (param !== undefined && (param.kind === "color" || param.kind === "background")) {
             scene[key] = toColor(key, value);
+        } else if (param !== undefined) {
+            scene[key] = checkDeclared(param, value);
         } else if (key === "background") {
             if (String(value).trim().toLowerCase() === "transparent") scene.transparent = true;
             else { [scene.sky_top, scene.sky_bottom] = toBackground(value); scene.transparent = false; }
-        } else if (key === "eye" || key === "target" || key === "up") {
-            camera[key] = toVector(key, value, explorer.model.limits);
-        } else if (key === "fov" || key === "far") {
-            camera[key] = toFinite(key, value);
+        } else if (declaration(model, "camera", key) !== undefined) {  // Camera checks its own (checkCamera, together)
+            camera[key] = declaration(model, "camera", key).kind === "vector" ? toVector(key, value, model.limits) : toFinite(key, value);
         } else if (key === "size") {
             size = parseSize(value);
         } else if (key === "ssaa") {
             const n = toNumber("ssaa", value);
-            if (!Number.isInteger(n) || n < 1 || n > explorer.model.max_ssaa) throw new OptionError("ssaa", `${value} is outside 1..${explorer.model.max_ssaa}`);
+            if (!Number.isInteger(n) || n < 1 || n > model.max_ssaa) throw new OptionError("ssaa", `${value} is outside 1..${model.max_ssaa}`);
             ssaa = n;
         } else {
-            throw new OptionError(key, `unknown option; known: ${OPTIONS.concat(Object.keys(explorer.model.parameters)).join(", ")}`);
+            throw new OptionError(key, `unknown option; known: ${optionNames(model).join(", ")}`);
         }
     };
     for (const [key, value] of Object.entries(changes || {})) apply(key, value);
@@ -115,7 +90,7 @@ export function checkScene(model, scene, given) {
     if (!given.has("c") && given.has("surface")) scene.c = clamp(scene.c, level.low, level.high);
     scene.c = checkParameter(level, scene.c);
     scene.formula = facts.formula;
-    if (asSolid(scene) && !facts.solids) {
+    if (capped(model, scene) && !facts.solids) {
         if (given.has("thickness") || given.has("solid")) {
             throw new OptionError(given.has("thickness") ? "thickness" : "solid",
                                   `sheets and solids are drawn for ${surfacesWhere(model, "solids")}, not ${scene.surface}`);
@@ -153,7 +128,7 @@ export function surfacesWhere(model, fact) {
 
 /** The pattern the scene may wear (raymarch.model.nodal.check_tiling): where the fold draws the {4,6} tiling. */
 export function allowedTexture(model, scene, wanted) {
-    if (wanted === null || !model.surfaces[scene.surface].textured || asSolid(scene)) return null;
+    if (wanted === null || !model.surfaces[scene.surface].textured || capped(model, scene)) return null;
     if (scene.surface === "triple-cos" && !(scene.s === 1.0 && scene.h > 0.0 && scene.h < 2.0)) return null;
     if (scene.surface === "schwarz" && !(Math.abs(scene.c) < 1.0)) return null;
     return wanted;

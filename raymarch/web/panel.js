@@ -2,6 +2,7 @@
 // pattern, light, camera, picture), what they show after every change, and the progress line.
 
 import { describeRange } from "./checks.js";
+import { declared } from "./declared.js";
 import { pyRepr } from "./metadata.js";
 import { cameraLight, clipHalfSize } from "./model.js";
 import { allowedTexture, surfacesWhere } from "./options.js";
@@ -79,12 +80,18 @@ export function refuse(explorer, message) {
 /** The panel's sections, then the line that says what was refused and the help. */
 function buildPanel(explorer) {
     const panel = explorer.panel;
-    const section = (title) => { const s = element("fieldset", { className: "rm-section" }, [element("legend", { text: title })]); panel.append(s); return s; };
-    surfaceControls(explorer, section("Surface"));
-    patternControls(explorer, section("Pattern"));
-    lightControls(explorer, section("Light"));
-    cameraControls(explorer, section("Camera"));
-    pictureControls(explorer, section("Picture"));
+    const section = (title, controls) => {
+        const s = element("fieldset", { className: "rm-section" }, [element("legend", { text: title })]);
+        panel.append(s);
+        controls(explorer, s);
+        declaredControls(explorer, s, title.toLowerCase());
+    };
+    explorer.controls.declared = [];
+    section("Surface", surfaceControls);
+    section("Pattern", patternControls);
+    section("Light", lightControls);
+    section("Camera", cameraControls);
+    section("Picture", pictureControls);
     explorer.errorLine = element("div", { className: "rm-error", role: "status" });
     panel.append(explorer.errorLine, element("div", { className: "rm-help",
         text: "drag: orbit · right-drag or shift-drag: pan · wheel: zoom to the cursor · W A S D, Q E: fly · arrows: look around · shift: faster · " +
@@ -153,7 +160,24 @@ function patternControls(explorer, pattern) {
                    labelledRow("colour classes", c.colors), c.patternNote);
 }
 
-/** The key light (tied to the camera or fixed), shadows and fog. */
+/** A slider for each declared field whose control ("slider", section, low, high, step, label) is
+ * in this section (raymarch.model.declare.Param.control): the page names none of them. */
+function declaredControls(explorer, section, name) {
+    for (const owner of ["scene", "camera"]) {
+        for (const param of declared(explorer.model, owner)) {
+            if (param.control === null || param.control[0] !== "slider" || param.control[1] !== name) continue;
+            const [, , low, high, step, label] = param.control;
+            const slider = element("input", { type: "range", name: param.name, min: String(low), max: String(high), step: String(step), "aria-label": label });
+            slider.title = param.help;
+            slider.addEventListener("input", () => tryChange(explorer, () => explorer.set({ [param.name]: Number(slider.value) }, { moving: true })));
+            slider.addEventListener("change", () => tryChange(explorer, () => explorer.set({ [param.name]: Number(slider.value) })));
+            explorer.controls.declared.push({ owner, name: param.name, slider });
+            section.append(labelledRow(param.name.replace(/_/g, " "), slider));
+        }
+    }
+}
+
+/** The key light (tied to the camera or fixed) and shadows. */
 function lightControls(explorer, light) {
     const c = explorer.controls;
     c.light = selectControl(explorer, "light", [["camera", "tied to the camera"], ["fixed", "fixed in the world"]], (v) => {
@@ -164,10 +188,7 @@ function lightControls(explorer, light) {
     c.lightVector.addEventListener("change", () => tryChange(explorer, () => explorer.set({ light: c.lightVector.value })));
     c.shadows = element("input", { type: "checkbox", name: "shadows" });
     c.shadows.addEventListener("change", () => tryChange(explorer, () => explorer.set({ shadows: c.shadows.checked })));
-    c.fog = element("input", { type: "range", name: "fog", min: "0", max: "0.5", step: "0.001", "aria-label": "fog density" });
-    c.fog.addEventListener("input", () => tryChange(explorer, () => explorer.set({ fog: Number(c.fog.value) }, { moving: true })));
-    c.fog.addEventListener("change", () => tryChange(explorer, () => explorer.set({ fog: Number(c.fog.value) })));
-    light.append(labelledRow("key light", c.light), labelledRow("towards", c.lightVector), labelledRow("shadows", c.shadows), labelledRow("fog", c.fog));
+    light.append(labelledRow("key light", c.light), labelledRow("towards", c.lightVector), labelledRow("shadows", c.shadows));
 }
 
 /** The field of view, where the eye is, and a reset to the page's first view. */
@@ -255,7 +276,7 @@ export function syncPanel(explorer, all = false) {
     c.lightVector.disabled = s.light === null;
     put(c.lightVector, (s.light === null ? cameraLight(explorer.camera) : s.light).map((x) => x.toFixed(4)).join(","));
     c.shadows.checked = s.shadows;
-    put(c.fog, String(s.fog));
+    for (const entry of c.declared) put(entry.slider, String(real(explorer[entry.owner][entry.name])));
     put(c.fov, String(explorer.camera.fov));
     c.fovValue.textContent = `${explorer.camera.fov.toFixed(1)}°`;
     const v = (x) => x.map((y) => y.toFixed(3)).join(", ");

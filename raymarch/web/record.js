@@ -4,8 +4,8 @@
 // browser has MediaRecorder and canvas.captureStream. panel.js, capture.js and
 // metadata.js import it; page.py inlines it.
 
-/** Names a sweep may move on the page: raymarch.model.animation.SWEEPABLE less the section plane. */
-export const SWEEPABLE = ["c", "s", "r", "h", "p", "blend", "fog", "thickness", "fov", "far"];
+import { sweepable } from "./declared.js";
+
 /** raymarch.model.animation.DEFAULT_FPS: what a frame records as its rate. */
 export const RECORD_FPS = 25.0;
 /** raymarch.model.keyframes.MAX_FRAMES is larger; a page keeps every frame in memory. */
@@ -55,8 +55,9 @@ export function frameName(index, total) {
 export function checkSweep(model, surface, options) {
     const o = options || {};
     const param = o.param;
-    if (typeof param !== "string" || !SWEEPABLE.includes(param)) {
-        throw new Error(`--param: unknown parameter ${JSON.stringify(param)}; choose one of ${SWEEPABLE.join(", ")}`);
+    const names = sweepable(model);  // raymarch.model.animation.SWEEPABLE less the section plane
+    if (typeof param !== "string" || !names.includes(param)) {
+        throw new Error(`--param: unknown parameter ${JSON.stringify(param)}; choose one of ${names.join(", ")}`);
     }
     const reads = model.surfaces[surface].parameters;
     if (Object.hasOwn(model.parameters, param) && !reads.includes(param)) {
@@ -285,7 +286,7 @@ function make(tag, properties) {
 export function recordControl(explorer, report) {
     const box = make("div", { className: "rm-record" });
     const param = make("select", { name: "record-param", "aria-label": "parameter to sweep" });
-    for (const name of SWEEPABLE) param.append(make("option", { value: name, text: name }));
+    for (const name of sweepable(explorer.model)) param.append(make("option", { value: name, text: name }));
     const number = (name, value, label) => make("input", { type: "text", name, value, className: "rm-value", size: "5", "aria-label": label });
     const start = number("record-from", "-0.5", "sweep from");
     const stop = number("record-to", "0.5", "sweep to");

@@ -134,7 +134,7 @@ export class WebRenderer {
 
     raymarchProgram(scene, tracing, output) {
         const defines = variant(this.model, scene, tracing, output);
-        return this.program(`raymarch.frag ${JSON.stringify(defines)} ${scene.surface} ${programKind(scene)}`,
+        return this.program(`raymarch.frag ${JSON.stringify(defines)} ${scene.surface} ${programKind(this.model, scene)}`,
                             withDefines(this.config.shaders.fragment, defines, prelude(this.model, scene)));
     }
 
