@@ -528,3 +528,54 @@ def admesh_report(stl: Path) -> dict[str, int] | None:
         assert found is not None, f"admesh did not report {name!r}:\n{out}"
         counts[name] = int(found.group(1))
     return counts
+
+
+# -- walls measured on a written mesh -------------------------------------------------------------
+def point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """The distance from points p (..., 3) to triangles (a, b, c) (..., 3), float64: the foot in
+    the plane when it falls inside, else the nearest of the three sides."""
+    ab, ac = b - a, c - a
+    normal = np.cross(ab, ac)
+    normal /= np.maximum(np.linalg.norm(normal, axis=-1, keepdims=True), 1e-300)
+    height = np.einsum("...i,...i->...", p - a, normal)
+    foot = p - height[..., None] * normal
+    inside = np.ones(p.shape[:-1], dtype=bool)
+    for u, v in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("...i,...i->...", np.cross(v - u, foot - u), normal) >= 0.0
+    best = np.where(inside, np.abs(height), np.inf)
+    for u, v in ((a, b), (b, c), (c, a)):
+        e = v - u
+        t = np.clip(np.einsum("...i,...i->...", p - u, e) / np.maximum(np.einsum("...i,...i->...", e, e), 1e-300),
+                    0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(p - u - t[..., None] * e, axis=-1))
+    return best
+
+
+def face_to_face(vertices: np.ndarray, faces: np.ndarray, side: np.ndarray, query: np.ndarray,
+                 neighbours: int = 12) -> np.ndarray:
+    """For the ``query`` vertices, the least distance to the triangles whose three corners all have
+    ``side`` False (the other face of a sheet), searched among the triangles around the
+    ``neighbours`` nearest such vertices."""
+    from scipy.spatial import cKDTree
+
+    vertices = vertices.astype(np.float64)
+    other = np.all(~side[faces], axis=1)
+    tris = faces[other]
+    corners = np.unique(tris.ravel())
+    tree = cKDTree(vertices[corners])
+    _, nearest = tree.query(vertices[query], k=neighbours)
+    # the triangles around each vertex: a CSR of vertex -> triangles
+    order = np.argsort(tris.ravel(), kind="stable")
+    owner = np.repeat(np.arange(len(tris)), 3)[order]
+    starts = np.searchsorted(tris.ravel()[order], np.arange(len(vertices) + 1))
+    best = np.full(len(query), np.inf)
+    for k in range(neighbours):
+        vertex = corners[nearest[:, k]]
+        count = starts[vertex + 1] - starts[vertex]
+        most = int(count.max())
+        for j in range(most):
+            has = count > j
+            t = tris[owner[starts[vertex[has]] + j]]
+            d = point_triangle_distance(vertices[query[has]], vertices[t[:, 0]], vertices[t[:, 1]], vertices[t[:, 2]])
+            best[has] = np.minimum(best[has], d)
+    return best

@@ -23,11 +23,17 @@ from ..model.meshcheck import MeshCheck, check_mesh, float32_positions
 from ..model.meshing import MAX_RESOLUTION, MESH_EXTRA, Grid, Mesh, bodies, build_mesh, check_resolution, enclosed_volume
 from ..model.scene import Scene
 from ..model.values import is_real, to_float
-from .measure import Feature, Measures, drop_small_bodies, measure, mesh_area
+from ..model.walls import Design, design_field, sample_grid
+from .design import DesignOptions, Resolved, resolve
+from .measure import RAY_POINTS, Feature, Measures, drop_small_bodies, measure, mesh_area
 
 __all__ = ["DEFAULT_RESOLUTION", "MeshExport", "check_mesh_support", "mesh_box", "mesh_scale", "mesh_scene",
            "export_mesh", "report", "report_json"]
 
+#: Surface points the walls and channels of a design sheet are measured from, not refined around
+#: the shortest: its field (a closest point by Newton's method per point) costs some ten times the
+#: level field's, and its wall is the design's by construction, which these rays check.
+DESIGN_RAYS = 4_000
 #: Grid points per side of the box when none is asked for.
 DEFAULT_RESOLUTION = 128
 
@@ -53,6 +59,7 @@ class MeshExport:
     measures: Measures | None = None
     measure_seconds: float = 0.0
     min_body: float | None = None
+    design: Resolved | None = None
 
     @property
     def triangles(self) -> int:
@@ -120,19 +127,52 @@ def check_sampling(scene: Scene, resolution: int) -> None:
                      f"{largest:.6g}")
 
 
-def mesh_scene(scene: Scene, resolution: int, sampler: GridSampler) -> tuple[Mesh, Grid, DrawnField, float, float]:
+def check_design_sampling(design: Design, field: DrawnField, half: float, resolution: int, option: str) -> None:
+    """Refuse a grid too coarse for a design sheet's thinnest wall: two grid steps across it at
+    least (a wall of fewer steps loses pieces between the samples)."""
+    thinnest = (min(design.low, design.high) if design.kind == "wall"
+                else 2.0 * min(design.low, design.high) / max(field.lipschitz, 1e-300))
+    step = 2.0 * half / (resolution - 1)
+    if thinnest >= 2.0 * step:
+        return
+    needed = math.ceil(2.0 * 2.0 * half / thinnest) + 1
+    if needed <= MAX_RESOLUTION:
+        raise UsageError(f"--resolution: {resolution} points per side give a step of {step:.3g}, too coarse for the "
+                         f"thinnest wall {thinnest:.3g} of {option} (two steps across it are needed); give --resolution "
+                         f"{needed}..{MAX_RESOLUTION}")
+    raise UsageError(f"{option}: its thinnest wall {thinnest:.3g} needs --resolution {needed}, past {MAX_RESOLUTION}; "
+                     "give a thicker wall or a smaller box")
+
+
+def mesh_scene(scene: Scene, resolution: int, sampler: GridSampler | None,
+               design: Design | None = None) -> tuple[Mesh, Grid, DrawnField, float, float]:
     """The mesh of what ``scene`` draws in its clip box from an N³ grid (N = ``resolution``):
-    the mesh, the grid, the field, and the seconds spent sampling and meshing."""
+    the mesh, the grid, the field, and the seconds spent sampling and meshing. With a ``design``
+    its float64 field is sampled here (no ``sampler``) instead of the scene's drawn field."""
     grid = Grid(mesh_box(scene), check_resolution(resolution))
-    field = drawn_field(scene)
     started = time.perf_counter()
-    values = sampler.sample(scene, -grid.half, grid.step, grid.n)
+    if design is not None:
+        field = design_field(_design_poly(scene), scene.c, design, grid.half)
+        values = sample_grid(field, (grid.axis(),) * 3)
+    else:
+        assert sampler is not None
+        field = drawn_field(scene)
+        values = sampler.sample(scene, -grid.half, grid.step, grid.n)
     sampled = time.perf_counter()
     mesh = build_mesh(values, grid, field, closed=field.kind != "surface")
     del values
     if field.kind != "surface" and not mesh.closed:
         raise UsageError(f"the mesh at --resolution {resolution} did not close; try another resolution")
     return mesh, grid, field, sampled - started, time.perf_counter() - sampled
+
+
+def _design_poly(scene: Scene) -> Any:
+    from ..model.polys import scene_poly
+
+    poly = scene_poly(scene.surface, scene.formula, True, scene.blend)
+    if poly is None:
+        raise UsageError(f"sheets are made of trigonometric polynomials, not {scene.surface}")
+    return poly
 
 
 def _positive(option: str, value: float | None, unit: str) -> float | None:
@@ -144,7 +184,8 @@ def _positive(option: str, value: float | None, unit: str) -> float | None:
 
 
 def check_print_options(scene: Scene, out: Path, cell_size: float | None, nozzle: float | None,
-                        min_body: float | None, report_path: Path | None, inputs: Iterable[Any]) -> None:
+                        min_body: float | None, report_path: Path | None, inputs: Iterable[Any],
+                        kind: str | None = None) -> None:
     """Refuse, before any work, a 3MF without a cell size (3MF is in millimetres), ``--nozzle``
     without ``--cell-size``, either of ``--nozzle``/``--min-body`` for a bare surface, and a
     ``--report`` that is the mesh or an input."""
@@ -154,7 +195,7 @@ def check_print_options(scene: Scene, out: Path, cell_size: float | None, nozzle
         raise UsageError("--nozzle: the nozzle is in millimetres; give --cell-size MM too")
     _positive("--nozzle", nozzle, "millimetres")
     _positive("--min-body", min_body, "mm^3" if cell_size is not None else "cubic world units")
-    if (nozzle is not None or min_body is not None) and drawn_field(scene).kind == "surface":
+    if (nozzle is not None or min_body is not None) and (kind or drawn_field(scene).kind) == "surface":
         option = "--nozzle" if nozzle is not None else "--min-body"
         raise UsageError(f"{option}: a bare surface has no walls or bodies; give --thickness T or --solid")
     if report_path is not None:
@@ -165,25 +206,39 @@ def check_print_options(scene: Scene, out: Path, cell_size: float | None, nozzle
 
 def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, cell_size: float | None = None,
                 backend: str = "auto", inputs: Iterable[Any] = (), nozzle: float | None = None,
-                min_body: float | None = None, report_path: Path | None = None) -> MeshExport:
+                min_body: float | None = None, report_path: Path | None = None,
+                design: DesignOptions | None = None) -> MeshExport:
     """Mesh ``scene`` and write it to ``out`` (.stl, .ply, .obj or .3mf), and its printability
     report as JSON to ``report_path`` if given. Every check that can fail on the input runs before
     any work; nothing is written when one fails, and no output is one of ``inputs`` (paths, or
     (option, path) pairs, the command read). ``nozzle`` (mm) refuses a design whose thinnest wall
-    is thinner; ``min_body`` (mm³, or cubic world units without a cell size) drops smaller bodies."""
+    is thinner; ``min_body`` (mm³, or cubic world units without a cell size) drops smaller bodies.
+    ``design``: --wall, --wall-grade, --thickness-grade, --density (:mod:`raymarch.printing.design`)."""
     inputs = list(inputs)
     check_mesh_path(out)
     check_resolution(resolution)
-    mesh_box(scene)
+    half = mesh_box(scene)
     check_sampling(scene, resolution)
     scale, unit = mesh_scale(scene, cell_size)
     drawn_field(scene)
-    check_print_options(scene, out, cell_size, nozzle, min_body, report_path, inputs)
+    resolved = resolve(scene, design or DesignOptions(), half, scale if cell_size is not None else None)
+    scene = resolved.scene
+    plan = resolved.design
+    if plan is not None:
+        option = ("--density" if resolved.solved is not None else "--wall" if plan.kind == "wall" and plan.axis is None
+                  else "--wall-grade" if plan.kind == "wall" else "--thickness-grade")
+        check_design_sampling(plan, design_field(_design_poly(scene), scene.c, plan, half), half, resolution, option)
+    check_print_options(scene, out, cell_size, nozzle, min_body, report_path, inputs,
+                        "sheet" if plan is not None else None)
     check_mesh_support()
     check_writable(out, inputs=inputs)
-    with GridSampler(backend=backend) as sampler:
-        mesh, grid, field, sample_seconds, mesh_seconds = mesh_scene(scene, resolution, sampler)
-        renderer_name = sampler.renderer_name
+    if plan is not None:
+        mesh, grid, field, sample_seconds, mesh_seconds = mesh_scene(scene, resolution, None, plan)
+        renderer_name = "numpy (float64)"
+    else:
+        with GridSampler(backend=backend) as sampler:
+            mesh, grid, field, sample_seconds, mesh_seconds = mesh_scene(scene, resolution, sampler)
+            renderer_name = sampler.renderer_name
     dropped, dropped_volume = 0, 0.0
     if min_body is not None and mesh.closed:
         mesh, dropped, dropped_volume = drop_small_bodies(mesh, min_body / scale ** 3)
@@ -198,7 +253,8 @@ def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, c
     distance = float(mesh.distances(field, grid.half).max()) if len(mesh.vertices) else 0.0
     volume = enclosed_volume(mesh.vertices, mesh.faces) if mesh.closed else None
     started = time.perf_counter()
-    measures = (measure(mesh, grid, field, dropped, dropped_volume, 0.0 if min_body is None else min_body / scale ** 3)
+    measures = (measure(mesh, grid, field, dropped, dropped_volume, 0.0 if min_body is None else min_body / scale ** 3,
+                        RAY_POINTS if plan is None else DESIGN_RAYS, refine=plan is None)
                 if mesh.closed else None)
     measure_seconds = time.perf_counter() - started
     if nozzle is not None and measures is not None:
@@ -209,11 +265,11 @@ def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, c
         if wall.length * scale < nozzle:
             where = ", ".join(f"{x * scale:.3g}" for x in wall.start)
             raise UsageError(f"--nozzle: the thinnest wall is {wall.length * scale:.3g} mm (at {where} mm), thinner "
-                             f"than the {nozzle:g} mm nozzle; give a larger --thickness or --cell-size")
+                             f"than the {nozzle:g} mm nozzle; give a larger --thickness, --wall or --cell-size")
     pieces = bodies(mesh.faces, len(mesh.vertices))
     result = MeshExport(mesh, grid, field, scale, unit, distance, volume, pieces, sample_seconds, mesh_seconds,
-                        renderer_name, checked, check_seconds, measures, measure_seconds, min_body)
-    write_mesh(out, points, mesh.faces, title=_title(scene))
+                        renderer_name, checked, check_seconds, measures, measure_seconds, min_body, resolved)
+    write_mesh(out, points, mesh.faces, title=_title(scene, plan, scale, unit))
     if report_path is not None:
         text = json.dumps(report_json(result, out, scene), indent=2) + "\n"
         with atomic_path(Path(report_path)) as temporary:
@@ -221,8 +277,10 @@ def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, c
     return result
 
 
-def _title(scene: Scene) -> str:
+def _title(scene: Scene, design: Design | None = None, scale: float = 1.0, unit: str = "units") -> str:
     name = scene.formula if scene.surface == "formula" else scene.surface
+    if design is not None:
+        return f"raymarch: {name}, the sheet of {design.describe(scale, ' ' + unit)} on f = {scene.c:g}"
     if scene.thickness > 0.0:
         return f"raymarch: {name}, the sheet |f - c| < {scene.thickness:g} at c = {scene.c:g}"
     if scene.solid is not None:
@@ -250,6 +308,8 @@ def report(result: MeshExport, out: Path) -> list[str]:
             lines.append(f"as written: {', '.join(result.check.problems())}")
     lines.append(f"largest vertex distance from the exact surface or box: {result.max_distance * scale:.3g}{length} "
                  f"({result.max_distance / grid.step:.3g} grid steps)")
+    if result.design is not None:
+        lines.extend(result.design.summary(scale, result.unit))
     lines.extend(_measure_lines(result))
     side = 2.0 * grid.half * scale
     units = "" if mm else " (world units; --cell-size MM writes millimetres)"
@@ -273,7 +333,8 @@ def _feature_line(name: str, feature: Feature | None, scale: float, length: str,
     if feature is None:
         return f"{name}: {none}"
     return (f"{name}: {feature.length * scale:.4g} {length} along the normal from {_point(feature.start, scale)} to "
-            f"{_point(feature.end, scale)} {length} (the least of {feature.rays} rays from surface vertices, refined)")
+            f"{_point(feature.end, scale)} {length} (the least of {feature.rays} rays from surface vertices"
+            f"{', refined' if feature.refined else ''})")
 
 
 def _measure_lines(result: MeshExport) -> list[str]:
@@ -306,14 +367,18 @@ def report_json(result: MeshExport, out: Path, scene: Scene) -> dict[str, Any]:
     """The printability report that ``--report`` writes, in the mesh file's units."""
     scale, measures = result.scale, result.measures
     length, area, volume = _units(result)
+    plan = None if result.design is None else result.design.design
     data: dict[str, Any] = {
-        "mesh": str(out), "title": _title(scene), "units": {"length": length, "area": area, "volume": volume},
+        "mesh": str(out), "title": _title(result.design.scene if result.design else scene, plan, scale, result.unit),
+        "units": {"length": length, "area": area, "volume": volume},
         "unit_note": "millimetres (--cell-size)" if result.unit == "mm" else "model units (no --cell-size given)",
         "resolution": result.grid.n, "box_side": 2.0 * result.grid.half * scale,
         "triangles": result.triangles, "vertices": int(len(result.mesh.vertices)), "closed": result.mesh.closed,
         "valid": bool(result.mesh.closed and result.check.valid), "bodies": result.bodies,
         "max_vertex_distance": result.max_distance * scale,
     }
+    if result.design is not None:
+        data.update(result.design.json(scale, result.unit))
     if measures is None:  # an open surface: its area only
         data["area"] = {"value": mesh_area(result.mesh.vertices, result.mesh.faces) * scale ** 2, "error": None}
         return data
@@ -322,7 +387,7 @@ def report_json(result: MeshExport, out: Path, scene: Scene) -> dict[str, Any]:
         if f is None:
             return None
         return {"length": f.length * scale, "start": [x * scale for x in f.start], "end": [x * scale for x in f.end],
-                "rays": f.rays}
+                "rays": f.rays, "refined": f.refined}
 
     data.update({
         "volume": {"value": measures.volume * scale ** 3, "error": measures.volume_error * scale ** 3,

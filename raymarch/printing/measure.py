@@ -48,6 +48,7 @@ class Feature:
     start: tuple[float, float, float]
     end: tuple[float, float, float]
     rays: int
+    refined: bool = True
 
 
 @dataclass(frozen=True)
@@ -219,21 +220,33 @@ def _chords(field: DrawnField, half: float, starts: np.ndarray, sign: float,
     index = np.nonzero(hit)[0]
     if not len(index):
         return nothing
-    # At t, 0 <= g <= near (a sphere tracer never crosses): bracket the root ahead, then bisect.
-    origin, ray = starts[index], direction[index]
-    low, high = t[index].copy(), t[index] + tolerance
-    for _ in range(40):
-        beyond = sign * field.value(origin + high[:, None] * ray) <= 0.0
-        if beyond.all():
+    # At t, 0 <= g <= near (a sphere tracer never crosses): the root ahead by Newton's method along
+    # the ray, safeguarded: inside the bracket [low, high] once g has changed sign (bisection where a
+    # step leaves it), growing steps ahead until then.
+    origin, ray, start = starts[index], direction[index], t[index]
+    low, high, current = start.copy(), np.full(len(index), np.inf), start.copy()
+    active = np.arange(len(index))
+    eps = 4.0 * np.finfo(np.float64).eps
+    for _ in range(100):
+        if not len(active):
             break
-        low = np.where(beyond, low, high)
-        high = np.where(beyond, high, high + 2.0 * (high - t[index]))
-    for _ in range(40):
-        mid = 0.5 * (low + high)
-        inside = sign * field.value(origin + mid[:, None] * ray) > 0.0
-        low = np.where(inside, mid, low)
-        high = np.where(inside, high, mid)
-    length = 0.5 * (low + high)
+        cur = current[active]
+        g, grad = field.evaluate(origin[active] + cur[:, None] * ray[active])
+        g, slope = sign * g, sign * np.einsum("ij,ij->i", grad, ray[active])
+        inside = g > 0.0
+        lo, hi = np.where(inside, cur, low[active]), np.where(inside, high[active], cur)
+        low[active], high[active] = lo, hi
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = cur - g / slope
+        bracketed = np.isfinite(hi)
+        good = np.isfinite(newton) & (newton > lo) & (newton < hi)
+        new = np.where(good, newton, np.where(bracketed, 0.5 * (lo + hi), lo + 2.0 * (lo - start[active]) + tolerance))
+        done = ((g == 0.0) | (np.abs(new - cur) <= eps * np.maximum(cur, 1.0))
+                | (bracketed & (hi - lo <= eps * np.maximum(hi, 1.0))))
+        current[active] = np.where(g == 0.0, cur, new)
+        active = active[~done]
+    found = np.isfinite(current) & (current < np.inf)
+    index, length = index[found], current[found]
     ends = starts[index] + length[:, None] * direction[index]
     in_box = np.all(np.abs(ends) <= half, axis=1)
     return starts[index][in_box], length[in_box], ends[in_box]
@@ -258,7 +271,8 @@ def thinnest(field: DrawnField, half: float, starts: np.ndarray, inward: bool, t
     if not len(length):
         return None
     rays = int(len(length))
-    if spacing > 0.0:
+    refined = spacing > 0.0
+    if refined:
         keep = np.argsort(length)[:REFINED]
         begin, length, ends = begin[keep], length[keep], ends[keep]
         radius = 0.5 * spacing
@@ -286,13 +300,14 @@ def thinnest(field: DrawnField, half: float, starts: np.ndarray, inward: bool, t
             radius *= 0.5
     best = int(np.argmin(length))
     return Feature(float(length[best]), tuple(map(float, begin[best])), tuple(map(float, ends[best])),  # type: ignore[arg-type]
-                   rays)
+                   rays, refined)
 
 
 def measure(mesh: Mesh, grid: Grid, field: DrawnField, dropped: int = 0, dropped_volume: float = 0.0,
-            min_body: float = 0.0) -> Measures:
+            min_body: float = 0.0, rays: int = RAY_POINTS, refine: bool = True) -> Measures:
     """The measures of a closed ``mesh`` of ``field``'s solid on ``grid`` (after ``dropped`` pieces
-    of ``dropped_volume`` in all were dropped, those below ``min_body``)."""
+    of ``dropped_volume`` in all were dropped, those below ``min_body``), walls and channels from
+    at most ``rays`` surface points (the shortest then ``refine``d around their starts)."""
     half = grid.half
     volume = enclosed_volume(mesh.vertices, mesh.faces)
     exact, quadrature_error = exact_volume(field, half, min(QUADRATURE_POINTS, max(64, 2 * (grid.n - 1))))
@@ -302,11 +317,11 @@ def measure(mesh: Mesh, grid: Grid, field: DrawnField, dropped: int = 0, dropped
     volumes = body_volumes(mesh.vertices, mesh.faces, labels)
     tolerance = 1e-6 * grid.step
     inside = np.all(np.abs(mesh.vertices) < half, axis=1)
-    starts = _spread(mesh.vertices[mesh.on_level & inside], RAY_POINTS)
+    starts = _spread(mesh.vertices[mesh.on_level & inside], rays)
     return Measures(
         volume=volume, volume_error=abs(volume - exact) + quadrature_error, exact_volume=exact,
         area=area, area_error=area_error(field, grid, area, min_body), box_volume=(2.0 * half) ** 3,
-        wall=thinnest(field, half, starts, True, tolerance, grid.step),
-        channel=thinnest(field, half, starts, False, tolerance, grid.step),
+        wall=thinnest(field, half, starts, True, tolerance, grid.step if refine else 0.0),
+        channel=thinnest(field, half, starts, False, tolerance, grid.step if refine else 0.0),
         bodies=int(len(volumes)), body_volumes=tuple(sorted(map(float, volumes), reverse=True)),
         dropped=dropped, dropped_volume=dropped_volume, tolerance=tolerance)
