@@ -102,11 +102,7 @@ def field_on_grid(scene: Scene, field: DrawnField, axes: Axes) -> tuple[np.ndarr
             values[rows] = field.value(np.stack(np.meshgrid(x[rows], y, z, indexing="ij"), axis=-1))
         return values, None
     h = _poly_on_grid(field.poly, axes) - scene.c
-    if field.kind == "sheet":
-        return scene.thickness - np.abs(h), h
-    if field.kind == "solid" and scene.solid == "negative":
-        return -h, None
-    return h, None
+    return scene.region.inside(h), h if field.kind == "sheet" else None
 
 
 def _crossings(values: np.ndarray, axes: Axes) -> np.ndarray:

@@ -22,7 +22,7 @@ import numpy as np
 
 from .errors import UsageError
 from .polys import scene_poly
-from .scene import Scene
+from .scene import Region, Scene
 from .trigpoly import TrigPoly
 
 __all__ = ["DrawnField", "drawn_field"]
@@ -59,12 +59,10 @@ class DrawnField:
 def drawn_field(scene: Scene) -> DrawnField:
     """The drawn field of ``scene``; a UsageError for a surface with no float64 field here."""
     poly = scene_poly(scene.surface, scene.formula, True, scene.blend)
-    if scene.thickness > 0.0 or scene.solid is not None:
-        if poly is None:  # Scene refuses these already; kept for callers that build fields by hand
-            raise UsageError(f"sheets and solids are meshed for trigonometric polynomials, not {scene.surface}")
-        return _poly_field(poly, scene.c, scene.thickness, scene.solid)
+    if scene.capped and poly is None:  # Scene refuses these already; kept for callers that build fields by hand
+        raise UsageError(f"sheets and solids are meshed for trigonometric polynomials, not {scene.surface}")
     if poly is not None:
-        return _poly_field(poly, scene.c, 0.0, None)
+        return _poly_field(poly, scene.region)
     if scene.surface == "triple-cos":
         return DrawnField("surface", _triple_cos(scene.s, scene.r, scene.h), _triple_cos_lipschitz(scene.s, scene.r),
                           None, (0.0,))
@@ -90,21 +88,18 @@ def _poly_terms(poly: TrigPoly) -> Evaluate:
     return evaluate
 
 
-def _poly_field(poly: TrigPoly, c: float, thickness: float, solid: str | None) -> DrawnField:
+def _poly_field(poly: TrigPoly, region: Region) -> DrawnField:
     terms = _poly_terms(poly)
 
     def evaluate(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         f, grad = terms(points)
-        h = f - c
-        if thickness > 0.0:
-            inward = np.where(h >= 0.0, -1.0, 1.0)  # T − |h| grows towards h = 0
-            return thickness - np.abs(h), inward[..., None] * grad
-        sign = -1.0 if solid == "negative" else 1.0
-        return sign * h, sign * grad
+        h = f - region.level
+        if region.kind == "sheet":
+            inward = np.where(h >= 0.0, -1.0, 1.0)  # w − |h| grows towards h = 0
+            return region.inside(h), inward[..., None] * grad
+        return region.inside(h), region.sign * grad
 
-    if thickness > 0.0:
-        return DrawnField("sheet", evaluate, poly.lipschitz(), poly, (c - thickness, c + thickness))
-    return DrawnField("solid" if solid is not None else "surface", evaluate, poly.lipschitz(), poly, (c,))
+    return DrawnField(region.kind, evaluate, poly.lipschitz(), poly, region.levels)
 
 
 # -- the triple cos surface (surfaces.glsl: field_triple_cos) ----------------------------------------

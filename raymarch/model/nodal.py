@@ -163,18 +163,6 @@ def check_nodal(scene: Any) -> None:
             raise ParameterError("formula", str(error)) from None
     elif scene.formula is not None:
         raise ParameterError("formula", f"a formula is drawn with --surface formula, not {scene.surface}")
-    if not is_real(scene.thickness) or not 0.0 <= to_float(scene.thickness) <= 1e6:
-        raise ParameterError("thickness", f"{shown(scene.thickness)} is outside [0, 1e6]")
-    object.__setattr__(scene, "thickness", to_float(scene.thickness))
-    if scene.solid is not None and (not isinstance(scene.solid, str) or scene.solid not in ("positive", "negative")):
-        raise ParameterError("solid", f"{shown(scene.solid)} is not positive or negative")
-    if (scene.thickness > 0.0 or scene.solid is not None) and scene.surface not in SOLID_SURFACES:
-        raise ParameterError("thickness" if scene.thickness > 0.0 else "solid",
-                             f"sheets and solids are drawn for {', '.join(SOLID_SURFACES)}, not {scene.surface}")
-    if scene.thickness > 0.0 and scene.solid is not None:
-        raise ParameterError("solid", "a sheet (--thickness) is already a solid; give one of --thickness and --solid")
-    if not isinstance(scene.color_by, str) or scene.color_by not in COLOR_BY:
-        raise ParameterError("color-by", f"{shown(scene.color_by)} is not one of {', '.join(COLOR_BY)}")
     if scene.color_by == "true-distance" and scene.surface not in TRUE_DISTANCE_SURFACES:
         raise ParameterError("color-by", f"true-distance needs a sham with a known true surface "
                                          f"({', '.join(TRUE_DISTANCE_SURFACES)}), not {scene.surface}")
@@ -209,7 +197,7 @@ def check_tiling(scene: Any) -> None:
     if scene.surface == "schwarz" and not abs(scene.c) < 1.0:
         raise ParameterError("texture", f"the sham Schwarz surface carries the {{4,6}} tiling only for |c| < 1 "
                                         f"(here c = {scene.c:g})")
-    if scene.thickness > 0.0 or scene.solid is not None:
+    if scene.capped:
         raise ParameterError("texture", "patterns are drawn on bare surfaces, not on sheets or solids")
 
 

@@ -56,8 +56,7 @@ def default_color_range(scene: Any) -> tuple[float, float]:
         return (-half, half)
     poly = scene_poly(scene.surface, scene.formula, True, scene.blend)
     assert poly is not None
-    levels = (scene.c - scene.thickness, scene.c + scene.thickness) if scene.thickness > 0.0 else (scene.c,)
-    points = np.concatenate([surface_points(poly, level, half) for level in levels])
+    points = np.concatenate([surface_points(poly, level, half) for level in scene.region.levels])
     if len(points) < 10:
         return (-1.0, 1.0)
     mean, gaussian = curvatures(poly, points)

@@ -8,11 +8,13 @@ import sys
 from dataclasses import dataclass
 from typing import Any, Union
 
+import numpy as np
+
 from ..model.surfaces import PARAMETERS, SURFACES, ParameterError, Surface, get_surface
 from .camera import in_range_of_squares
 from .color import COLORMAPS
 from .declare import check_declared, declare, holds
-from .nodal import COLOR_BY, NODAL_SHADER_ID, check_nodal, check_tiling, common_period
+from .nodal import COLOR_BY, NODAL_SHADER_ID, SOLID_SURFACES, check_nodal, check_tiling, common_period
 from .polys import scene_poly, true_poly
 from .specs import CELL, MAX_TEXT, Boolean, Choice, Integer, Number, Optional, Text, Vector, color_spec
 from .specs import Bounds as BoundsSpec
@@ -94,6 +96,33 @@ _TEXTURED = (("texture", "!=", None),)
 _TEXTURE = "a pattern: --texture NAME|PATH (or a --from-png picture drawn with one)"
 _CAPPED = (("thickness", ">", 0.0), ("solid", "!=", None))
 _COLOR_HELP = "#rrggbb or R,G,B in 0..1"
+
+
+@dataclass(frozen=True)
+class Region:
+    """What of the level sets of f a scene draws: the surface f = c (``surface``), the sheet
+    |f − c| < ``half_width`` (``sheet``), or the solid ``sign`` (f − c) > 0 (``solid``: +1 for
+    f > c, −1 for f < c). The meshes, fields and colour ranges read it instead of the fields
+    that choose it."""
+
+    kind: str
+    level: float
+    half_width: float = 0.0
+    sign: float = 1.0
+
+    @property
+    def levels(self) -> tuple[float, ...]:
+        """The level sets that bound it."""
+        if self.kind == "sheet":
+            return (self.level - self.half_width, self.level + self.half_width)
+        return (self.level,)
+
+    def inside(self, offset: np.ndarray) -> np.ndarray:
+        """A function positive inside, zero on the boundary, from ``offset`` = f − c: w − |f − c|
+        for a sheet, sign (f − c) for a solid, f − c for the surface."""
+        if self.kind == "sheet":
+            return self.half_width - np.abs(offset)
+        return self.sign * offset if self.kind == "solid" else offset
 
 
 @dataclass(frozen=True)
@@ -209,6 +238,11 @@ class Scene:
             object.__setattr__(self, name, checked.check(getattr(self, name)))
         check_declared(self)
         check_nodal(self)
+        if self.capped and self.surface not in SOLID_SURFACES:
+            raise ParameterError("thickness" if self.thickness > 0.0 else "solid",
+                                 f"sheets and solids are drawn for {', '.join(SOLID_SURFACES)}, not {self.surface}")
+        if self.thickness > 0.0 and self.solid is not None:
+            raise ParameterError("solid", "a sheet (--thickness) is already a solid; give one of --thickness and --solid")
         if self.surface == "formula" and self.bounds == CELL:
             _check_cell(self.period())
         if self.ground and self.bounds is None:
@@ -224,6 +258,15 @@ class Scene:
         """Whether a sheet or solid is drawn (and capped on the clip box), not the bare surface."""
         return holds(_CAPPED, self)
 
+    @property
+    def region(self) -> Region:
+        """What of the level sets is drawn."""
+        if self.thickness > 0.0:
+            return Region("sheet", self.c, self.thickness)
+        if self.solid is not None:
+            return Region("solid", self.c, sign=-1.0 if self.solid == "negative" else 1.0)
+        return Region("surface", self.c)
+
     def poly(self) -> TrigPoly | None:
         """The trigonometric polynomial f that this scene draws through the nodal engine, or None
         for the surfaces with fields of their own (the sham Schwarz surface goes through the
@@ -234,7 +277,7 @@ class Scene:
     def _through_engine(self) -> bool:
         """Whether the sham Schwarz surface must go through the engine (its own field has no
         sheets, solids or distance to the true surface)."""
-        return self.thickness > 0.0 or self.solid is not None or self.color_by == "true-distance"
+        return self.capped or self.color_by == "true-distance"
 
     @property
     def drawn_by_engine(self) -> bool:
