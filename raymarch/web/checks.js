@@ -102,7 +102,7 @@ function readNumber(value) {
 /** A number checked by a number spec: Number.check's and Integer.check's refusals, with Python's words. */
 function checkNumber(option, spec, value, whole) {
     const x = readNumber(value);
-    const shown = x === null ? showValue(value) : typeof value === "number" ? showValue(value) : whole ? String(x) : pyRepr(x);
+    const shown = x === null ? showValue(value) : whole ? String(x) : pyRepr(x);  // a real is a float, as the option reads it
     const fail = () => new OptionError(option, `${shown} is not ${describeSpec(spec)}`);
     if (x === null || Number.isNaN(x) || (whole && !Number.isInteger(x))) throw fail();
     if (!Number.isFinite(x) && !(spec.infinity && x > 0)) throw fail();
