@@ -22,9 +22,7 @@ from raymarch.gl.ids import OUTPUT_COLOR, OUTPUT_LINEAR
 from raymarch.gl.shaders import load_source, with_defines
 from raymarch.gl.uniforms import shader_surface
 from raymarch.io.metadata import png_metadata, read_png_metadata, reproduce_command
-from raymarch.model.nodal import SOLID_SURFACES
-from raymarch.model.scene import TEXTURED_SURFACES
-from raymarch.model.surfaces import SURFACES
+from raymarch.model.surfaces import SOLID_SURFACES, SURFACES, TEXTURED_SURFACES
 from raymarch.web.page import model_tables, page_scene, plain_uniforms, render_html, tracing_dict, webgl_source
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")

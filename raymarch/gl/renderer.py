@@ -20,10 +20,10 @@ from ..model.color import linear_to_srgb8
 from ..model.errors import ParameterError
 from ..model.lighting import AO_SAMPLES_AOV
 from ..model.lighting import ao_samples as still_ao_samples
-from ..model.nodal import SOLID_SURFACES
 from ..model.outline import apply_outline, outline_mask
 from ..model.polys import default_color_range
-from ..model.scene import TEXTURED_SURFACES, Scene
+from ..model.scene import Scene
+from ..model.surfaces import SOLID_SURFACES, TEXTURED_SURFACES
 from ..model.tracing import Tracing
 from ..model.values import shown
 from .glpass import GLPass

@@ -168,7 +168,7 @@ def _spell(option: str, kind: str, value: Any) -> str:
         return f"{option}=" + ",".join(repr(float(x)) for x in value)
     if kind == "real":
         return f"{option} {float(value)!r}"
-    if kind == "text":
+    if kind in ("text", "texture"):
         return f"{option} {shlex.quote(str(value))}"
     return f"{option} {value}"
 

@@ -143,11 +143,6 @@ def common_period(poly: TrigPoly) -> float:
     return 2.0 * math.pi * denominator / numerator
 
 
-#: Surfaces that may be drawn as sheets or solids: every trigonometric polynomial.
-SOLID_SURFACES = ("schwarz", *(name for name in BUILTINS if name != "schwarz"), "formula",
-                  "minimal-p", "minimal-d", "minimal-g")
-#: The shams whose true minimal surfaces raymarch knows, and the true surfaces themselves.
-TRUE_DISTANCE_SURFACES = ("schwarz", "schwarz-d", "gyroid", "minimal-p", "minimal-d", "minimal-g")
 #: --color-by values that need the field's Hessian (the cosine family and polynomials have it).
 CURVATURE_COLORS = ("mean-curvature", "gaussian-curvature")
 
@@ -163,11 +158,6 @@ def check_nodal(scene: Any) -> None:
             raise ParameterError("formula", str(error)) from None
     elif scene.formula is not None:
         raise ParameterError("formula", f"a formula is drawn with --surface formula, not {scene.surface}")
-    if scene.color_by == "true-distance" and scene.surface not in TRUE_DISTANCE_SURFACES:
-        raise ParameterError("color-by", f"true-distance needs a sham with a known true surface "
-                                         f"({', '.join(TRUE_DISTANCE_SURFACES)}), not {scene.surface}")
-    if scene.color_by in CURVATURE_COLORS and scene.surface not in SOLID_SURFACES:
-        raise ParameterError("color-by", f"curvatures are exact for {', '.join(SOLID_SURFACES)}, not {scene.surface}")
     if scene.color_range is not None:
         low_high = scene.color_range
         if (not isinstance(low_high, (tuple, list)) or len(low_high) != 2 or not all(is_real(v) for v in low_high)

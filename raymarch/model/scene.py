@@ -10,11 +10,20 @@ from typing import Any, Union
 
 import numpy as np
 
-from ..model.surfaces import PARAMETERS, SURFACES, ParameterError, Surface, get_surface
+from ..model.surfaces import (
+    PARAMETERS,
+    SOLID_SURFACES,
+    SURFACES,
+    TEXTURED_SURFACES,
+    TRUE_DISTANCE_SURFACES,
+    ParameterError,
+    Surface,
+    get_surface,
+)
 from .camera import in_range_of_squares
 from .color import COLORMAPS
 from .declare import check_declared, declare, holds
-from .nodal import COLOR_BY, NODAL_SHADER_ID, SOLID_SURFACES, check_nodal, check_tiling, common_period
+from .nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, check_nodal, check_tiling, common_period
 from .polys import scene_poly, true_poly
 from .specs import CELL, MAX_TEXT, Boolean, Choice, Integer, Number, Optional, Text, Vector, color_spec
 from .specs import Bounds as BoundsSpec
@@ -23,8 +32,6 @@ from .values import is_real, parse_number, shown, to_float
 
 Color = tuple[float, float, float]
 
-#: Surfaces whose symmetry carries the {4,6} tiling, and so can wear a pattern.
-TEXTURED_SURFACES = ("schwarz", "triple-cos", "mucube")
 TEXTURE_KINDS = ("tile", "disk")
 TEXTURE_MODES = ("kaleidoscope", "chiral")
 
@@ -238,7 +245,12 @@ class Scene:
             object.__setattr__(self, name, checked.check(getattr(self, name)))
         check_declared(self)
         check_nodal(self)
-        if self.capped and self.surface not in SOLID_SURFACES:
+        if self.color_by == "true-distance" and not self.family.can("true-distance"):
+            raise ParameterError("color-by", f"true-distance needs a sham with a known true surface "
+                                             f"({', '.join(TRUE_DISTANCE_SURFACES)}), not {self.surface}")
+        if self.color_by in CURVATURE_COLORS and not self.family.can("sheets"):
+            raise ParameterError("color-by", f"curvatures are exact for {', '.join(SOLID_SURFACES)}, not {self.surface}")
+        if self.capped and not self.family.can("sheets"):
             raise ParameterError("thickness" if self.thickness > 0.0 else "solid",
                                  f"sheets and solids are drawn for {', '.join(SOLID_SURFACES)}, not {self.surface}")
         if self.thickness > 0.0 and self.solid is not None:
@@ -247,7 +259,7 @@ class Scene:
             _check_cell(self.period())
         if self.ground and self.bounds is None:
             raise ParameterError("ground", "the ground lies under the clip box, and --bounds none has none")
-        if self.texture is not None and self.surface not in TEXTURED_SURFACES:
+        if self.texture is not None and not self.family.can("patterns"):
             raise ParameterError("texture", f"patterns follow the {{4,6}} tiling of {', '.join(TEXTURED_SURFACES)}, "
                                             f"not {self.surface}")
         if self.texture is not None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Mapping
+from typing import Callable, Mapping
 
 from .errors import ParameterError
 from .nodal import BUILTINS, NODAL_SHADER_ID, formula_reach
@@ -21,6 +21,8 @@ __all__ = ["ParameterError", "Parameter", "Surface", "SURFACES", "PARAMETERS", "
 #: the level set is a lattice of points with nothing to draw, so the range stops just inside, as
 #: every built-in nodal surface's does (``nodal.BUILTINS``, docs/math.md section 1).
 SCHWARZ_LEVELS: tuple[float, float] = BUILTINS["schwarz"].level_range
+#: The built-in shams whose true minimal surfaces raymarch knows (raymarch.model.minimal).
+_KNOWN_TRUE = ("schwarz-d", "gyroid")
 
 
 
@@ -69,15 +71,43 @@ PARAMETERS: Mapping[str, Parameter] = MappingProxyType(
 )
 
 
+#: What a surface family can be drawn as, beyond the bare surface: sheets and solids (and exact
+#: curvatures: a trigonometric polynomial has its Hessian), the {4,6} pattern through its
+#: symmetry fold, and the distance to a known true minimal surface.
+CAPABILITIES = ("sheets", "patterns", "true-distance")
+
+
+def _two_pi(values: Mapping[str, float]) -> float | None:
+    return 2.0 * math.pi
+
+
+def _triple_cos_period(values: Mapping[str, float]) -> float | None:
+    s, r = values["s"], values["r"]
+    return 2.0 * r / s if s > 0.0 else None
+
+
+def _no_period(values: Mapping[str, float]) -> float | None:
+    return None
+
+
 @dataclass(frozen=True)
 class Surface:
-    """A family of implicit surfaces: which parameters it reads and how it repeats."""
+    """A family of implicit surfaces, one plug-in: which parameters it reads, the range of its
+    levels, how it repeats (``period_rule`` of its parameters), and what it can be drawn as
+    (``capabilities``, of :data:`CAPABILITIES`). Its GLSL field is ``shader_id``'s in
+    ``shaders/lib/surfaces.glsl``, or the nodal engine's for a trigonometric polynomial."""
 
     name: str
     shader_id: int
     parameters: tuple[str, ...]
     title: str
     levels: tuple[float, float] | None = None  # the range of c whose level set is not empty
+    period_rule: Callable[[Mapping[str, float]], float | None] = _two_pi
+    capabilities: frozenset[str] = frozenset()
+
+    def can(self, capability: str) -> bool:
+        """Whether the family can be drawn as ``capability`` (:data:`CAPABILITIES`)."""
+        return capability in self.capabilities
 
     def level(self, formula: object = None) -> Parameter:
         """The level c as this surface reads it: its own range; a formula's, the values its field
@@ -94,42 +124,55 @@ class Surface:
         return Parameter("c", f"level c of the {self.name} surface", self.levels[0], self.levels[1])
 
     def period(self, values: Mapping[str, float]) -> float | None:
-        """Length of the period along each axis, or None for a surface that does not repeat."""
-        if self.name == "schwarz":
-            return 2.0 * math.pi
-        if self.name == "mucube" or self.name in BUILTINS or self.name.startswith("minimal-"):
-            return 2.0 * math.pi
-        if self.name == "triple-cos":
-            s, r = values["s"], values["r"]
-            return 2.0 * r / s if s > 0.0 else None
-        return None
+        """Length of the period along each axis, or None for a surface that does not repeat (a
+        formula's comes from its polynomial: :meth:`raymarch.Scene.period`)."""
+        return self.period_rule(values)
 
 
 SURFACES: Mapping[str, Surface] = MappingProxyType(
     {
-        "schwarz": Surface("schwarz", 0, ("c",), "sham Schwarz surface cos x + cos y + cos z = c", SCHWARZ_LEVELS),
+        # Its own GLSL field for the bare surface, and its nodal form (BUILTINS) for sheets and solids.
+        "schwarz": Surface("schwarz", 0, ("c",), "sham Schwarz surface cos x + cos y + cos z = c", SCHWARZ_LEVELS,
+                           capabilities=frozenset(("sheets", "patterns", "true-distance"))),
         "triple-cos": Surface(
             "triple-cos",
             1,
             ("s", "r", "h"),
             "triple cos surface cos kx + cos ky + cos kz = 2 + cos(s pi) - floor(s) h, k = s pi / r",
+            period_rule=_triple_cos_period, capabilities=frozenset(("patterns",)),
         ),
-        "lame": Surface("lame", 2, ("p", "r"), "Lame surface |x|^p + |y|^p + |z|^p = r^p"),
-        "mucube": Surface("mucube", 3, (), "mucube {4,6|4}: the squares between two congruent jungle gyms of cubes"),
+        "lame": Surface("lame", 2, ("p", "r"), "Lame surface |x|^p + |y|^p + |z|^p = r^p", period_rule=_no_period),
+        "mucube": Surface("mucube", 3, (), "mucube {4,6|4}: the squares between two congruent jungle gyms of cubes",
+                          capabilities=frozenset(("patterns",))),
         **{
-            name: Surface(name, NODAL_SHADER_ID, ("c",), f"{nodal.meaning}: {nodal.formula} = c", nodal.level_range)
+            name: Surface(name, NODAL_SHADER_ID, ("c",), f"{nodal.meaning}: {nodal.formula} = c", nodal.level_range,
+                          capabilities=frozenset(("sheets", "true-distance") if name in _KNOWN_TRUE else ("sheets",)))
             for name, nodal in BUILTINS.items()
             if name != "schwarz"
         },
-        "formula": Surface("formula", NODAL_SHADER_ID, ("c",), "a formula of your own (--formula): f = c"),
+        "formula": Surface("formula", NODAL_SHADER_ID, ("c",), "a formula of your own (--formula): f = c",
+                           period_rule=_no_period, capabilities=frozenset(("sheets",))),
         **{
             f"minimal-{kind}": Surface(f"minimal-{kind}", NODAL_SHADER_ID, ("c", "blend"),
                                        f"the true {title} minimal surface, a Fourier nodal form fitted to its "
-                                       "Weierstrass points (--blend 0 is its sham)", (-1.0, 1.0))
+                                       "Weierstrass points (--blend 0 is its sham)", (-1.0, 1.0),
+                                       capabilities=frozenset(("sheets", "true-distance")))
             for kind, title in (("p", "Schwarz P"), ("d", "Schwarz D"), ("g", "gyroid"))
         },
     }
 )
+
+def surfaces_that(capability: str) -> tuple[str, ...]:
+    """The surfaces that can be drawn as ``capability`` (:data:`CAPABILITIES`), in catalogue order."""
+    return tuple(name for name, surface in SURFACES.items() if surface.can(capability))
+
+
+#: Surfaces that may be drawn as sheets or solids, with exact curvatures: every trigonometric polynomial.
+SOLID_SURFACES = surfaces_that("sheets")
+#: Surfaces whose symmetry carries the {4,6} tiling, and so can wear a pattern.
+TEXTURED_SURFACES = surfaces_that("patterns")
+#: The shams whose true minimal surfaces raymarch knows, and the true surfaces themselves.
+TRUE_DISTANCE_SURFACES = surfaces_that("true-distance")
 
 #: The surfaces drawn as trigonometric polynomials (their GLSL is generated per scene).
 NODAL_SURFACES = tuple(name for name, surface in SURFACES.items() if surface.shader_id == NODAL_SHADER_ID)

@@ -71,7 +71,7 @@ function spellOption(option, kind, value) {
     if (kind === "bool") return value ? option : `--no-${option.slice(2)}`;
     if (kind === "color" || kind === "vector" || kind === "pair") return `${option}=${value.map(pyRepr).join(",")}`;
     if (kind === "real") return `${option} ${pyRepr(real(value))}`;
-    if (kind === "text") return `${option} ${shellQuote(String(value))}`;
+    if (kind === "text" || kind === "texture") return `${option} ${shellQuote(String(value))}`;
     return `${option} ${value}`;
 }
 

@@ -42,10 +42,10 @@ from ..model.errors import ParameterError
 from ..model.framing import default_camera
 from ..model.lighting import AO_SAMPLES_LEAST, AO_SAMPLES_MOVING, AO_SAMPLES_STILL
 from ..model.minimal import MINIMAL
-from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID, SOLID_SURFACES, TRUE_DISTANCE_SURFACES
+from ..model.nodal import COLOR_BY, CURVATURE_COLORS, NODAL_SHADER_ID
 from ..model.polys import default_color_range
-from ..model.scene import CELL, MAX_BOUNDS, TEXTURE_KINDS, TEXTURE_MODES, TEXTURED_SURFACES, Scene
-from ..model.surfaces import PARAMETERS, SURFACES, Parameter
+from ..model.scene import CELL, MAX_BOUNDS, TEXTURE_KINDS, TEXTURE_MODES, Scene
+from ..model.surfaces import PARAMETERS, SOLID_SURFACES, SURFACES, TEXTURED_SURFACES, TRUE_DISTANCE_SURFACES, Parameter
 from ..model.tracing import FLOOR_TRACER, TRACERS, Tracing
 from ..version import __version__
 
