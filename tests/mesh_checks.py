@@ -551,31 +551,34 @@ def point_triangle_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.n
     return best
 
 
+def distance_to_mesh(points: np.ndarray, vertices: np.ndarray, faces: np.ndarray, neighbours: int = 12) -> np.ndarray:
+    """The least distance from ``points`` to the triangles, searched among the triangles around
+    the ``neighbours`` nearest vertices of the mesh (enough where the triangles are small against
+    the distance, as on a fine mesh of a smooth surface)."""
+    from scipy.spatial import cKDTree
+
+    vertices = np.asarray(vertices, dtype=np.float64)
+    corners = np.unique(faces.ravel())
+    _, nearest = cKDTree(vertices[corners]).query(points, k=neighbours)
+    order = np.argsort(faces.ravel(), kind="stable")
+    owner = np.repeat(np.arange(len(faces)), 3)[order]
+    starts = np.searchsorted(faces.ravel()[order], np.arange(len(vertices) + 1))
+    best = np.full(len(points), np.inf)
+    for k in range(neighbours):
+        vertex = corners[nearest[:, k]]
+        count = starts[vertex + 1] - starts[vertex]
+        for j in range(int(count.max())):
+            has = count > j
+            t = faces[owner[starts[vertex[has]] + j]]
+            d = point_triangle_distance(points[has], vertices[t[:, 0]], vertices[t[:, 1]], vertices[t[:, 2]])
+            best[has] = np.minimum(best[has], d)
+    return best
+
+
 def face_to_face(vertices: np.ndarray, faces: np.ndarray, side: np.ndarray, query: np.ndarray,
                  neighbours: int = 12) -> np.ndarray:
     """For the ``query`` vertices, the least distance to the triangles whose three corners all have
     ``side`` False (the other face of a sheet), searched among the triangles around the
     ``neighbours`` nearest such vertices."""
-    from scipy.spatial import cKDTree
-
     vertices = vertices.astype(np.float64)
-    other = np.all(~side[faces], axis=1)
-    tris = faces[other]
-    corners = np.unique(tris.ravel())
-    tree = cKDTree(vertices[corners])
-    _, nearest = tree.query(vertices[query], k=neighbours)
-    # the triangles around each vertex: a CSR of vertex -> triangles
-    order = np.argsort(tris.ravel(), kind="stable")
-    owner = np.repeat(np.arange(len(tris)), 3)[order]
-    starts = np.searchsorted(tris.ravel()[order], np.arange(len(vertices) + 1))
-    best = np.full(len(query), np.inf)
-    for k in range(neighbours):
-        vertex = corners[nearest[:, k]]
-        count = starts[vertex + 1] - starts[vertex]
-        most = int(count.max())
-        for j in range(most):
-            has = count > j
-            t = tris[owner[starts[vertex[has]] + j]]
-            d = point_triangle_distance(vertices[query[has]], vertices[t[:, 0]], vertices[t[:, 1]], vertices[t[:, 2]])
-            best[has] = np.minimum(best[has], d)
-    return best
+    return distance_to_mesh(vertices[query], vertices, faces[np.all(~side[faces], axis=1)], neighbours)

@@ -43,7 +43,7 @@ __all__ = ["AXES", "Design", "Derivatives", "derivatives", "design_field", "samp
 
 AXES = "xyz"
 #: Points per side of the quadrature the density is solved on.
-DENSITY_POINTS = 128
+DENSITY_POINTS = 96
 _SLAB = 1 << 16  # points evaluated at a time
 #: The second-order factor 1 + d₁K/(2|∇f|) is kept within 1 ± this (far from S, where the expansion
 #: fails, it would not be a distance; clipped, d stays continuous and within 25 % of d₁).
@@ -209,6 +209,24 @@ def closest_points(derive: Derivatives, c: float, x: np.ndarray, start: np.ndarr
     return np.where(lam >= 0.0, distance, -distance), normal, good
 
 
+def signed_distance(derive: Derivatives, w: np.ndarray, c: float, p: np.ndarray, cap: float,
+                    order: int = 3) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The signed distance d to f = c at points p (P, 3), its gradient, and whether it is within
+    ``cap`` (beyond it, or at a critical point of f, the caller flattens the field): the exact
+    distance (``order`` 3: the closest point, where Newton's method converged) or the expansions
+    of order 2 or 1 (see the module)."""
+    f, grad, hessian, sa = derive(p, 2)
+    d, grad_d, norm = _distance(f - c, grad, hessian, sa, w, min(order, 2))
+    if order == 3:
+        near = np.nonzero(np.abs(d) < cap)[0]  # the others are flat: no need of their feet
+        if len(near):
+            n = grad[near] / norm[near, None]
+            exact, normal, good = closest_points(derive, c, p[near], p[near] - d[near, None] * n)
+            at = near[good]
+            d[at], grad_d[at] = exact[good], normal[good]
+    return d, grad_d, (np.abs(d) < cap) & (norm > 0.0)
+
+
 def design_field(poly: TrigPoly, c: float, design: Design, half: float = math.pi) -> DrawnField:
     """The drawn field g (positive inside the sheet) of ``design`` on f = c, float64, for the box
     [−half, half]³ (where its Lipschitz bound is estimated)."""
@@ -231,16 +249,8 @@ def design_field(poly: TrigPoly, c: float, design: Design, half: float = math.pi
                 values[first:first + _SLAB] = size - np.abs(h)
                 grads[first:first + _SLAB] = -np.where(h >= 0.0, 1.0, -1.0)[:, None] * grad + size_grad
                 continue
-            f, grad, hessian, sa = derive(p, 2)
-            d, grad_d, norm = _distance(f - c, grad, hessian, sa, w, min(design.order, 2))
-            if design.order == 3:
-                near = np.nonzero(np.abs(d) < cap)[0]  # the others are flat: no need of their feet
-                if len(near):
-                    n = grad[near] / norm[near, None]
-                    exact, normal, good = closest_points(derive, c, p[near], p[near] - d[near, None] * n)
-                    at = near[good]
-                    d[at], grad_d[at] = exact[good], normal[good]
-            far = ~(np.abs(d) < cap) | ~(norm > 0.0)  # beyond the cap (or at a critical point): flat
+            d, grad_d, within = signed_distance(derive, w, c, p, cap, design.order)
+            far = ~within  # beyond the cap (or at a critical point): flat
             values[first:first + _SLAB] = 0.5 * size - np.where(far, cap, np.abs(d))
             grads[first:first + _SLAB] = (np.where(far[:, None], 0.0, -np.where(d >= 0.0, 1.0, -1.0)[:, None] * grad_d)
                                           + 0.5 * size_grad)
@@ -291,7 +301,7 @@ class _Samples:
 
 
 def _density_samples(poly: TrigPoly, c: float, lo: np.ndarray, hi: np.ndarray, m: int, wall: bool,
-                     order: int) -> _Samples:
+                     order: int, cap: float | None = None) -> _Samples:
     derive = derivatives(poly)
     w = np.array([[float(x) for x in t.frequency] for t in poly.terms], dtype=np.float64).reshape(-1, 3)
     size = float(np.max(hi - lo))
@@ -302,17 +312,19 @@ def _density_samples(poly: TrigPoly, c: float, lo: np.ndarray, hi: np.ndarray, m
     f, norm = np.empty(len(points)), np.empty(len(points))
     d = np.empty(len(points)) if wall else None
     grad_d = np.empty(len(points)) if wall else None
+    # Distances are found out to ``cap`` (by default a quarter of the box's side: a wall of half of
+    # it, more than any density below 1 needs); past that they count as infinite (outside every wall).
+    cap = 0.25 * size if cap is None else cap
     for first in range(0, len(points), _SLAB):
         p = points[first:first + _SLAB]
-        value, grad, hessian, sa = derive(p, 2)
+        value, grad = derive(p, 1)
         f[first:first + _SLAB] = value - c
         norm[first:first + _SLAB] = np.linalg.norm(grad, axis=-1)
         if wall:
             assert d is not None and grad_d is not None
-            dist, gd, _ = _distance(value - c, grad, hessian, sa, w, order)
-            bad = ~np.isfinite(dist)
-            d[first:first + _SLAB] = np.where(bad, np.inf, np.abs(dist))
-            grad_d[first:first + _SLAB] = np.where(bad, 1.0, np.linalg.norm(gd, axis=-1))
+            dist, gd, within = signed_distance(derive, w, c, p, cap, order)
+            d[first:first + _SLAB] = np.where(within, np.abs(dist), np.inf)
+            grad_d[first:first + _SLAB] = np.where(within, np.linalg.norm(gd, axis=-1), 1.0)
     return _Samples(f, norm, d, grad_d, h)
 
 
@@ -335,20 +347,32 @@ def volume_fraction(samples: _Samples, what: str, value: float, solid: str | Non
 
 
 def solve_density(poly: TrigPoly, c: float, target: float, what: str, lo: np.ndarray, hi: np.ndarray,
-                  solid: str | None = None, points: int = DENSITY_POINTS, order: int = 2) -> tuple[float, float]:
+                  solid: str | None = None, points: int = DENSITY_POINTS, order: int = 3) -> tuple[float, float]:
     """The thickness, wall or level (``what``: 'thickness', 'wall', 'level'; see
     :func:`volume_fraction`) whose solid fills the fraction ``target`` of the box [lo, hi], by
     bisection on the float64 quadrature; and the fraction reached. A UsageError naming --density
     when the target cannot be reached."""
-    samples = _density_samples(poly, 0.0 if what == "level" else c, np.asarray(lo, float), np.asarray(hi, float),
-                               points, what == "wall", order)
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    if what == "wall" and order == 3:
+        # The exact distance costs a Newton iteration per sample: first solve on the third-order
+        # estimate (within 25 % of it), then find exact distances out to half as far again as that
+        # wall's faces, and solve on them (again further out if the wall found comes near that).
+        estimate, _ = solve_density(poly, c, target, what, lo, hi, solid, points, 2)
+        cap = 0.75 * estimate + 2.0 * float(np.max(hi - lo)) / points
+        while True:
+            samples = _density_samples(poly, c, lo, hi, points, True, 3, cap)
+            value, reached = _bisect(samples, target, what, solid)
+            if 1.25 * (0.5 * value + 2.0 * samples.h) < cap or cap >= 0.25 * float(np.max(hi - lo)):
+                return value, reached
+            cap *= 2.0
+    samples = _density_samples(poly, 0.0 if what == "level" else c, lo, hi, points, what == "wall", order)
+    return _bisect(samples, target, what, solid)
+
+
+def _bisect(samples: _Samples, target: float, what: str, solid: str | None) -> tuple[float, float]:
     if what == "level":
         low, high = float(samples.f.min()), float(samples.f.max())
-        if solid == "negative":
-            low, high = high, low  # the fraction grows with c for f < c
-        else:
-            pass
-        # For f > c the fraction falls as c grows: bisect on the fraction's monotone direction.
+        # the fraction falls as c grows for f > c, rises for f < c: bisection follows either way
         f_low, f_high = volume_fraction(samples, what, low, solid), volume_fraction(samples, what, high, solid)
     elif what == "thickness":
         low, high = 0.0, float(np.abs(samples.f).max()) + samples.h * float(samples.grad.max())

@@ -127,9 +127,11 @@ def check_sampling(scene: Scene, resolution: int) -> None:
                      f"{largest:.6g}")
 
 
-def check_design_sampling(design: Design, field: DrawnField, half: float, resolution: int, option: str) -> None:
+def check_design_sampling(design: Design, field: DrawnField, half: float, resolution: int, option: str,
+                          scale: float = 1.0, unit: str = "") -> None:
     """Refuse a grid too coarse for a design sheet's thinnest wall: two grid steps across it at
-    least (a wall of fewer steps loses pieces between the samples)."""
+    least (a wall of fewer steps loses pieces between the samples). Lengths are said in the file's
+    units (``scale``, ``unit``)."""
     thinnest = (min(design.low, design.high) if design.kind == "wall"
                 else 2.0 * min(design.low, design.high) / max(field.lipschitz, 1e-300))
     step = 2.0 * half / (resolution - 1)
@@ -137,11 +139,11 @@ def check_design_sampling(design: Design, field: DrawnField, half: float, resolu
         return
     needed = math.ceil(2.0 * 2.0 * half / thinnest) + 1
     if needed <= MAX_RESOLUTION:
-        raise UsageError(f"--resolution: {resolution} points per side give a step of {step:.3g}, too coarse for the "
-                         f"thinnest wall {thinnest:.3g} of {option} (two steps across it are needed); give --resolution "
-                         f"{needed}..{MAX_RESOLUTION}")
-    raise UsageError(f"{option}: its thinnest wall {thinnest:.3g} needs --resolution {needed}, past {MAX_RESOLUTION}; "
-                     "give a thicker wall or a smaller box")
+        raise UsageError(f"--resolution: {resolution} points per side give a step of {step * scale:.3g}{unit}, too "
+                         f"coarse for the thinnest wall {thinnest * scale:.3g}{unit} of {option} (two steps across it "
+                         f"are needed); give --resolution {needed}..{MAX_RESOLUTION}")
+    raise UsageError(f"{option}: its thinnest wall {thinnest * scale:.3g}{unit} needs --resolution {needed}, past "
+                     f"{MAX_RESOLUTION}; give a thicker wall or a smaller box")
 
 
 def mesh_scene(scene: Scene, resolution: int, sampler: GridSampler | None,
@@ -227,7 +229,8 @@ def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, c
     if plan is not None:
         option = ("--density" if resolved.solved is not None else "--wall" if plan.kind == "wall" and plan.axis is None
                   else "--wall-grade" if plan.kind == "wall" else "--thickness-grade")
-        check_design_sampling(plan, design_field(_design_poly(scene), scene.c, plan, half), half, resolution, option)
+        check_design_sampling(plan, design_field(_design_poly(scene), scene.c, plan, half), half, resolution, option,
+                              scale, " mm" if unit == "mm" else "")
     check_print_options(scene, out, cell_size, nozzle, min_body, report_path, inputs,
                         "sheet" if plan is not None else None)
     check_mesh_support()
