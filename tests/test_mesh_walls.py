@@ -80,8 +80,8 @@ def test_the_wall_is_its_millimetres_measured_perpendicularly(tmp_path: Path, ca
     wall = 1.0
     out, said, data = export(tmp_path, capsys, f"{surface}.stl", "--surface", surface, "--wall", str(wall),
                              "--cell-size", str(CELL))
-    assert "wall 1 mm" in said and data["design"] == {"kind": "wall", "low": 1.0, "high": 1.0, "axis": None,
-                                                       "unit": "mm"}
+    assert "wall 1 mm" in said and data["design"] == {"kind": "wall", "low": pytest.approx(1.0),
+                                                       "high": pytest.approx(1.0), "axis": None, "unit": "mm"}
     assert_printable(out)
     measured, _ = walls_on_mesh(out, surface, 1.5 * wall)
     assert len(measured) > 1000
@@ -221,3 +221,55 @@ def test_density_refusals(tmp_path: Path, capsys) -> None:
     err = refused(tmp_path, capsys, "--surface", "gyroid", "--solid", "positive", "--density", "0.3",
                   "--density-sheet", "thickness")
     assert err.startswith("--density-sheet:")
+
+
+# -- graded sheets --------------------------------------------------------------------------------------
+def test_a_graded_wall_is_measured_thin_at_the_low_end_and_thick_at_the_high(tmp_path: Path, capsys) -> None:
+    low, high = 0.8, 1.6
+    out, said, data = export(tmp_path, capsys, "g.stl", "--surface", "gyroid", "--wall-grade", f"z:{low},{high}",
+                             "--cell-size", str(CELL))
+    assert data["design"] == {"kind": "wall", "low": pytest.approx(low), "high": pytest.approx(high), "axis": "z",
+                              "unit": "mm"}
+    assert "wall 0.8 mm at z = -5 to 1.6 mm at z = 5 (linear)" in said
+    assert_printable(out)
+    measured, where = walls_on_mesh(out, "gyroid", 1.0)
+    z = where[:, 2]
+    expected = low + (high - low) * (z + HALF) / CELL
+    # the faces are w(x)/2 from the surface, w read where each face point is: the wall found
+    # between the faces differs from that by the grade over half a wall at most (0.08 mm/mm x 0.8)
+    keep = z < HALF - high  # the other face of a point nearer the top may be cut off by the box
+    slack = WALL_TOLERANCE * expected + (high - low) / CELL * 0.5 * expected
+    assert np.all(np.abs(measured - expected)[keep] <= slack[keep])
+    bottom, top = measured[(z > -4.0) & (z < -3.0)], measured[(z > 2.0) & (z < 3.0)]
+    assert len(bottom) > 50 and len(top) > 50
+    # measured: 0.92 mm and 1.40 mm (expected 0.92 and 1.40)
+    assert abs(np.median(bottom) - 0.92) < 0.02 and abs(np.median(top) - 1.40) < 0.03, (np.median(bottom),
+                                                                                        np.median(top))
+
+
+def test_a_graded_level_offset_puts_each_face_on_its_level(tmp_path: Path, capsys) -> None:
+    out, said, data = export(tmp_path, capsys, "t.stl", "--surface", "schwarz", "--thickness-grade", "x:0.3,0.6")
+    assert data["design"]["kind"] == "thickness" and data["design"]["axis"] == "x"
+    vertices, _ = merge(read_soup(out))
+    v = vertices.astype(np.float64)
+    level = v[np.all(np.abs(v) < np.pi - 1e-4, axis=1)]
+    f = REFERENCE["schwarz"](*level.T)
+    thickness = 0.3 + 0.3 * (level[:, 0] + np.pi) / (2.0 * np.pi)
+    error = np.abs(np.abs(f) - thickness)
+    # every level-set vertex is on its level to float32 rounding; the few centres of marching cubes'
+    # tunnels inside their cubes are only near it
+    assert np.mean(error < 1e-6) > 0.99 and np.median(error) < 2e-7, np.sort(error)[-5:]
+
+
+def test_grade_refusals(tmp_path: Path, capsys) -> None:
+    for bad in ("z0.8,1.6", "w:0.8,1.6", "z:0.8", "z:a,b", "z:0.8,1.6,2"):
+        err = refused(tmp_path, capsys, "--surface", "gyroid", "--wall-grade", bad, "--cell-size", "10")
+        assert err.startswith("--wall-grade:") and "AXIS:A,B" in err or "numbers" in err, err
+    err = refused(tmp_path, capsys, "--surface", "gyroid", "--wall-grade", "z:0,1", "--cell-size", "10")
+    assert err.startswith("--wall-grade:") and "(0, 5) mm" in err
+    err = refused(tmp_path, capsys, "--surface", "gyroid", "--wall-grade", "z:1,1.5")
+    assert err.startswith("--wall-grade:") and "--cell-size" in err
+    err = refused(tmp_path, capsys, "--surface", "gyroid", "--wall-grade", "z:1,1.5", "--wall", "1", "--cell-size", "10")
+    assert err.startswith("--wall-grade:")
+    err = refused(tmp_path, capsys, "--surface", "gyroid", "--thickness-grade", "y:0.1,0.3", "--thickness", "0.2")
+    assert err.startswith("--thickness-grade:") and "--thickness" in err

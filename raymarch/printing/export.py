@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable
 
+import numpy as np
+
 from ..gl.grid import GridSampler
 from ..io.files import OutputError, atomic_path, check_writable, same_file
 from ..io.meshes import check_mesh_path, write_mesh
@@ -133,7 +135,7 @@ def check_design_sampling(design: Design, field: DrawnField, half: float, resolu
     least (a wall of fewer steps loses pieces between the samples). Lengths are said in the file's
     units (``scale``, ``unit``)."""
     thinnest = (min(design.low, design.high) if design.kind == "wall"
-                else 2.0 * min(design.low, design.high) / max(field.lipschitz, 1e-300))
+                else 2.0 * min(design.low, design.high) / _steepest(field, half))
     step = 2.0 * half / (resolution - 1)
     if thinnest >= 2.0 * step:
         return
@@ -144,6 +146,13 @@ def check_design_sampling(design: Design, field: DrawnField, half: float, resolu
                          f"are needed); give --resolution {needed}..{MAX_RESOLUTION}")
     raise UsageError(f"{option}: its thinnest wall {thinnest * scale:.3g}{unit} needs --resolution {needed}, past "
                      f"{MAX_RESOLUTION}; give a thicker wall or a smaller box")
+
+
+def _steepest(field: DrawnField, half: float) -> float:
+    """max |∇g| of a level-offset field over a 24³ grid of the box (the wall 2T/|∇f| at its thinnest)."""
+    axis = np.linspace(-half, half, 24)
+    points = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+    return max(float(np.linalg.norm(field.gradient(points), axis=-1).max()), 1e-300)
 
 
 def mesh_scene(scene: Scene, resolution: int, sampler: GridSampler | None,
