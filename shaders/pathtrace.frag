@@ -15,8 +15,6 @@
 
 uniform vec2  u_pixel_offset;  // where this viewport sits in the full image (tiles)
 uniform bool  u_caps;          // solids and sheets: the clip box's faces close them
-uniform vec3  u_cap_color;     // linear RGB
-uniform int   u_color_by;      // COLOR_BY_*: colour hits by a scalar instead of their side
 uniform vec2  u_color_range;   // the scalar's value at the colormap's two ends
 uniform float u_feature_scale; // size of the surface's features (a quarter period, or r)
 uniform float u_pixel_angle;   // a pixel's width per unit distance, for texture filtering

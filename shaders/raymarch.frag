@@ -13,8 +13,6 @@
 
 uniform vec2  u_pixel_offset;  // where this viewport sits in the full image (tiles)
 uniform bool  u_caps;          // solids and sheets: the clip box's faces close them
-uniform vec3  u_cap_color;     // linear RGB
-uniform int   u_color_by;      // COLOR_BY_*: colour hits by a scalar instead of their side
 uniform vec2  u_color_range;   // the scalar's value at the colormap's two ends
 
 // The side AOV's value for a cap (the sides of the surface, the sign of f - c, are +1 and -1).
@@ -29,7 +27,6 @@ uniform float u_feature_scale; // size of the surface's features (a quarter peri
 uniform float u_pixel_angle;   // a pixel's width per unit distance, for texture filtering
 uniform int   u_ao_pass;       // this pass among the picture's u_ao_passes (supersamples): its share of
 uniform int   u_ao_passes;     // each pixel's occlusion directions
-uniform bool  u_ground;        // a shadow-catching plane under the clip box (bounded scenes)
 
 // The ground: the plane z = -b (1 + GROUND_GAP) under the clip box [-b, b]^3, of albedo
 // GROUND_ALBEDO (linear), faded into the sky from 2 to GROUND_FADE box half-sizes off the z axis.

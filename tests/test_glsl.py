@@ -16,7 +16,7 @@ import pytest
 from raymarch.gl.context import create_context
 from raymarch.gl.ids import OUTPUT_DEPTH, OUTPUT_LINEAR, glsl_ids
 from raymarch.gl.nodal import scene_prelude
-from raymarch.gl.shaders import ENTRY_SHADERS, expand, explain_log, load_source, shader_dir, with_defines
+from raymarch.gl.shaders import ENTRY_SHADERS, expand, explain_log, injected, load_source, shader_dir, with_defines
 from raymarch.model.scene import Scene
 from raymarch.model.surfaces import SURFACES
 from raymarch.model.tracing import FLOOR_TRACER, TRACERS
@@ -141,9 +141,8 @@ def test_each_library_includes_what_it_uses(tmp_path: Path) -> None:
     for path in sorted(library.glob("*.glsl")):
         names: list[str] = []
         body = expand(path, shader_dir(), names)
-        ids = "\n".join(f"#define {k} {v}" for k, v in glsl_ids().items())
         header = "#version 300 es\nprecision highp float;\nprecision highp int;"
-        source = f"{header}\n{ids}\n{body}\nout vec4 frag;\nvoid main() {{ frag = vec4(0.0); }}\n"
+        source = f"{header}\n{injected()}{body}\nout vec4 frag;\nvoid main() {{ frag = vec4(0.0); }}\n"
         result = validate(source, "frag", tmp_path)
         assert result.returncode == 0, f"{path.name}:\n{result.stdout}"
 
@@ -170,3 +169,20 @@ def test_a_compile_error_names_its_file_and_line(tmp_path: Path) -> None:
         assert "lib/broken.glsl:3" in explain_log(str(error.value), tuple(names)), str(error.value)
     finally:
         ctx.release()
+
+
+def test_every_declared_uniform_is_declared_once_from_python() -> None:
+    """The uniforms that Scene and Camera fields feed are declared by the loader from their
+    declarations, in no shader file; and each is used by some program (a declaration whose
+    uniform no shader reads would be a parameter that changes nothing)."""
+    from raymarch import Camera, Scene
+    from raymarch.model.declare import declarations
+
+    uniforms = {p.uniform for cls in (Scene, Camera) for p in declarations(cls).values() if p.uniform}
+    assert {"u_fog", "u_thickness", "u_far"} <= uniforms
+    for path in shader_dir().rglob("*"):
+        if path.suffix in (".glsl", ".frag", ".vert"):
+            for name in uniforms:
+                assert not re.search(rf"^\s*uniform\s+\w+\s+{name}\s*;", path.read_text(), re.M), f"{path.name}: {name}"
+    for name in uniforms:
+        assert any(re.search(rf"\b{name}\b", load_source(entry).split(injected())[-1]) for entry in ENTRY_SHADERS), name

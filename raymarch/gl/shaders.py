@@ -14,6 +14,9 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Mapping
 
+from ..model.camera import Camera
+from ..model.declare import glsl_uniforms
+from ..model.scene import Scene
 from .ids import glsl_ids
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
@@ -73,8 +76,15 @@ def _program_text(name: str, dialect: str) -> tuple[str, tuple[str, ...]]:
     root = shader_dir()
     names: list[str] = []
     body = expand(root / name, root, names)
+    return f"{DIALECTS[dialect]}\n{injected()}{body}", tuple(names)
+
+
+def injected() -> str:
+    """What every program gets from Python before its sources: the shared ids as ``#define``
+    lines, and the uniforms that declared fields feed (:func:`raymarch.model.declare.glsl_uniforms`),
+    so that each is defined once."""
     ids = "\n".join(f"#define {key} {value}" for key, value in glsl_ids().items())
-    return f"{DIALECTS[dialect]}\n{ids}\n{body}", tuple(names)
+    return f"{ids}\n{glsl_uniforms(Scene, Camera)}"
 
 
 def load_source(name: str, dialect: str = "core") -> str:

@@ -7,7 +7,6 @@ uniform vec3  u_forward;
 uniform vec3  u_right;
 uniform vec3  u_up;
 uniform float u_tan_half_fov;
-uniform float u_far;           // rays end here
 uniform float u_bounds;        // half-size of the clip box; negative for none
 
 // Pixel coordinates (x right, y up from the bottom edge) to a unit ray direction.

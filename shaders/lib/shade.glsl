@@ -4,13 +4,7 @@
 #include "camera.glsl"
 #include "trace.glsl"
 
-uniform vec3  u_color_positive;  // side where f - c > 0 (linear RGB): seen_side +1
-uniform vec3  u_color_negative;  // side where f - c < 0; a sheet's two faces get one each
-uniform vec3  u_sky_top;
-uniform vec3  u_sky_bottom;
 uniform vec3  u_light_dir;       // towards the key light, world space, unit
-uniform float u_fog;             // extinction per unit distance; 0 for none
-uniform bool  u_shadows;         // shadows from the key light
 uniform float u_ao_radius;       // reach of ambient occlusion: geometry farther off occludes nothing
 // Directions of the occlusion estimate: many for stills, none while the view moves. Moving frames
 // fix it at 0 (AO_SAMPLES_FIXED): llvmpipe runs a loop's body once even when no pixel enters it.
@@ -260,7 +254,6 @@ vec2 curvatures(vec3 g, mat3 h) {
     return vec2(mean, gaussian);
 }
 
-uniform int u_colormap;  // COLORMAP_*: viridis, magma, gray
 
 // A polynomial in t of degree six with the coefficients c0..c6.
 vec3 poly6(float t, vec3 c0, vec3 c1, vec3 c2, vec3 c3, vec3 c4, vec3 c5, vec3 c6) {

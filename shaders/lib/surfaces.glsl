@@ -13,10 +13,6 @@ const int u_surface = SURFACE_FIXED;
 #else
 uniform int   u_surface;
 #endif
-uniform float u_level;       // schwarz: the level c
-uniform float u_squareness;  // triple cos: s
-uniform float u_radius;      // triple cos and lame: r
-uniform float u_overshoot;   // triple cos: h, gated by floor(s)
 uniform float u_power;       // lame: p
 uniform bool  u_power_inf;   // lame: p = infinity, the cube
 
@@ -138,7 +134,6 @@ float hart_step_mucube(vec3 p, float g) {
 // scene's polynomial (raymarch.gl.nodal) and defines NODAL_SURFACE. Sheets and solids are drawn
 // through the same field, made positive inside: T - |f - c| for the sheet |f - c| < T, and
 // +-(f - c) for the solid f > c or f < c.
-uniform float u_thickness;     // sheet: T > 0; 0 for no sheet
 uniform float u_solid_sign;    // solid: +1 for f > c, -1 for f < c; 0 for none
 
 // Whether the drawn field is a sheet's T - |f - c| (the tracer's steps and the sides need to

@@ -10,11 +10,8 @@ const bool u_texture_on = TEXTURE_FIXED != 0;
 #else
 uniform bool      u_texture_on;
 #endif
-uniform int       u_texture_mode;   // kaleidoscope or chiral
-uniform int       u_texture_kind;   // tile (a Klein picture of one square) or disk (Poincare)
 uniform sampler2D u_texture;
 uniform float     u_texture_size;   // texels along a side
-uniform int       u_colors;         // number of colour classes for the squares; 0 for none
 uniform vec3      u_lattice_offset; // periods the host moved the eye by (keeps square ids stable)
 
 struct TilePoint {
