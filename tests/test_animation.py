@@ -532,9 +532,10 @@ def rss_mib() -> float:
 
 @pytest.mark.parametrize("suffix", ["", ".gif", ".webp"])
 def test_memory_stays_flat(tmp_path: Path, suffix: str):
-    """400 frames of 128x96 are 14 MiB of pixels: holding them (or leaking them) would show."""
-    small = ["--size", "128x96", "--param", "h", "--from", "0", "--to", "4"]
-    assert animate(*small, "--frames", "60", "-o", str(tmp_path / f"warm{suffix}")) == 0
+    """400 frames of 128x96 are 14 MiB of pixels: holding them (or leaking them) would show.
+    One sample a pixel: supersampling renders more, but holds no more frames."""
+    small = ["--size", "128x96", "--ssaa", "1", "--param", "h", "--from", "0", "--to", "4"]
+    assert animate(*small, "--frames", "30", "-o", str(tmp_path / f"warm{suffix}")) == 0
     before = rss_mib()
     assert animate(*small, "--frames", "400", "-o", str(tmp_path / f"long{suffix}")) == 0
     grown = rss_mib() - before

@@ -293,7 +293,9 @@ def output_of(temporary: str) -> str:
     return temporary[1:].rsplit(".", 3)[0]
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
+# One signal: every command shares the handler (raymarch.io.interrupts), and the other two are
+# sent to other commands below; what is particular to export-mesh is being killed mid-write.
+@pytest.mark.parametrize("signum", [signal.SIGTERM])
 def test_export_mesh_killed_while_writing_leaves_nothing(tmp_path: Path, signum: int) -> None:
     out = tmp_path / "big.obj"  # OBJ is text: a 160^3 sheet takes seconds to write
     result, name = killed(["export-mesh", "--surface", "gyroid", "--thickness", "0.3", "--resolution", "160",
