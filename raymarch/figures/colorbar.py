@@ -102,21 +102,21 @@ def geometry(size: tuple[int, int], place: str, label: str, low: float, high: fl
     width, height = size
     font = get_font(_font_pixels(width, height))
     texts = [font.width(text) for _, text in ticks(low, high)]
-    thickness = max(6, round(font.size * 1.1))
+    bar_width = max(6, round(font.size * 1.1))
     gap = max(4, font.size // 2)
     tick_len = max(3, font.size // 3)
     if place == "right":  # the label runs up beside the tick labels, as in plotting packages
         top = gap + font.size // 2
         bottom = height - gap - font.size // 2
         length = max(bottom - top, 1)
-        strip = gap + thickness + tick_len + 3 + math.ceil(max(texts)) + gap + font.line_height + gap
+        strip = gap + bar_width + tick_len + 3 + math.ceil(max(texts)) + gap + font.line_height + gap
         x0 = width + gap
-        return Geometry((x0, top, x0 + thickness, top + length), (0, 0, width, height), (width + strip, height), place)
+        return Geometry((x0, top, x0 + bar_width, top + length), (0, 0, width, height), (width + strip, height), place)
     length = max(round(width * 0.7), 1)
     x0 = (width - length) // 2
     y0 = height + gap + font.size // 2
-    strip = gap + font.size // 2 + thickness + tick_len + 2 + font.line_height + font.line_height + gap
-    return Geometry((x0, y0, x0 + length, y0 + thickness), (0, 0, width, height), (width, height + strip), place)
+    strip = gap + font.size // 2 + bar_width + tick_len + 2 + font.line_height + font.line_height + gap
+    return Geometry((x0, y0, x0 + length, y0 + bar_width), (0, 0, width, height), (width, height + strip), place)
 
 
 def bar_colors(name: str, count: int) -> np.ndarray:

@@ -294,8 +294,8 @@ def layout(panels: Sequence[Panel], columns: int, title: str = "", caption: str 
             lx = x + (cell_w - total) / 2
             for color, text in legend_row:
                 mid = ly + text_font.line_height / 2
-                thickness = max(2, text_font.size // 5)
-                items.append(Stroke((lx, mid), (lx + swatch, mid), to_rgb8(color), thickness))
+                line_width = max(2, text_font.size // 5)
+                items.append(Stroke((lx, mid), (lx + swatch, mid), to_rgb8(color), line_width))
                 items.append(Text(text, lx + swatch + pad, mid, text_font, ink, "lm"))
                 lx += swatch + pad + text_font.width(text) + space
             ly += text_font.line_height
