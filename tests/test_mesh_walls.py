@@ -180,7 +180,7 @@ def test_density_of_a_wall_sheet_against_a_monte_carlo_of_the_exact_sheet(tmp_pa
     points = mc_points()
     vertices, faces = reference_surface("gyroid")
     fraction, sigma = monte_carlo(within(points, vertices, faces, 0.5 * wall))
-    # Measured: 0.3000 against the Monte Carlo's 0.2999 ± 0.0010.
+    # Measured: solved 0.98329 mm; the Monte Carlo 0.2990 ± 0.0015 (1 sigma).
     assert abs(fraction - target) <= 3.0 * sigma + 1e-3, (fraction, sigma)
     # the mesh holds that volume too, within its own error bar and the chords' sag
     assert abs(data["relative_density"]["value"] - target) <= 3e-3

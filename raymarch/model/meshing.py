@@ -55,6 +55,7 @@ _OFF_ZERO = 1e-3
 EDGE_MARGIN = 1e-3
 _NEWTON_STEPS = 12
 _ROOT_STEPS = 60
+_SETTLED = 1e-7
 
 
 def check_resolution(value: object) -> int:
@@ -397,7 +398,7 @@ def _edge_roots(lower: np.ndarray, axis: np.ndarray, guess: np.ndarray, values: 
     start, end = coords[lower], coords[upper]  # (V, 3): equal but along the axis
     length = end[rows, axis] - start[rows, axis]
     positive = values[lower[:, 0], lower[:, 1], lower[:, 2]] > 0
-    g0, g1 = field.value(start), field.value(end)
+    g0, g1 = _at_grid_points(field, grid, lower, upper)
     at0 = (g0 == 0) | ((g0 > 0) != positive)  # the end is on (or past) the exact surface
     at1 = (g1 == 0) | ((g1 > 0) == positive)
     t = np.clip(np.asarray(guess, dtype=np.float64), 0.0, 1.0)
@@ -406,8 +407,12 @@ def _edge_roots(lower: np.ndarray, axis: np.ndarray, guess: np.ndarray, values: 
     lo, hi = np.zeros(len(t)), np.ones(len(t))
     active = np.nonzero(~at0 & ~at1)[0]
     sign0 = np.sign(g0)
-    # Converged when the vertex moves by less than the float64 noise of the field's value allows.
+    # Converged when the vertex moves by less than the float64 noise of the field's value allows,
+    # or when a Newton step inside the bracket moved it by less than 1e-7 of the edge: Newton's
+    # convergence is quadratic, so that step left it within some 1e-14 of the edge of the root,
+    # and a further evaluation only to confirm it would cost a pass over every vertex.
     tolerance = 1e-13 * max(grid.half, 1.0) / length
+    settled = np.maximum(tolerance, _SETTLED)
     for _ in range(_ROOT_STEPS):
         if len(active) == 0:
             break
@@ -423,13 +428,27 @@ def _edge_roots(lower: np.ndarray, axis: np.ndarray, guess: np.ndarray, values: 
             step = t[active] - value / slope
         inside = np.isfinite(step) & (step >= lo[active]) & (step <= hi[active])
         new = np.where(inside, step, 0.5 * (lo[active] + hi[active]))
-        done = (value == 0) | (np.abs(new - t[active]) <= tolerance[active]) | (hi[active] - lo[active] <= tolerance[active])
+        moved = np.abs(new - t[active])
+        done = ((value == 0) | (moved <= tolerance[active]) | (inside & (moved <= settled[active]))
+                | (hi[active] - lo[active] <= tolerance[active]))
         t[active] = np.where(value == 0, t[active], new)
         active = active[~done]
     t = np.clip(t, EDGE_MARGIN, 1.0 - EDGE_MARGIN)
     points = start.copy()
     points[rows, axis] = start[rows, axis] + t * length
     return points
+
+
+def _at_grid_points(field: DrawnField, grid: Grid, *index: np.ndarray) -> list[np.ndarray]:
+    """The exact g at grid points given as index arrays (V, 3), each distinct point evaluated once
+    (the ends of neighbouring vertices' edges are shared)."""
+    n = grid.n
+    keys = np.concatenate([(i[:, 0] * n + i[:, 1]) * n + i[:, 2] for i in index])
+    unique, inverse = np.unique(keys, return_inverse=True)
+    coords = grid.axis()
+    points = np.stack([coords[unique // (n * n)], coords[(unique // n) % n], coords[unique % n]], axis=-1)
+    values = field.value(points)[inverse.reshape(-1)]
+    return np.split(values, len(index))
 
 
 def _centres(points: np.ndarray, lower: np.ndarray, field: DrawnField, grid: Grid) -> np.ndarray:
