@@ -74,7 +74,7 @@ float scalar_at(vec3 p) {
 // Where a ray that meets no drawn geometry meets the ground, or -1: the eye above it, before u_far.
 float ground_t(vec3 rd) {
     if (!u_ground || u_bounds < 0.0 || rd.z >= 0.0) return -1.0;
-    float t = (-u_bounds * (1.0 + GROUND_GAP) - u_eye.z) / rd.z;
+    float t = (u_box_center.z - u_box_half.z * (1.0 + GROUND_GAP) - u_eye.z) / rd.z;
     return t > 0.0 && t < u_far ? t : -1.0;
 }
 
@@ -87,7 +87,7 @@ vec4 ground_radiance(vec3 rd, float t, vec3 sky) {
     Light light = light_at(p, rd, up, u_feature_scale, u_far);
     light.sky = 0.0;  // no rim on a plane: its grazing far part fades into the sky instead
     vec3 c = seen_through_air(shade(rd, up, GROUND_ALBEDO, u_up, light), sky, t);
-    float cover = 1.0 - smoothstep(2.0, GROUND_FADE, length(p.xy) / u_bounds);
+    float cover = 1.0 - smoothstep(2.0, GROUND_FADE, length(p.xy - u_box_center.xy) / u_bounds);
     return vec4(mix(sky, c, cover), cover);
 }
 

@@ -29,7 +29,7 @@ SOLID = Scene(surface="gyroid", c=0.2, thickness=0.35, bounds=2.0, cap_color=(0.
               color_range=(-1.5, 1.25), colormap="magma", transparent=True, s=0.75, r=2.5, h=0.5, p=3.0, blend=0.5,
               ao_radius=0.75, outline=2)
 CARVED = Scene(surface="schwarz-d", c=-0.25, solid="negative", cap_color=(0.9, 0.9, 0.1), sky_top=(0.5, 0.5, 0.5),
-               sky_bottom=(0.5, 0.5, 0.5))
+               sky_bottom=(0.5, 0.5, 0.5), box=(-2.5, -1.0, -1.5, 1.0, 2.0, 2.25))
 CAMERA = Camera(eye=(6.5, -5.25, 4.0), target=(0.25, 0.5, -0.125), up=(0.0, 0.1, 1.0), fov=50.0, far=60.0)
 TRACING = Tracing(tracer="cubic", max_steps=300, refine_steps=5, tolerance=1e-4)
 CASES = {"patterned": PATTERNED, "sheet": SOLID, "solid": CARVED}

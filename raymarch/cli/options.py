@@ -130,6 +130,18 @@ def parse_background(text: str) -> Color | tuple[Color, Color] | str:
     return parse_color(value)
 
 
+def parse_box(text: str) -> tuple[float, ...]:
+    """``X0,Y0,Z0,X1,Y1,Z1``: six numbers, each written as any number option is (``-pi,0,0,pi,1,2``);
+    the Scene checks that they make a box."""
+    try:
+        values = tuple(parse_number(p) for p in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not X0,Y0,Z0,X1,Y1,Z1 (six numbers, which may use pi)") from None
+    if len(values) != 6:
+        raise argparse.ArgumentTypeError(f"{text!r} must have six numbers X0,Y0,Z0,X1,Y1,Z1")
+    return values
+
+
 def parse_range_pair(text: str) -> tuple[float, float]:
     """``LOW,HIGH`` with LOW < HIGH, both finite."""
     parts = text.split(",")
@@ -268,7 +280,8 @@ def _backend_option(parser: argparse.ArgumentParser) -> None:
 
 #: How the command line reads a value of each kind that argparse does not read by itself.
 _PARSERS: dict[str, Callable[[str], Any]] = {"real": parse_real, "int": int, "color": parse_color, "vector": parse_vector,
-                                              "pair": parse_range_pair, "background": parse_background}
+                                              "pair": parse_range_pair, "background": parse_background,
+                                              "box": parse_box}
 
 _PARTS = {"shape": _declared_options("shape"), "look": _declared_options("look"), "pattern": _declared_options("pattern"),
           "camera": _declared_options("camera"), "size": _size_option, "from-png": _from_png_option,
@@ -376,6 +389,10 @@ def scene_and_camera(args: argparse.Namespace) -> tuple[Scene, Camera]:
             scene = scene.replace(texture=stored_texture(from_png, scene.texture))
     scene_changes: dict[str, Any] = {name: getattr(args, name) for name, param in declarations(Scene).items()
                                      if value_kind(param) not in _OWN_KINDS and getattr(args, name, None) is not None}
+    if "box" in scene_changes:
+        scene_changes.setdefault("bounds", "cell")  # the box replaces a picture's cube; --bounds with it is refused
+    elif "bounds" in scene_changes:
+        scene_changes["box"] = None  # and a cube given replaces a picture's box
     if "formula" in scene_changes:
         scene_changes.setdefault("surface", "formula")
     elif scene_changes.get("surface", "formula") != "formula":

@@ -20,7 +20,7 @@ from ..model.tracing import Tracing
 from .glpass import GLPass
 from .ids import MODE_CUT, MODE_DATA, MODE_PLANE, OUTPUT_COLOR
 from .nodal import scene_prelude
-from .uniforms import frame_uniforms, shader_surface
+from .uniforms import box_uniforms, frame_uniforms, shader_surface
 
 
 def tracing_of(uniforms: dict[str, Any]) -> int:
@@ -120,12 +120,12 @@ class SectionRenderer(GLPass):
         uniforms = frame_uniforms(scene, camera, size, tracing or Tracing(), OUTPUT_COLOR, ssaa, ao_samples(ssaa))
         uniforms.update(self._uniforms(scene, plane, match, style or SectionStyle(), ssaa))
         uniforms["u_mode"] = MODE_CUT
-        if uniforms["u_bounds"] < 0.0 and scene.bounds == CELL:
+        if uniforms["u_bounds"] < 0.0 and scene.bounds == CELL and scene.box is None:
             # A surface that does not repeat (Lame) has no cell; the sheet ends at the box it
             # lies in, not at the far plane (which tinted the whole sky).
             extent = scene_extent(scene)
             if extent is not None:
-                uniforms["u_bounds"] = 1.001 * extent
+                uniforms.update(box_uniforms((1.001 * extent[0], 1.001 * extent[1])))
         # The renderer folds the eye into the period cell on the unbounded lattice; do the same to
         # the plane so that the two stay together.
         shift = np.asarray(uniforms["u_eye"]) - np.asarray(camera.eye, dtype=np.float64)

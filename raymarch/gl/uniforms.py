@@ -38,7 +38,7 @@ def shader_eye(scene: Scene, camera: Camera) -> tuple[np.ndarray, np.ndarray]:
     eye = np.asarray(camera.eye, dtype=np.float64)
     period = scene.period()
     cells = np.zeros(3)
-    if scene.clip_half_size() is None and period is not None:
+    if scene.clip_box() is None and period is not None:
         cells = np.round(eye / period)
         eye = eye - period * cells
     return eye, cells
@@ -58,9 +58,9 @@ def ao_radius(scene: Scene) -> float:
 def scene_uniforms(scene: Scene) -> dict[str, Any]:
     """The uniforms that describe the scene: those its declarations feed
     (:func:`raymarch.model.declare.declared_uniforms`), and those computed from several fields."""
-    bounds = scene.clip_half_size()
     return {
         **declared_uniforms(scene),
+        **box_uniforms(scene.clip_box()),
         "u_surface": shader_surface(scene),
         "u_solid_sign": {None: 0.0, "positive": 1.0, "negative": -1.0}[scene.solid],
         "u_caps": scene.capped,
@@ -68,13 +68,23 @@ def scene_uniforms(scene: Scene) -> dict[str, Any]:
         "u_blend_weights": blend_weights(scene.surface, scene.blend) if scene.surface in MINIMAL else (0.0, 0.0),
         "u_power": scene.p if math.isfinite(scene.p) else 1.0,
         "u_power_inf": not math.isfinite(scene.p),
-        "u_bounds": -1.0 if bounds is None else bounds,
         "u_period": scene.period() or 0.0,
         "u_feature_scale": feature_scale(scene),
         "u_ao_radius": ao_radius(scene),
         "u_texture_on": scene.texture is not None,
         "u_texture": 0,
     }
+
+
+def box_uniforms(box: tuple[np.ndarray, np.ndarray] | None) -> dict[str, Any]:
+    """The clip box as the shaders take it: its centre and half-sizes, and ``u_bounds``, its
+    largest half-size (negative for none: the unbounded lattice)."""
+    if box is None:
+        return {"u_bounds": -1.0, "u_box_center": (0.0, 0.0, 0.0), "u_box_half": (0.0, 0.0, 0.0)}
+    low, high = box
+    half = (high - low) / 2.0
+    return {"u_bounds": float(np.max(half)), "u_box_center": tuple(float(x) for x in (low + high) / 2.0),
+            "u_box_half": tuple(float(x) for x in half)}
 
 
 def camera_uniforms(scene: Scene, camera: Camera, size: tuple[int, int]) -> dict[str, Any]:

@@ -164,7 +164,7 @@ def schema_fields(cls: type) -> dict[str, Spec]:
 def _spell(option: str, kind: str, value: Any) -> str:
     if kind == "bool":
         return option if value else "--no-" + option.removeprefix("--")
-    if kind in ("color", "vector", "pair"):
+    if kind in ("color", "vector", "pair", "box"):
         return f"{option}=" + ",".join(repr(float(x)) for x in value)
     if kind == "real":
         return f"{option} {float(value)!r}"

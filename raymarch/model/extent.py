@@ -51,13 +51,13 @@ Axes = tuple[np.ndarray, np.ndarray, np.ndarray]
 def sample_region(scene: Scene) -> tuple[np.ndarray, np.ndarray] | None:
     """The box (low and high corners) that holds all ``scene`` draws: its clip box, or around a
     Lamé surface's own box [-r, r]³ when that is smaller; None for the unbounded lattice."""
-    half = scene.clip_half_size()
+    box = scene.clip_box()
     if scene.surface == "lame":
         own = float(scene.r) * (1.0 + UNCLIPPED_SLACK)
-        half = own if half is None else min(half, own)
-    if half is None:
-        return None
-    return np.full(3, -float(half)), np.full(3, float(half))
+        if box is None:
+            return np.full(3, -own), np.full(3, own)
+        return np.maximum(box[0], -own), np.minimum(box[1], own)
+    return box
 
 
 def _axes(low: np.ndarray, high: np.ndarray, n: int) -> Axes:

@@ -128,13 +128,26 @@ def frame_box(half: float, direction: VectorLike, up: VectorLike = (0.0, 0.0, 1.
     return Camera(eye=eye, target=(0.0, 0.0, 0.0), up=tuple(float(x) for x in up), fov=fov, far=far)  # type: ignore[arg-type]
 
 
-def scene_extent(scene: Scene) -> float | None:
-    """Half-size of the box that holds what ``scene`` draws: its clip box, or for a Lamé surface
-    without one the box [-r, r]^3 it lies in; None for the unbounded lattice."""
-    half = scene.clip_half_size()
-    if half is None and scene.surface == "lame":
-        return float(scene.r)
-    return half
+def scene_extent(scene: Scene) -> tuple[np.ndarray, np.ndarray] | None:
+    """The low and high corners of the box that holds what ``scene`` draws: its clip box, or
+    for a Lamé surface without one the box [-r, r]^3 it lies in; None for the unbounded lattice."""
+    box = scene.clip_box()
+    if box is None and scene.surface == "lame":
+        return np.full(3, -float(scene.r)), np.full(3, float(scene.r))
+    return box
+
+
+def frame_corners(box: tuple[np.ndarray, np.ndarray], direction: VectorLike, up: VectorLike, fov: float,
+                  aspect: float) -> Camera:
+    """The camera looking along ``direction`` that shows the whole box with these corners: the
+    cube [-B, B]^3 by :func:`frame_box`, any other box by :func:`frame_points` of its corners."""
+    low, high = box
+    if np.all(low == -high) and np.all(high == high[0]):
+        return frame_box(float(high[0]), direction, up, fov, aspect)
+    corners = np.array([[(low, high)[(i >> k) & 1][k] for k in range(3)] for i in range(8)])
+    fitted = frame_points(corners, direction, up, fov, aspect)
+    assert fitted is not None  # eight distinct corners always frame
+    return fitted
 
 
 def unbounded_distance(scene: Scene) -> float:
@@ -233,11 +246,11 @@ def frame_scene(scene: Scene, camera: Camera, aspect: float) -> Camera:
     in which nothing is drawn from :func:`frame_box` (looking at the box centre); the
     unbounded lattice from :func:`unbounded_distance`, looking at the origin."""
     forward = np.subtract(camera.target, camera.eye, dtype=np.float64)
-    half = scene_extent(scene)
-    if half is not None:
+    box = scene_extent(scene)
+    if box is not None:
         points = drawn_points(scene)
         fitted = None if points is None else frame_points(points, forward, camera.up, camera.fov, aspect)
-        framed = fitted if fitted is not None else frame_box(half, forward, camera.up, camera.fov, aspect)
+        framed = fitted if fitted is not None else frame_corners(box, forward, camera.up, camera.fov, aspect)
         return camera.replace(eye=framed.eye, target=framed.target, far=max(camera.far, framed.far))
     distance = unbounded_distance(scene)
     unit = forward / np.linalg.norm(forward)
@@ -332,6 +345,12 @@ def default_camera(scene: Scene, aspect: float, camera: Camera | None = None) ->
     draws something bounded; unchanged for the unbounded lattice."""
     camera = Camera() if camera is None else camera
     return camera if scene_extent(scene) is None else frame_scene(scene, camera, aspect)
+
+
+def inside_corners(point: VectorLike, box: tuple[np.ndarray, np.ndarray] | None) -> bool:
+    """Whether ``point`` lies inside the box with these corners (never, for no box)."""
+    p = np.asarray(point, dtype=np.float64)
+    return box is not None and bool(np.all(box[0] < p) and np.all(p < box[1]))
 
 
 def inside_box(point: VectorLike, half: float | None) -> bool:

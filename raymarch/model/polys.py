@@ -43,7 +43,8 @@ def default_color_range(scene: Any) -> tuple[float, float]:
     """The range ``--color-by`` maps onto the colormap when none is given: for curvatures the
     2nd to 98th percentile over points of the drawn surfaces (symmetric about 0 for the mean
     curvature), found without drawing; for x, y, z the clip box (or the period cell)."""
-    half = scene.clip_half_size() or (scene.period() or 2.0 * math.pi) / 2.0
+    box = scene.clip_box()
+    half = float(np.max(np.abs(box))) if box is not None else (scene.period() or 2.0 * math.pi) / 2.0
     if scene.color_by == "true-distance":
         poly, truth = scene.poly(), scene.true_poly()
         points = surface_points(poly, scene.c, half) if poly is not None else np.zeros((0, 3))
@@ -53,6 +54,9 @@ def default_color_range(scene: Any) -> tuple[float, float]:
         reach = float(np.quantile(np.abs(distance), 0.98)) or 1e-6
         return (-reach, reach)
     if scene.color_by not in CURVATURE_COLORS:
+        if box is not None and scene.color_by in ("x", "y", "z"):
+            axis = "xyz".index(scene.color_by)
+            return (float(box[0][axis]), float(box[1][axis]))
         return (-half, half)
     poly = scene_poly(scene.surface, scene.formula, True, scene.blend)
     assert poly is not None

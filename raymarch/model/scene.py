@@ -43,6 +43,7 @@ MAX_OUTLINE = 32
 #: Largest half-size of the clip box: far beyond any ray's reach (rays end at --far).
 MAX_BOUNDS = 1e9
 Bounds = Union[float, str, None]
+Box = tuple[float, float, float, float, float, float]
 
 
 def _numbers(value: Any) -> tuple[float, ...] | None:
@@ -79,6 +80,8 @@ def _parameter(name: str, **param: Any) -> Any:
 
 
 def _spell_bounds(scene: "Scene") -> list[str]:
+    if scene.box is not None:
+        return []  # the box replaces the cube (--box), which needs the default bounds
     return [f"--bounds {'none' if scene.bounds is None else scene.bounds}"]
 
 
@@ -157,6 +160,12 @@ class Scene:
     bounds: Bounds = declare(CELL, help="clip to [-B, B]^3; 'cell' (default) is one period cell, 'none' the unbounded "
                              "lattice", metavar="B|cell|none", kind="bounds", spec=BoundsSpec(), part="shape",
                              store="own", spell=_spell_bounds, check=lambda option, value: _check_bounds(value))
+    #: any axis-aligned clip box (x0, y0, z0, x1, y1, z1) instead of the cube of ``bounds``
+    box: Box | None = declare(None, help="clip to the axis-aligned box X0,Y0,Z0,X1,Y1,Z1 (x0 < x1, y0 < y1, z0 < z1, "
+                              f"each within +-{MAX_BOUNDS:g}) instead of the cube of --bounds", metavar="X0,Y0,Z0,X1,Y1,Z1",
+                              kind="box", spec=Optional(Vector(6, Number(-MAX_BOUNDS, MAX_BOUNDS), "six numbers "
+                                                                "[x0, y0, z0, x1, y1, z1]")),
+                              part="shape", check=lambda option, value: None if value is None else _check_box(value))
     #: sheet |f - c| < thickness (0: the bare surface)
     thickness: float = declare(0.0, help="a sheet: the solid between f = c - T and f = c + T, capped on the clip box",
                                metavar="T", spec=Number(0.0, 1e6), part="shape", uniform="u_thickness", sweep=True)
@@ -255,8 +264,10 @@ class Scene:
                                  f"sheets and solids are drawn for {', '.join(SOLID_SURFACES)}, not {self.surface}")
         if self.thickness > 0.0 and self.solid is not None:
             raise ParameterError("solid", "a sheet (--thickness) is already a solid; give one of --thickness and --solid")
-        if self.surface == "formula" and self.bounds == CELL:
+        if self.surface == "formula" and self.bounds == CELL and self.box is None:
             _check_cell(self.period())
+        if self.box is not None and self.bounds != CELL:
+            raise ParameterError("box", "give one of --box and --bounds: the box replaces the cube")
         if self.ground and self.bounds is None:
             raise ParameterError("ground", "the ground lies under the clip box, and --bounds none has none")
         if self.texture is not None and not self.family.can("patterns"):
@@ -320,8 +331,19 @@ class Scene:
             return None if poly is None else common_period(poly)
         return self.family.period({name: getattr(self, name) for name in PARAMETERS})
 
+    def clip_box(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The clip box's low and high corners (float64): the ``box``, or the cube [-B, B]^3 of
+        ``bounds``; None when the surface is traced unbounded."""
+        if self.box is not None:
+            return np.array(self.box[:3], dtype=np.float64), np.array(self.box[3:], dtype=np.float64)
+        half = self.clip_half_size()
+        return None if half is None else (np.full(3, -half), np.full(3, half))
+
     def clip_half_size(self) -> float | None:
-        """Half-size B of the clip box [-B, B]^3, or None when the surface is traced unbounded."""
+        """Half-size B of the clip cube [-B, B]^3, or None when the surface is traced unbounded.
+        A scene with a ``box`` has no half-size: everything that clips asks :meth:`clip_box`."""
+        if self.box is not None:
+            raise ValueError("a scene clipped to a --box has no half-size; use Scene.clip_box()")
         if self.bounds == CELL:
             period = self.period()
             return None if period is None else period / 2.0
@@ -402,6 +424,18 @@ def _check_cell(period: float | None) -> None:
         raise ParameterError("formula", f"its period cell is {period:.6g} on a side, past the largest clip box "
                                         f"(half-size at most {MAX_BOUNDS:g}), so --bounds cell cannot draw it; "
                                         f"give --bounds B with B in (0, {MAX_BOUNDS:g}], or --bounds none")
+
+
+def _check_box(value: Any) -> Box:
+    corners = _numbers(value)
+    if corners is None or len(corners) != 6 or not all(math.isfinite(x) for x in corners):
+        raise ParameterError("box", f"{shown(value)} is not six finite numbers X0,Y0,Z0,X1,Y1,Z1")
+    if not all(abs(x) <= MAX_BOUNDS for x in corners):
+        raise ParameterError("box", f"{shown(value)}: each corner coordinate must be within +-{MAX_BOUNDS:g}")
+    if not all(corners[i] < corners[i + 3] for i in range(3)):
+        raise ParameterError("box", f"{shown(value)} is empty: each low corner coordinate must be below its high one "
+                                    "(x0 < x1, y0 < y1, z0 < z1)")
+    return corners  # type: ignore[return-value]
 
 
 def _check_bounds(value: Bounds) -> Bounds:

@@ -79,6 +79,8 @@ def check_mesh_support() -> None:
 
 def mesh_box(scene: Scene) -> float:
     """Half-size B of the box [−B, B]³ meshed: the scene's clip box, which must be finite."""
+    if scene.box is not None:
+        raise UsageError("--box: export-mesh meshes the cube of --bounds (B or cell) so far; give --bounds B")
     half = scene.clip_half_size()
     if half is None:
         why = "the unbounded lattice cannot be meshed" if scene.bounds is None else f"{scene.surface} has no period cell"

@@ -25,7 +25,7 @@ import numpy as np
 from ..io.textures import BUILTIN
 from ..model.camera import Camera
 from ..model.errors import ParameterError
-from ..model.framing import frame_scene, inside_box, scene_extent
+from ..model.framing import frame_scene, inside_corners, scene_extent
 from ..model.navigation import approach, approach_distance, fly, look, orbit, pan, pixel_size
 from ..model.planes import Plane
 from ..model.scene import TEXTURED_SURFACES, Scene
@@ -387,10 +387,10 @@ class Controller(SectionKeys):
         """Show the next bounds of the cycle (shift: the previous one); a box that grows, or
         that the eye would be inside, is framed again (:func:`raymarch.model.framing.frame_scene`)."""
         before = scene_extent(self.scene)
-        self.set_scene(self.scene.replace(bounds=next_bounds(self.scene, -1 if mods & keys.MOD_SHIFT else 1)))
+        self.set_scene(self.scene.replace(bounds=next_bounds(self.scene, -1 if mods & keys.MOD_SHIFT else 1), box=None))
         after = scene_extent(self.scene)
-        grew = after is not None and before is not None and after > before
-        if grew or inside_box(self.camera.eye, after):
+        grew = after is not None and before is not None and bool(np.any(after[1] - after[0] > before[1] - before[0]))
+        if grew or inside_corners(self.camera.eye, after):
             self._frame()
             self.say(f"bounds: {describe_bounds(self.scene)} (framed)")
         else:

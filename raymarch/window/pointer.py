@@ -46,17 +46,19 @@ def pixel_ray(camera: Camera, size: Sequence[int], pixel: Sequence[int]) -> np.n
     return ray / np.linalg.norm(ray)
 
 
-def _box_span(eye: np.ndarray, ray: np.ndarray, half: float | None, far: float) -> tuple[float, float]:
-    """Where the ray is inside the clip box [-half, half]^3 (all of [0, far] for no box)."""
-    if half is None:
+def _box_span(eye: np.ndarray, ray: np.ndarray, box: tuple[np.ndarray, np.ndarray] | None,
+              far: float) -> tuple[float, float]:
+    """Where the ray is inside the clip box with these corners (all of [0, far] for no box)."""
+    if box is None:
         return 0.0, far
+    low, high = box
     near, away = 0.0, far
     for axis in range(3):
         if ray[axis] == 0.0:
-            if abs(eye[axis]) > half:
+            if not low[axis] <= eye[axis] <= high[axis]:
                 return 1.0, 0.0
             continue
-        a, b = (-half - eye[axis]) / ray[axis], (half - eye[axis]) / ray[axis]
+        a, b = (low[axis] - eye[axis]) / ray[axis], (high[axis] - eye[axis]) / ray[axis]
         near, away = max(near, min(a, b)), min(away, max(a, b))
     return near, away
 
@@ -74,7 +76,7 @@ def cut_depth(scene: Scene, plane: Plane, eye: np.ndarray, ray: np.ndarray, surf
     dn = float(np.dot(normal, ray))
     if dn != 0.0:
         t = (offset - float(np.dot(normal, eye))) / dn
-        near, away = _box_span(eye, ray, scene.clip_half_size(), far)
+        near, away = _box_span(eye, ray, scene.clip_box(), far)
         if 0.0 < t < best and near <= t <= away:
             best = t
     return best

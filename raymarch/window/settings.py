@@ -75,6 +75,8 @@ def bounds_options(scene: Scene) -> list[tuple[Any, str]]:
 
 def describe_bounds(scene: Scene) -> str:
     """``scene``'s bounds for the overlay: the label of the cycle's entry, or the box's size."""
+    if scene.box is not None:
+        return "box " + ",".join(f"{x:g}" for x in scene.box)
     for value, label in bounds_options(scene):
         if _same_bounds(value, scene.bounds):
             return label
@@ -91,7 +93,8 @@ def next_bounds(scene: Scene, direction: int = 1) -> Any:
     """The bounds after (``direction`` > 0) or before ``scene``'s in the cycle; a box that is not
     in the cycle (one from the command line) starts it again."""
     options = [value for value, _ in bounds_options(scene)]
-    index = next((i for i, value in enumerate(options) if _same_bounds(value, scene.bounds)), None)
+    index = None if scene.box is not None else next(
+        (i for i, value in enumerate(options) if _same_bounds(value, scene.bounds)), None)
     if index is None:  # a box from the command line: start the cycle again
         return options[0]
     return options[(index + (1 if direction > 0 else -1)) % len(options)]
@@ -149,10 +152,13 @@ def section_step(scene: Scene, fine: bool = False) -> float:
 
 
 def section_limit(scene: Scene, normal: Any) -> float:
-    """Largest |n . p| over the clip box [-B, B]^3 (B * |n|_1): past it the plane cuts nothing
-    or everything. Unbounded scenes have no limit."""
-    half = scene.clip_half_size()
-    return math.inf if half is None else half * float(np.sum(np.abs(np.asarray(normal, dtype=np.float64))))
+    """Largest |n . p| over the clip box (B * |n|_1 for the cube [-B, B]^3): past it the plane
+    cuts nothing or everything. Unbounded scenes have no limit."""
+    box = scene.clip_box()
+    if box is None:
+        return math.inf
+    n = np.asarray(normal, dtype=np.float64)
+    return float(np.sum(np.maximum(np.abs(box[0] * n), np.abs(box[1] * n))))
 
 
 def step_section(scene: Scene, offset: float, normal: Any, direction: int, fine: bool = False) -> float:

@@ -219,7 +219,7 @@ float drawn_distance(vec3 p, float g, vec3 grad) {
     float d = abs(g) / max(sqrt(grad2), 1e-6);
     if (u_bounds < 0.0) return d;
     vec3 foot = p - grad * (g / max(grad2, 1e-12));
-    return d + length(max(abs(foot) - vec3(u_bounds), vec3(0.0)));
+    return d + length(max(abs(foot - u_box_center) - u_box_half, vec3(0.0)));
 }
 
 // The smallest ratio drawn distance / t over the segment [t0, t1] of a ray, from the Hermite
