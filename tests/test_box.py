@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import reference as ref
 from PIL import Image
 from raymarch.cli.main import main as raymarch
 from raymarch.gl.renderer import Renderer
@@ -17,6 +16,8 @@ from raymarch.model.camera import Camera
 from raymarch.model.errors import ParameterError
 from raymarch.model.framing import default_camera
 from raymarch.model.scene import Scene
+
+import reference as ref
 
 SIZE = (64, 48)
 BOX = (-1.0, 0.5, -2.0, 2.5, 4.0, 1.25)  # off the origin, no side equal
@@ -43,7 +44,7 @@ def march_solid(c: float, box: tuple[float, ...], camera: Camera, size: tuple[in
     depth[inside & (g0 > 0.0)] = enter[inside & (g0 > 0.0)]
     todo = inside & ~(g0 > 0.0)
     step = 0.01  # |grad f| <= 3: no crossing pair closer than this is missed where it matters
-    t, g = enter.copy(), g0
+    t = enter.copy()
     for _ in range(int(np.max(np.where(todo, leave - enter, 0.0)) / step) + 2):
         t_next = np.minimum(t + step, leave)
         g_next = gyroid(eye + t_next[..., None] * dirs) - c
@@ -55,7 +56,7 @@ def march_solid(c: float, box: tuple[float, ...], camera: Camera, size: tuple[in
             hi, lo = np.where(up, mid, hi), np.where(up, lo, mid)
         depth[crossed] = hi[crossed]
         todo &= ~crossed & (t_next < leave)
-        t, g = t_next, g_next
+        t = t_next
         if not todo.any():
             break
     return depth
