@@ -52,8 +52,8 @@ def sample_region(scene: Scene) -> tuple[np.ndarray, np.ndarray] | None:
     """The box (low and high corners) that holds all ``scene`` draws: its clip box, or around a
     Lamé surface's own box [-r, r]³ when that is smaller; None for the unbounded lattice."""
     box = scene.clip_box()
-    if scene.surface == "lame":
-        own = float(scene.r) * (1.0 + UNCLIPPED_SLACK)
+    if scene.family.own_extent is not None:
+        own = scene.family.own_extent(scene.parameters) * (1.0 + UNCLIPPED_SLACK)
         if box is None:
             return np.full(3, -own), np.full(3, own)
         return np.maximum(box[0], -own), np.minimum(box[1], own)

@@ -132,8 +132,10 @@ def scene_extent(scene: Scene) -> tuple[np.ndarray, np.ndarray] | None:
     """The low and high corners of the box that holds what ``scene`` draws: its clip box, or
     for a Lamé surface without one the box [-r, r]^3 it lies in; None for the unbounded lattice."""
     box = scene.clip_box()
-    if box is None and scene.surface == "lame":
-        return np.full(3, -float(scene.r)), np.full(3, float(scene.r))
+    own = scene.family.own_extent
+    if box is None and own is not None:
+        half = own(scene.parameters)
+        return np.full(3, -half), np.full(3, half)
     return box
 
 

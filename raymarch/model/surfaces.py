@@ -13,6 +13,7 @@ from typing import Callable, Mapping
 
 from .errors import ParameterError
 from .nodal import BUILTINS, NODAL_SHADER_ID, formula_reach
+from .own_fields import OwnField, lame_field, mucube_field, triple_cos_field
 from .values import is_real, shown, to_float
 
 __all__ = ["ParameterError", "Parameter", "Surface", "SURFACES", "PARAMETERS", "get_surface"]
@@ -104,6 +105,11 @@ class Surface:
     levels: tuple[float, float] | None = None  # the range of c whose level set is not empty
     period_rule: Callable[[Mapping[str, float]], float | None] = _two_pi
     capabilities: frozenset[str] = frozenset()
+    #: its own float64 field, of its parameters (None: a trigonometric polynomial's, or none)
+    own_field: Callable[[Mapping[str, float]], OwnField] | None = None
+    #: the half-size of the cube around the origin it lies in, of its parameters, for a surface
+    #: that is bounded without a clip box (the Lamé surface in [-r, r]^3); None: unbounded
+    own_extent: Callable[[Mapping[str, float]], float] | None = None
 
     def can(self, capability: str) -> bool:
         """Whether the family can be drawn as ``capability`` (:data:`CAPABILITIES`)."""
@@ -139,11 +145,12 @@ SURFACES: Mapping[str, Surface] = MappingProxyType(
             1,
             ("s", "r", "h"),
             "triple cos surface cos kx + cos ky + cos kz = 2 + cos(s pi) - floor(s) h, k = s pi / r",
-            period_rule=_triple_cos_period, capabilities=frozenset(("patterns",)),
+            period_rule=_triple_cos_period, capabilities=frozenset(("patterns",)), own_field=triple_cos_field,
         ),
-        "lame": Surface("lame", 2, ("p", "r"), "Lame surface |x|^p + |y|^p + |z|^p = r^p", period_rule=_no_period),
+        "lame": Surface("lame", 2, ("p", "r"), "Lame surface |x|^p + |y|^p + |z|^p = r^p", period_rule=_no_period,
+                        own_field=lame_field, own_extent=lambda values: float(values["r"])),
         "mucube": Surface("mucube", 3, (), "mucube {4,6|4}: the squares between two congruent jungle gyms of cubes",
-                          capabilities=frozenset(("patterns",))),
+                          capabilities=frozenset(("patterns",)), own_field=mucube_field),
         **{
             name: Surface(name, NODAL_SHADER_ID, ("c",), f"{nodal.meaning}: {nodal.formula} = c", nodal.level_range,
                           capabilities=frozenset(("sheets", "true-distance") if name in _KNOWN_TRUE else ("sheets",)))
