@@ -273,3 +273,13 @@ def test_grade_refusals(tmp_path: Path, capsys) -> None:
     assert err.startswith("--wall-grade:")
     err = refused(tmp_path, capsys, "--surface", "gyroid", "--thickness-grade", "y:0.1,0.3", "--thickness", "0.2")
     assert err.startswith("--thickness-grade:") and "--thickness" in err
+
+
+def test_a_wall_wider_than_the_surfaces_reach_is_reported(tmp_path: Path, capsys) -> None:
+    """Lidinoid's faces fold at a 1 mm wall in a 10 mm cell (0.6 mm does not): the summary and the
+    report say so instead of claiming the design's wall."""
+    _, said, data = export(tmp_path, capsys, "l.stl", "--surface", "lidinoid", "--wall", "1", "--cell-size",
+                           str(CELL), resolution=32)
+    assert data["design_warning"] is not None and "reach" in data["design_warning"]
+    assert "warning: the thinnest wall measured is" in said
+    assert data["thinnest_wall"]["length"] < 0.9

@@ -53,6 +53,8 @@ _CORRECTION = 0.25
 #: point still moving after these is not taken as converged), and the move that ends them.
 NEWTON_STEPS = 8
 _CONVERGED = 1e-7
+#: Steps of the gradient flow's foot where Newton's method finds no closest point.
+_FOOT_STEPS = 12
 
 Derivatives = Callable[[np.ndarray, int], tuple[np.ndarray, ...]]
 
@@ -224,7 +226,29 @@ def signed_distance(derive: Derivatives, w: np.ndarray, c: float, p: np.ndarray,
             exact, normal, good = closest_points(derive, c, p[near], p[near] - d[near, None] * n)
             at = near[good]
             d[at], grad_d[at] = exact[good], normal[good]
+            failed = near[~good]
+            if len(failed):
+                d[failed], grad_d[failed] = _upper_bound(derive, c, p[failed], f[failed] - c)
     return d, grad_d, (np.abs(d) < cap) & (norm > 0.0)
+
+
+@np.errstate(divide="ignore", invalid="ignore", over="ignore")
+def _upper_bound(derive: Derivatives, c: float, x: np.ndarray, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where Newton's method finds no closest point (near a focal point or a medial axis, where
+    the wall is wider than the surface's reach): the distance to the foot of the gradient flow
+    (y ← y − (f − c) ∇f/|∇f|², a point of S), an upper bound of the true distance, signed by the
+    side of x, with its gradient (x − y)/|x − y| signed likewise. Never nearer than the true
+    distance, so such points never put a sliver of sheet where the true sheet has none."""
+    y = x.copy()
+    for _ in range(_FOOT_STEPS):
+        value, grad = derive(y, 1)
+        y = y - ((value - c) / np.einsum("pi,pi->p", grad, grad))[:, None] * grad
+    offset = x - y
+    distance = np.sqrt(np.einsum("pi,pi->p", offset, offset))
+    sign = np.where(h >= 0.0, 1.0, -1.0)
+    unit = offset / np.maximum(distance, 1e-300)[:, None]
+    bad = ~np.isfinite(distance)
+    return np.where(bad, np.inf, sign * distance), np.where(bad[:, None], 0.0, sign[:, None] * unit)
 
 
 def design_field(poly: TrigPoly, c: float, design: Design, half: float = math.pi) -> DrawnField:

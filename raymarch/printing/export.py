@@ -324,6 +324,9 @@ def report(result: MeshExport, out: Path) -> list[str]:
                  f"({result.max_distance / grid.step:.3g} grid steps)")
     if result.design is not None:
         lines.extend(result.design.summary(scale, result.unit))
+        warning = design_warning(result)
+        if warning is not None:
+            lines.append(f"warning: {warning}")
     lines.extend(_measure_lines(result))
     side = 2.0 * grid.half * scale
     units = "" if mm else " (world units; --cell-size MM writes millimetres)"
@@ -331,6 +334,23 @@ def report(result: MeshExport, out: Path) -> list[str]:
                  f"on {result.renderer_name}, meshed in {result.mesh_seconds:.2f} s, checked in {result.check_seconds:.2f} s, "
                  f"measured in {result.measure_seconds:.2f} s")
     return lines
+
+
+def design_warning(result: MeshExport) -> str | None:
+    """What the report says when a wall design's thinnest measured wall is well below its design
+    wall: the sheet is wider there than the surface's reach (a radius of curvature, or half a
+    channel), its faces fold, and the field falls back to the distance estimate."""
+    design = None if result.design is None else result.design.design
+    measures = result.measures
+    if design is None or design.kind != "wall" or measures is None or measures.wall is None:
+        return None
+    least = min(design.low, design.high)
+    if measures.wall.length >= 0.9 * least:
+        return None
+    unit = " mm" if result.unit == "mm" else " units"
+    return (f"the thinnest wall measured is {measures.wall.length * result.scale:.3g}{unit}, under the design's "
+            f"{least * result.scale:.3g}{unit}: the wall is wider than the surface's reach there (a radius of "
+            f"curvature or half a channel), where its faces fold; a thinner wall or a larger --cell-size avoids it")
 
 
 def _units(result: MeshExport) -> tuple[str, str, str]:
@@ -393,6 +413,7 @@ def report_json(result: MeshExport, out: Path, scene: Scene) -> dict[str, Any]:
     }
     if result.design is not None:
         data.update(result.design.json(scale, result.unit))
+        data["design_warning"] = design_warning(result)
     if measures is None:  # an open surface: its area only
         data["area"] = {"value": mesh_area(result.mesh.vertices, result.mesh.faces) * scale ** 2, "error": None}
         return data
