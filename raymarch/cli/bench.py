@@ -12,6 +12,8 @@ from ..bench.shading import bench_nodal, bench_shading, report_shading
 from ..bench.tracers import bench_tracers, report
 from ..gl.context import BACKENDS
 from ..model.errors import UsageError
+from ..model.meshing import MAX_RESOLUTION as MAX_MESH_RESOLUTION
+from ..printing.bench import bench_export, report_export
 from .limits import MAX_FRAMES, MAX_REPEATS, MAX_RESOLUTION, MIN_RESOLUTION, whole
 from .options import parse_size
 
@@ -24,6 +26,10 @@ def run_bench(args: argparse.Namespace) -> int:
         raise UsageError(f"--sweep-frames: {args.sweep_frames} is outside 2..{MAX_FRAMES}")
     if not MIN_RESOLUTION <= args.grid <= MAX_RESOLUTION:
         raise UsageError(f"--grid: {args.grid} is outside {MIN_RESOLUTION}..{MAX_RESOLUTION}")
+    if args.export is not None:
+        export = bench_export(args.export, args.repeats, args.backend)
+        print(json.dumps({"export_mesh": export}, indent=2) if args.json else report_export(export))
+        return 0
     results, info = bench_tracers(args.size, args.repeats, args.backend)
     shading = bench_shading(args.size, args.repeats, args.backend)
     nodal = bench_nodal(args.size, args.backend)
@@ -52,6 +58,9 @@ def register_command(commands: Any) -> None:
                         help=f"marching-cubes grid, {MIN_RESOLUTION}..{MAX_RESOLUTION} "
                              "(96^3 gives about 70,000 triangles)")
     parser.add_argument("--no-mesh", action="store_true", help="skip the meshing comparison (needs scikit-image)")
+    parser.add_argument("--export", type=whole(MIN_RESOLUTION, MAX_MESH_RESOLUTION), metavar="N",
+                        help="time only export-mesh of a gyroid sheet at N grid points per side, by phase "
+                             f"(the least of --repeats runs), {MIN_RESOLUTION}..{MAX_MESH_RESOLUTION}")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument("--backend", choices=list(BACKENDS), default="auto")
     parser.set_defaults(run=run_bench)

@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from ..model.errors import UsageError
 from ..model.meshing import MAX_RESOLUTION, MIN_RESOLUTION
 from ..printing.design import DENSITY_SHEETS, DesignOptions
 from ..printing.export import DEFAULT_RESOLUTION, export_mesh, report
@@ -23,8 +24,6 @@ def run(args: argparse.Namespace) -> int:
                            thickness_given=getattr(args, "thickness", None) is not None,
                            solid_given=getattr(args, "solid", None) is not None)
     if args.density_sheet is not None and args.density is None:
-        from ..model.errors import UsageError
-
         raise UsageError("--density-sheet: it says what --density solves; give --density F too")
     result = export_mesh(scene, out, args.resolution, args.cell_size, args.backend, inputs=inputs, nozzle=args.nozzle,
                          min_body=args.min_body, report_path=None if args.report is None else Path(args.report),

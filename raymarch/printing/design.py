@@ -19,7 +19,7 @@ from ..model.errors import ParameterError, UsageError
 from ..model.polys import scene_poly
 from ..model.scene import Scene
 from ..model.trigpoly import TrigPoly
-from ..model.values import is_real, to_float
+from ..model.values import is_real, parse_number, to_float
 from ..model.walls import AXES, Design, solve_density
 
 __all__ = ["DesignOptions", "Resolved", "parse_grade", "resolve"]
@@ -92,15 +92,13 @@ class Resolved:
 
 def parse_grade(option: str, text: str) -> tuple[int, float, float]:
     """``AXIS:A,B`` as (axis 0..2, A, B); a UsageError naming ``option``."""
-    from ..cli.options import parse_real  # the numbers the other options read (pi, 2pi/3, ...)
-
     head, sep, tail = text.partition(":")
     parts = tail.split(",")
     if not sep or head.strip().lower() not in AXES or len(parts) != 2:
         raise UsageError(f"{option}: {text!r} is not AXIS:A,B (AXIS x, y or z; A at the box's low face, B at its high)")
     try:
-        a, b = (parse_real(p) for p in parts)
-    except Exception:
+        a, b = (parse_number(p) for p in parts)  # the numbers the other options read (pi, 2pi/3, ...)
+    except ValueError:
         raise UsageError(f"{option}: {text!r}: A and B must be numbers") from None
     return AXES.index(head.strip().lower()), a, b
 

@@ -23,6 +23,7 @@ from ..model.errors import UsageError
 from ..model.fields import DrawnField, drawn_field
 from ..model.meshcheck import MeshCheck, check_mesh, float32_positions
 from ..model.meshing import MAX_RESOLUTION, MESH_EXTRA, Grid, Mesh, bodies, build_mesh, check_resolution, enclosed_volume
+from ..model.polys import scene_poly
 from ..model.scene import Scene
 from ..model.values import is_real, to_float
 from ..model.walls import Design, design_field, sample_grid
@@ -180,8 +181,6 @@ def mesh_scene(scene: Scene, resolution: int, sampler: GridSampler | None,
 
 
 def _design_poly(scene: Scene) -> Any:
-    from ..model.polys import scene_poly
-
     poly = scene_poly(scene.surface, scene.formula, True, scene.blend)
     if poly is None:
         raise UsageError(f"sheets are made of trigonometric polynomials, not {scene.surface}")

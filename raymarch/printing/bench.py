@@ -1,17 +1,16 @@
 """The mesh export bench: ``raymarch export-mesh`` of a gyroid sheet timed by phase (sampling,
 meshing, the check as written, measuring, writing) and as a whole, at a resolution (256 in
-docs/printing.md's numbers). Run it as ``python -m raymarch.bench.export [N] [--repeat R]``."""
+docs/printing.md's numbers): ``raymarch bench --export N``."""
 
 from __future__ import annotations
 
-import argparse
-import json
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 from ..model.scene import Scene
+from .export import export_mesh
 
 __all__ = ["bench_export"]
 
@@ -19,8 +18,6 @@ __all__ = ["bench_export"]
 def bench_export(resolution: int = 256, repeat: int = 1, backend: str = "auto") -> dict[str, Any]:
     """Seconds per phase and in all (the least of ``repeat`` runs) of meshing the gyroid sheet
     |f| < 0.3 in its period cell at ``resolution`` and writing it as a binary STL."""
-    from ..printing.export import export_mesh
-
     scene = Scene(surface="gyroid", thickness=0.3, c=0.0)
     best: dict[str, Any] | None = None
     with tempfile.TemporaryDirectory() as folder:
@@ -38,15 +35,10 @@ def bench_export(resolution: int = 256, repeat: int = 1, backend: str = "auto") 
     return best
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Print the bench as JSON."""
-    parser = argparse.ArgumentParser(prog="python -m raymarch.bench.export", description=__doc__)
-    parser.add_argument("resolution", type=int, nargs="?", default=256)
-    parser.add_argument("--repeat", type=int, default=1)
-    args = parser.parse_args(argv)
-    print(json.dumps(bench_export(args.resolution, args.repeat), indent=2))
-    return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+def report_export(run: dict[str, Any]) -> str:
+    """The bench as a table: seconds per phase and in all."""
+    rows = [("sample", run["sample_s"]), ("mesh", run["mesh_s"]), ("check as written", run["check_s"]),
+            ("measure", run["measure_s"]), ("write and the rest", run["write_and_rest_s"]), ("total", run["total_s"])]
+    lines = [f"export-mesh, gyroid sheet |f| < 0.3 at {run['resolution']}^3: {run['triangles']:,} triangles"]
+    lines += [f"  {name:<20}{seconds:8.2f} s" for name, seconds in rows]
+    return "\n".join(lines)
