@@ -46,10 +46,13 @@ class DrawnField:
     lipschitz: float
     poly: TrigPoly | None
     levels: tuple[float, ...]
+    #: g alone, where it costs less than g and its gradient (a polynomial's needs no sines)
+    value_only: Callable[[np.ndarray], np.ndarray] | None = None
 
     def value(self, points: np.ndarray) -> np.ndarray:
         """g at ``points``."""
-        return self.evaluate(np.asarray(points, dtype=np.float64))[0]
+        points = np.asarray(points, dtype=np.float64)
+        return self.evaluate(points)[0] if self.value_only is None else self.value_only(points)
 
     def gradient(self, points: np.ndarray) -> np.ndarray:
         """∇g at ``points``."""
@@ -71,22 +74,28 @@ def drawn_field(scene: Scene) -> DrawnField:
 
 
 # -- trigonometric polynomials ----------------------------------------------------------------------
-def _poly_terms(poly: TrigPoly) -> Evaluate:
-    """f and ∇f of ``poly`` from one cosine and one sine per term and point."""
+def _poly_terms(poly: TrigPoly) -> tuple[Evaluate, Callable[[np.ndarray], np.ndarray]]:
+    """f and ∇f of ``poly`` from one cosine and one sine per term and point, and f alone from the
+    cosines (the phases of all terms at once as one product with the frequencies)."""
     w = np.array([[float(c) for c in t.frequency] for t in poly.terms], dtype=np.float64).reshape(-1, 3)
     a = np.array([t.amplitude for t in poly.terms], dtype=np.float64)
     phi = np.array([t.phase for t in poly.terms], dtype=np.float64)
 
     def evaluate(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        theta = points[..., 0, None] * w[:, 0] + points[..., 1, None] * w[:, 1] + points[..., 2, None] * w[:, 2] + phi
-        value = poly.constant + np.cos(theta) @ a
-        return value, -(np.sin(theta) * a) @ w
+        theta = points @ w.T + phi
+        return poly.constant + np.cos(theta) @ a, -(np.sin(theta) * a) @ w
 
-    return evaluate
+    def value(points: np.ndarray) -> np.ndarray:
+        return poly.constant + np.cos(points @ w.T + phi) @ a
+
+    return evaluate, value
 
 
 def _poly_field(poly: TrigPoly, region: Region) -> DrawnField:
-    terms = _poly_terms(poly)
+    terms, values = _poly_terms(poly)
+
+    def value(points: np.ndarray) -> np.ndarray:
+        return region.inside(values(points) - region.level)
 
     def evaluate(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         f, grad = terms(points)
@@ -96,6 +105,6 @@ def _poly_field(poly: TrigPoly, region: Region) -> DrawnField:
             return region.inside(h), inward[..., None] * grad
         return region.inside(h), region.sign * grad
 
-    return DrawnField(region.kind, evaluate, poly.lipschitz(), poly, region.levels)
+    return DrawnField(region.kind, evaluate, poly.lipschitz(), poly, region.levels, value)
 
 
