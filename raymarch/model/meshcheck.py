@@ -313,12 +313,14 @@ def _pinched(faces: np.ndarray, twin: np.ndarray, count: int) -> int:
     return int(np.sum(fans > 1))
 
 
-def _off_grid(points: np.ndarray, grid_index: np.ndarray, grid_axis: np.ndarray, planes: np.ndarray) -> int:
+def _off_grid(points: np.ndarray, grid_index: np.ndarray, grid_axis: np.ndarray,
+              planes: tuple[np.ndarray, np.ndarray, np.ndarray]) -> int:
     """Vertices not where the grid puts them (see :class:`raymarch.model.meshing.Mesh`): on the grid
     planes of their grid point but along their axis, strictly between their edge's (or cube's) ends."""
-    n = len(planes)
+    n = np.array([len(p) for p in planes])
     inside = np.clip(grid_index, 0, n - 1)
-    low, high = planes[inside], planes[np.minimum(inside + 1, n - 1)]
+    low = np.stack([planes[k][inside[:, k]] for k in range(3)], axis=-1)
+    high = np.stack([planes[k][np.minimum(inside[:, k] + 1, n[k] - 1)] for k in range(3)], axis=-1)
     on_plane = points == low
     between = (points > low) & (points < high) & (grid_index < n - 1)
     axes = np.arange(3)[None, :]
@@ -328,16 +330,21 @@ def _off_grid(points: np.ndarray, grid_index: np.ndarray, grid_axis: np.ndarray,
 
 
 def check_mesh(points: np.ndarray, faces: np.ndarray, closed: bool, grid_index: np.ndarray, grid_axis: np.ndarray,
-               planes: np.ndarray) -> MeshCheck:
+               planes: "np.ndarray | tuple[np.ndarray, np.ndarray, np.ndarray]") -> MeshCheck:
     """The defects of a mesh as written: ``points`` the float32 vertices (:func:`float32_positions`),
     ``faces`` its triangles, ``closed`` whether it should bound a solid; ``grid_index`` and
     ``grid_axis`` where each vertex lies in the grid, ``planes`` the grid's coordinates in the
-    same float32 units (one axis: the grid is alike along all three)."""
+    same float32 units (one axis where the grid is alike along all three, as for a cube, or the
+    three axes' of a box)."""
     points = np.asarray(points, dtype=np.float32)
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(faces) == 0:
         return MeshCheck(closed, 0, len(points), open_edges=int(closed))
-    off_grid = _off_grid(points, grid_index, grid_axis, np.asarray(planes, dtype=np.float32))
+    if isinstance(planes, tuple):
+        axes = tuple(np.asarray(p, dtype=np.float32) for p in planes)
+    else:
+        axes = (np.asarray(planes, dtype=np.float32),) * 3
+    off_grid = _off_grid(points, grid_index, grid_axis, axes)  # type: ignore[arg-type]
     merged, tri, coincident = _merge(points, faces)
     p = merged.astype(np.float64)
     collapsed = (tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 2] == tri[:, 0])
@@ -347,7 +354,7 @@ def check_mesh(points: np.ndarray, faces: np.ndarray, closed: bool, grid_index: 
     open_edges, overused, misoriented, twin = _edges(tri, len(merged))
     pinched = _pinched(tri, twin, len(merged)) if twin is not None else 0
     good = np.nonzero(~degenerate)[0]
-    cells = np.minimum(grid_index[faces].min(axis=1), len(planes) - 2)
+    cells = np.minimum(grid_index[faces].min(axis=1), np.array([len(p) for p in axes]) - 2)
     intersecting = _intersecting(p, tri[good], cells[good])
     a, b, c = (p[tri[:, i]] for i in range(3))
     volume = float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)

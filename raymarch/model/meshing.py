@@ -2,10 +2,12 @@
 field, caps on the box faces, and every vertex moved onto the exact geometry in float64 along its
 grid edge.
 
-The solid of a sheet or a solid scene is S = {g > 0} ∩ [−B, B]³, g the drawn field
-(:mod:`raymarch.model.fields`). Its boundary has two kinds of pieces: the level set g = 0 inside
-the box, and the caps, the parts of the box faces where g > 0. The mesh is built from samples of
-g on a grid of N points per side whose outer layer lies on the box faces:
+The solid of a sheet or a solid scene is S = {g > 0} ∩ box, g the drawn field
+(:mod:`raymarch.model.fields`), the box the cube [−B, B]³ or any axis-aligned box [low, high].
+Its boundary has two kinds of pieces: the level set g = 0 inside the box, and the caps, the parts
+of the box faces where g > 0. The mesh is built from samples of g on a grid whose outer layers
+lie exactly on the box faces (:class:`Grid`: N points per side of the cube; N along a box's
+longest side, and as many along the others as keep their step at most that one's):
 
 1. Marching cubes (scikit-image, Lewiner) of g over the grid gives the level set inside the box,
    an open surface whose boundary lies on the box faces, in the face planes.
@@ -30,6 +32,7 @@ written. A bare surface gives step 1 and 3 only: an open mesh.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,29 +71,143 @@ def check_resolution(value: object) -> int:
 
 @dataclass(frozen=True)
 class Grid:
-    """N points per side on the box [−half, half]³; the first and last lie on the faces."""
+    """Grid points on a box whose outer layers lie exactly on the box faces: the cube
+    [−half, half]³ with ``n`` points per side, or with ``box`` (x0, y0, z0, x1, y1, z1) any
+    axis-aligned box, ``n`` points along its longest side (whose step h = side / (n − 1)) and
+    along each other side the fewest points whose step is at most h, ceil(side / h) + 1 (at least
+    2): every step is h or a little less (within a factor (k − 1) / k for k intervals), and the
+    first and last points of every axis lie exactly on the box faces. ``half`` is half the
+    longest side for a box."""
 
     half: float
     n: int
+    box: tuple[float, float, float, float, float, float] | None = None
+
+    @classmethod
+    def for_box(cls, low: np.ndarray, high: np.ndarray, n: int) -> "Grid":
+        """The grid of ``n`` points along the longest side of the box [low, high]."""
+        low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
+        if not np.all(high > low):
+            raise ValueError(f"a box needs low < high on every axis, not {low} .. {high}")
+        box = tuple(float(x) for x in (*low, *high))
+        return cls(0.5 * float(np.max(high - low)), n, box)  # type: ignore[arg-type]
+
+    @property
+    def low(self) -> np.ndarray:
+        """The box's low corner (float64)."""
+        return np.full(3, -self.half) if self.box is None else np.array(self.box[:3], dtype=np.float64)
+
+    @property
+    def high(self) -> np.ndarray:
+        """The box's high corner (float64)."""
+        return np.full(3, self.half) if self.box is None else np.array(self.box[3:], dtype=np.float64)
+
+    @property
+    def is_cube(self) -> bool:
+        """Whether this is the centred cube [−half, half]³ with ``n`` points per side."""
+        return self.box is None
+
+    @property
+    def sides(self) -> np.ndarray:
+        """The box's side lengths."""
+        return self.high - self.low
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """Grid points along x, y and z."""
+        if self.box is None:
+            return (self.n,) * 3
+        sides = self.sides
+        longest = float(sides.max())
+        h = longest / (self.n - 1)
+        return tuple(self.n if side == longest else max(2, math.ceil(side / h - 1e-9) + 1)  # type: ignore[return-value]
+                     for side in map(float, sides))
 
     @property
     def step(self) -> float:
-        """Distance between neighbouring grid points."""
+        """Distance between neighbouring grid points: along the longest side (the largest)."""
         return 2.0 * self.half / (self.n - 1)
 
-    def axis(self) -> np.ndarray:
-        """The coordinates of the grid points along one axis, float64, the ends exactly ±half."""
-        axis = -self.half + self.step * np.arange(self.n, dtype=np.float64)
-        axis[0], axis[-1] = -self.half, self.half
+    @property
+    def steps(self) -> np.ndarray:
+        """The step along each axis (all ``step`` for the cube)."""
+        if self.box is None:
+            return np.full(3, self.step)
+        return self.sides / (np.array(self.shape, dtype=np.float64) - 1.0)
+
+    @property
+    def extent(self) -> float:
+        """The largest |coordinate| of the box (``half`` for the cube)."""
+        return self.half if self.box is None else float(np.max(np.abs(self.box)))
+
+    @property
+    def volume(self) -> float:
+        """The box's volume."""
+        return (2.0 * self.half) ** 3 if self.box is None else float(np.prod(self.sides))
+
+    def axis(self, k: int = 0) -> np.ndarray:
+        """The coordinates of the grid points along axis ``k``, float64, the ends exactly on the faces."""
+        if self.box is None:
+            axis = -self.half + self.step * np.arange(self.n, dtype=np.float64)
+            axis[0], axis[-1] = -self.half, self.half
+            return axis
+        low, high, count = self.box[k], self.box[k + 3], self.shape[k]
+        axis = low + (high - low) / (count - 1) * np.arange(count, dtype=np.float64)
+        axis[0], axis[-1] = low, high
         return axis
 
+    def axes(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The grid coordinates along x, y and z."""
+        return self.axis(0), self.axis(1), self.axis(2)
+
+    def at(self, index: np.ndarray) -> np.ndarray:
+        """World positions of whole grid indices (V, 3), float64."""
+        index = np.asarray(index, dtype=np.int64).reshape(-1, 3)
+        if self.box is None:
+            return self.axis()[index]
+        return np.stack([self.axis(k)[index[:, k]] for k in range(3)], axis=-1)
+
     def positions(self, index: np.ndarray) -> np.ndarray:
-        """World positions of (fractional) grid indices, float64; whole end indices are exactly ±half."""
+        """World positions of (fractional) grid indices (V, 3), float64; whole end indices are exactly on the faces."""
         index = np.asarray(index, dtype=np.float64)
-        points = -self.half + self.step * index
-        points[index == 0] = -self.half
-        points[index == self.n - 1] = self.half
+        if self.box is None:
+            points = -self.half + self.step * index
+            points[index == 0] = -self.half
+            points[index == self.n - 1] = self.half
+            return points
+        low, high, steps = self.low, self.high, self.steps
+        last = np.array(self.shape, dtype=np.float64) - 1.0
+        points = low + steps * index
+        points = np.where(index == 0, low, np.where(index == last, high, points))
         return points
+
+    def inside(self, points: np.ndarray) -> np.ndarray:
+        """Per point, its distance inside the box (negative outside): min over axes of the distance to the faces."""
+        if self.box is None:
+            return self.half - np.abs(points).max(axis=-1)
+        return np.minimum(points - self.low, self.high - points).min(axis=-1)
+
+    def strictly_inside(self, points: np.ndarray) -> np.ndarray:
+        """Per point, whether it lies strictly inside the box."""
+        if self.box is None:
+            return np.all(np.abs(points) < self.half, axis=-1)
+        return np.all((points > self.low) & (points < self.high), axis=-1)
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Per point, whether it lies in the closed box."""
+        if self.box is None:
+            return np.all(np.abs(points) <= self.half, axis=-1)
+        return np.all((points >= self.low) & (points <= self.high), axis=-1)
+
+    def on_faces(self, points: np.ndarray) -> np.ndarray:
+        """(V, 3): which points lie exactly in a face plane, per axis."""
+        if self.box is None:
+            return np.abs(points) == self.half
+        return (points == self.low) | (points == self.high)
+
+    def coarse(self, n: int) -> "Grid":
+        """The grid of the same box with ``n`` points along its longest side."""
+        return Grid(self.half, n, self.box)
 
 
 @dataclass(frozen=True)
@@ -110,16 +227,17 @@ class Mesh:
     grid_index: np.ndarray
     grid_axis: np.ndarray
 
-    def distances(self, field: DrawnField, half: float) -> np.ndarray:
+    def distances(self, field: DrawnField, half: "float | Grid") -> np.ndarray:
         """Per vertex, the first-order distance from the exact geometry: for a closed mesh from
-        the boundary of the solid {g > 0} ∩ [−half, half]³, |min(g/|∇g|, half − max|x_i|)|
-        (0 on a cap, where g ≥ 0 on a box face); for an open one from the surface, |g|/|∇g|,
-        plus how far a vertex lies outside the box."""
+        the boundary of the solid {g > 0} ∩ box (``half``: the cube [−half, half]³, or a Grid's
+        box), |min(g/|∇g|, distance inside the box)| (0 on a cap, where g ≥ 0 on a box face);
+        for an open one from the surface, |g|/|∇g|, plus how far a vertex lies outside the box."""
         if len(self.vertices) == 0:
             return np.zeros(0)
         value, grad = field.evaluate(self.vertices)
         level = value / np.maximum(np.linalg.norm(grad, axis=-1), 1e-300)
-        inside = half - np.abs(self.vertices).max(axis=-1)
+        box = half if isinstance(half, Grid) else Grid(float(half), 2)
+        inside = box.inside(self.vertices)
         if self.closed:
             return np.abs(np.minimum(level, inside))
         return np.abs(level) + np.maximum(-inside, 0.0)
@@ -179,15 +297,15 @@ def _off_zero(values: np.ndarray, field: DrawnField, step: float) -> None:
     points = np.concatenate(found)
     if len(points) == 0:
         return
-    n = values.shape[0]
+    shape = np.array(values.shape)
     sign = values[points[:, 0], points[:, 1], points[:, 2]] > 0
     lonely = np.ones(len(points), dtype=bool)
     for axis in range(3):
         for offset in (-1, 1):
             other = points.copy()
             other[:, axis] += offset
-            inside = (other[:, axis] >= 0) & (other[:, axis] < n)
-            other = np.clip(other, 0, n - 1)
+            inside = (other[:, axis] >= 0) & (other[:, axis] < shape[axis])
+            other = np.clip(other, 0, shape - 1)
             lonely &= ~inside | ((values[other[:, 0], other[:, 1], other[:, 2]] > 0) != sign)
     flip = points[lonely]
     values[flip[:, 0], flip[:, 1], flip[:, 2]] *= -1
@@ -274,12 +392,25 @@ def _face(values: np.ndarray, axis: int, side: int) -> np.ndarray:
     return face.T if axis == 1 else face
 
 
-def _keys(axis: int, side: int, u: np.ndarray, v: np.ndarray, n: int, along: int = 0) -> np.ndarray:
+def _linear(index: np.ndarray, shape: tuple[int, ...], along: "int | np.ndarray" = 0) -> np.ndarray:
+    """Linear keys of grid points (V, 3) of a grid of ``shape`` (or, with ``along``, of the grid
+    edges along that axis from them)."""
+    nx, ny, nz = shape
+    return ((along * nx + index[:, 0]) * ny + index[:, 1]) * nz + index[:, 2]
+
+
+def _unlinear(keys: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    """The grid points (V, 3) of linear point keys."""
+    _, ny, nz = shape
+    return np.stack([keys // (ny * nz), (keys // nz) % ny, keys % nz], axis=-1)
+
+
+def _keys(axis: int, side: int, u: np.ndarray, v: np.ndarray, shape: tuple[int, ...], along: int = 0) -> np.ndarray:
     """Linear keys of the grid points (or, with ``along``, of the grid edges along that axis from
     them) at (u, v) of the face ``side`` of ``axis``."""
     index = np.empty((len(u), 3), dtype=np.int64)
     index[:, axis], index[:, (axis + 1) % 3], index[:, (axis + 2) % 3] = side, u, v
-    return ((along * n + index[:, 0]) * n + index[:, 1]) * n + index[:, 2]
+    return _linear(index, shape, along)
 
 
 @dataclass(frozen=True)
@@ -297,20 +428,21 @@ class _Surface:
 
 
 def _surface(values: np.ndarray, mc_vertices: np.ndarray, mc_faces: np.ndarray, first_id: int) -> _Surface:
-    n = values.shape[0]
-    last = n - 1
+    shape = values.shape
+    last = np.array(shape) - 1
     keys = []
     for axis in range(3):
-        for side in (0, last):
+        for side in (0, int(last[axis])):
             u, v = np.nonzero(_face(values, axis, side) > 0)
-            keys.append(_keys(axis, side, u, v, n))
+            keys.append(_keys(axis, side, u, v, shape))
     corner_keys = _sorted_unique(np.concatenate(keys))  # box edges and corners are on two or three faces
     whole = mc_vertices == np.round(mc_vertices)
-    on_surface = (whole.sum(axis=1) == 2) & np.any(whole & ((mc_vertices == 0) | (mc_vertices == last)), axis=1)
+    on_surface = ((whole.sum(axis=1) == 2)
+                  & np.any(whole & ((mc_vertices == 0) | (mc_vertices == last[None, :])), axis=1))
     ids = np.nonzero(on_surface)[0]
     along = np.argmin(whole[ids], axis=1)
     lower = np.floor(mc_vertices[ids]).astype(np.int64)
-    edge_keys = ((along * n + lower[:, 0]) * n + lower[:, 1]) * n + lower[:, 2]
+    edge_keys = _linear(lower, shape, along)
     order = np.argsort(edge_keys)
     count = int(mc_vertices.shape[0])
     edges = np.sort(np.concatenate([mc_faces[:, [0, 1]], mc_faces[:, [1, 2]], mc_faces[:, [2, 0]]]), axis=1)
@@ -320,7 +452,7 @@ def _surface(values: np.ndarray, mc_vertices: np.ndarray, mc_faces: np.ndarray, 
 
 def _face_caps(values: np.ndarray, axis: int, side: int, surface: _Surface) -> list[np.ndarray]:
     """The cap triangles of one face, outward."""
-    n = values.shape[0]
+    shape = values.shape
     ua, va = (axis + 1) % 3, (axis + 2) % 3
     face = _face(values, axis, side) > 0
     corners = face[:-1, :-1] * 1 + face[1:, :-1] * 2 + face[1:, 1:] * 4 + face[:-1, 1:] * 8
@@ -330,10 +462,10 @@ def _face_caps(values: np.ndarray, axis: int, side: int, surface: _Surface) -> l
     case = corners[cu, cv]
 
     def point(du: int, dv: int) -> np.ndarray:
-        return _lookup(surface.corner_keys, surface.corner_ids, _keys(axis, side, cu + du, cv + dv, n))
+        return _lookup(surface.corner_keys, surface.corner_ids, _keys(axis, side, cu + du, cv + dv, shape))
 
     def crossing(du: int, dv: int, along: int) -> np.ndarray:
-        return _lookup(surface.edge_keys, surface.edge_ids, _keys(axis, side, cu + du, cv + dv, n, along))
+        return _lookup(surface.edge_keys, surface.edge_ids, _keys(axis, side, cu + du, cv + dv, shape, along))
 
     ring = np.stack([point(0, 0), crossing(0, 0, ua), point(1, 0), crossing(1, 0, va),
                      point(1, 1), crossing(0, 1, ua), point(0, 1), crossing(0, 0, va)], axis=1)
@@ -349,7 +481,7 @@ def _face_caps(values: np.ndarray, axis: int, side: int, surface: _Surface) -> l
         if len(table) == 0 or len(chosen) == 0:
             continue
         tri = ring[chosen[:, None, None], table[None, :, :]].reshape(-1, 3)
-        triangles.append(tri if side == n - 1 else tri[:, ::-1])
+        triangles.append(tri if side == shape[axis] - 1 else tri[:, ::-1])
     return triangles
 
 
@@ -358,14 +490,14 @@ def _caps(values: np.ndarray, mc_vertices: np.ndarray, mc_faces: np.ndarray,
     """Cap triangles of the six box faces and the grid indices of the new vertices they use (the
     positive grid points of the faces, ids from ``first_id``); the crossings are the
     marching-cubes vertices on the faces."""
-    n = values.shape[0]
+    shape = values.shape
     surface = _surface(values, mc_vertices, mc_faces, first_id)
-    triangles = [tri for axis in range(3) for side in (0, n - 1) for tri in _face_caps(values, axis, side, surface)]
+    triangles = [tri for axis in range(3) for side in (0, shape[axis] - 1)
+                 for tri in _face_caps(values, axis, side, surface)]
     faces = np.concatenate(triangles) if triangles else np.zeros((0, 3), dtype=np.int64)
     if np.any(faces < 0):
         raise RuntimeError("a cap crossing has no marching-cubes vertex; the mesh would not close")
-    keys = surface.corner_keys
-    return faces, np.stack([keys // (n * n), (keys // n) % n, keys % n], axis=-1)
+    return faces, _unlinear(surface.corner_keys, shape)
 
 
 # -- exact vertices -----------------------------------------------------------------------------------
@@ -391,11 +523,10 @@ def _edge_roots(lower: np.ndarray, axis: np.ndarray, guess: np.ndarray, values: 
     of zero there: the surface passes through or just by that grid point) is the root, which the
     margin keeps the vertex off; where both ends disagree, the vertex stays at marching cubes'
     interpolation ``guess``."""
-    coords = grid.axis()
     rows = np.arange(len(lower))
     upper = lower.copy()
     upper[rows, axis] += 1
-    start, end = coords[lower], coords[upper]  # (V, 3): equal but along the axis
+    start, end = grid.at(lower), grid.at(upper)  # (V, 3): equal but along the axis
     length = end[rows, axis] - start[rows, axis]
     positive = values[lower[:, 0], lower[:, 1], lower[:, 2]] > 0
     g0, g1 = _at_grid_points(field, grid, lower, upper)
@@ -411,7 +542,7 @@ def _edge_roots(lower: np.ndarray, axis: np.ndarray, guess: np.ndarray, values: 
     # or when a Newton step inside the bracket moved it by less than 1e-7 of the edge: Newton's
     # convergence is quadratic, so that step left it within some 1e-14 of the edge of the root,
     # and a further evaluation only to confirm it would cost a pass over every vertex.
-    tolerance = 1e-13 * max(grid.half, 1.0) / length
+    tolerance = 1e-13 * max(grid.extent, 1.0) / length
     settled = np.maximum(tolerance, _SETTLED)
     for _ in range(_ROOT_STEPS):
         if len(active) == 0:
@@ -442,11 +573,10 @@ def _edge_roots(lower: np.ndarray, axis: np.ndarray, guess: np.ndarray, values: 
 def _at_grid_points(field: DrawnField, grid: Grid, *index: np.ndarray) -> list[np.ndarray]:
     """The exact g at grid points given as index arrays (V, 3), each distinct point evaluated once
     (the ends of neighbouring vertices' edges are shared)."""
-    n = grid.n
-    keys = np.concatenate([(i[:, 0] * n + i[:, 1]) * n + i[:, 2] for i in index])
+    shape = grid.shape
+    keys = np.concatenate([_linear(i, shape) for i in index])
     unique, inverse = np.unique(keys, return_inverse=True)
-    coords = grid.axis()
-    points = np.stack([coords[unique // (n * n)], coords[(unique // n) % n], coords[unique % n]], axis=-1)
+    points = grid.at(_unlinear(unique, shape))
     values = field.value(points)[inverse.reshape(-1)]
     return np.split(values, len(index))
 
@@ -454,9 +584,8 @@ def _at_grid_points(field: DrawnField, grid: Grid, *index: np.ndarray) -> list[n
 def _centres(points: np.ndarray, lower: np.ndarray, field: DrawnField, grid: Grid) -> np.ndarray:
     """Tunnel centre vertices moved towards g = 0 by Newton steps, each kept inside its cube by
     the margin (they need not reach the level set: they are the tunnels' inner points)."""
-    coords = grid.axis()
-    margin = EDGE_MARGIN * grid.step
-    low, high = coords[lower] + margin, coords[lower + 1] - margin
+    margin = EDGE_MARGIN * grid.steps
+    low, high = grid.at(lower) + margin, grid.at(lower + 1) - margin
     p = np.clip(points, low, high)
     for _ in range(_NEWTON_STEPS):
         value, grad = field.evaluate(p)
@@ -485,8 +614,8 @@ def build_mesh(values: np.ndarray, grid: Grid, field: DrawnField, closed: bool) 
     """The mesh of the drawn geometry from ``values``, g sampled at the grid points (float32,
     (N, N, N), indexed x, y, z; moved off zero in place). ``closed``: a sheet or solid, capped on
     the box; otherwise the open level set. A UsageError when there is nothing to mesh."""
-    if values.shape != (grid.n,) * 3:
-        raise ValueError(f"values must have shape {(grid.n,) * 3}, not {values.shape}")
+    if values.shape != grid.shape:
+        raise ValueError(f"values must have shape {grid.shape}, not {values.shape}")
     if not np.all(np.isfinite(values)):
         raise UsageError("the field is not finite everywhere in the box; nothing can be meshed")
     _off_zero(values, field, grid.step)
@@ -499,13 +628,13 @@ def build_mesh(values: np.ndarray, grid: Grid, field: DrawnField, closed: bool) 
         mc_faces = _outward(mc_vertices, mc_faces, values)
     else:  # the whole box is inside: only caps
         mc_vertices, mc_faces = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
-    last = grid.n - 1
+    last = np.array(grid.shape) - 1
     level_points, lower, axis = _level_vertices(mc_vertices, values, grid, field)
-    on_box = np.abs(level_points) == grid.half
+    on_box = grid.on_faces(level_points)
     if not closed:
         return Mesh(level_points, mc_faces, np.ones(len(level_points), bool), on_box, False, lower, axis)
     cap_faces, corner_index = _caps(values, mc_vertices, mc_faces, len(mc_vertices))
-    corner_points = grid.positions(corner_index)
+    corner_points = grid.at(corner_index)
     vertices = np.concatenate([level_points, corner_points])
     faces = np.concatenate([mc_faces, cap_faces])
     on_level = np.concatenate([np.ones(len(level_points), bool), np.zeros(len(corner_points), bool)])

@@ -38,7 +38,7 @@ from .errors import UsageError
 from .fields import DrawnField
 from .trigpoly import TrigPoly
 
-__all__ = ["AXES", "Design", "Derivatives", "derivatives", "design_field", "sample_grid", "volume_fraction",
+__all__ = ["AXES", "Design", "Derivatives", "box_axes", "derivatives", "design_field", "sample_grid", "volume_fraction",
            "solve_density", "DENSITY_POINTS"]
 
 AXES = "xyz"
@@ -251,9 +251,10 @@ def _upper_bound(derive: Derivatives, c: float, x: np.ndarray, h: np.ndarray) ->
     return np.where(bad, np.inf, sign * distance), np.where(bad[:, None], 0.0, sign[:, None] * unit)
 
 
-def design_field(poly: TrigPoly, c: float, design: Design, half: float = math.pi) -> DrawnField:
+def design_field(poly: TrigPoly, c: float, design: Design,
+                 half: "float | tuple[np.ndarray, np.ndarray]" = math.pi) -> DrawnField:
     """The drawn field g (positive inside the sheet) of ``design`` on f = c, float64, for the box
-    [−half, half]³ (where its Lipschitz bound is estimated)."""
+    [−half, half]³ or ``half`` = (low, high) corners (where its Lipschitz bound is estimated)."""
     derive = derivatives(poly)
     w = np.array([[float(x) for x in t.frequency] for t in poly.terms], dtype=np.float64).reshape(-1, 3)
     # Past every face (|d| = w/2 ≤ largest/2); the exact distance keeps |∇g| = 1 further out.
@@ -287,11 +288,20 @@ def design_field(poly: TrigPoly, c: float, design: Design, half: float = math.pi
     return DrawnField("sheet", evaluate, lipschitz, poly, (c,))
 
 
-def _wall_lipschitz(evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], half: float) -> float:
+def box_axes(half: "float | tuple[np.ndarray, np.ndarray]", m: int) -> list[np.ndarray]:
+    """``m`` evenly spaced coordinates from face to face along each axis of the cube [−half, half]³
+    or of the box ``half`` = (low, high)."""
+    if isinstance(half, tuple):
+        low, high = half
+        return [np.linspace(float(low[k]), float(high[k]), m) for k in range(3)]
+    return [np.linspace(-half, half, m)] * 3
+
+
+def _wall_lipschitz(evaluate: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+                    half: "float | tuple[np.ndarray, np.ndarray]") -> float:
     """An estimate of max |∇g| for a wall field: 1 on the surface (d is a distance), larger off it
     where the estimate curves; measured on a 40³ grid over the box, with a margin of 1.5."""
-    axis = np.linspace(-half, half, 40)
-    points = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+    points = np.stack(np.meshgrid(*box_axes(half, 40), indexing="ij"), axis=-1).reshape(-1, 3)
     _, grad = evaluate(points)
     # The 99.9th percentile: the exact distance has |∇| = 1 wherever its Newton iteration converged,
     # and the few points where it did not (or where the nearest foot jumps across a medial axis) are

@@ -142,15 +142,27 @@ def _exclusive(options: DesignOptions) -> None:
         raise UsageError(f"{option}: a wall or graded sheet is a sheet, not a solid; drop --solid")
 
 
-def resolve(scene: Scene, options: DesignOptions, half: float, scale: float | None) -> Resolved:
-    """The design the options ask for on ``scene`` in the box [−half, half]³ (``scale``: world
-    units to mm, None without --cell-size); UsageErrors name the option and its range."""
+def resolve(scene: Scene, options: DesignOptions, half: float | tuple[np.ndarray, np.ndarray],
+            scale: float | None) -> Resolved:
+    """The design the options ask for on ``scene`` in the box [−half, half]³, or ``half`` = (low,
+    high) any box (``scale``: world units to mm, None without --cell-size); a grade runs from the
+    box's low face to its high face along its axis. UsageErrors name the option and its range."""
     if not options.any:
         if options.density_sheet != "wall":
             raise UsageError("--density-sheet: it says what --density solves; give --density F too")
         return Resolved(scene, None)
     _exclusive(options)
-    period = scene.period() or 2.0 * half
+    if isinstance(half, tuple):
+        lo, hi = np.asarray(half[0], dtype=np.float64), np.asarray(half[1], dtype=np.float64)
+    else:
+        lo, hi = np.full(3, -half), np.full(3, half)
+
+    def faces(axis: int | None) -> tuple[float, float]:
+        """The low and high faces along ``axis`` (the x faces when uniform)."""
+        k = 0 if axis is None else axis
+        return float(lo[k]), float(hi[k])
+
+    period = scene.period() or float(np.max(hi - lo))
     if options.wall is not None or options.wall_grade is not None:
         option = "--wall" if options.wall is not None else "--wall-grade"
         if scale is None:
@@ -158,17 +170,17 @@ def resolve(scene: Scene, options: DesignOptions, half: float, scale: float | No
         poly = _poly(scene, option)
         if options.wall is not None:
             w = _mm_range("--wall", options.wall, scale, period)
-            return Resolved(scene, Design("wall", w, w, None, -half, half))
+            return Resolved(scene, Design("wall", w, w, None, *faces(None)))
         assert options.wall_grade is not None
         axis, a, b = parse_grade("--wall-grade", options.wall_grade)
         low, high = (_mm_range("--wall-grade", v, scale, period) for v in (a, b))
         del poly
-        return Resolved(scene, Design("wall", low, high, axis, -half, half))
+        return Resolved(scene, Design("wall", low, high, axis, *faces(axis)))
     if options.thickness_grade is not None:
         poly = _poly(scene, "--thickness-grade")
         axis, a, b = parse_grade("--thickness-grade", options.thickness_grade)
         low, high = (_level_range("--thickness-grade", v, poly) for v in (a, b))
-        return Resolved(scene, Design("thickness", low, high, axis, -half, half))
+        return Resolved(scene, Design("thickness", low, high, axis, *faces(axis)))
     assert options.density is not None
     target = options.density
     if not is_real(target) or not math.isfinite(to_float(target)) or not 0.0 < to_float(target) < 1.0:
@@ -177,7 +189,6 @@ def resolve(scene: Scene, options: DesignOptions, half: float, scale: float | No
     if options.density_sheet not in DENSITY_SHEETS:
         raise UsageError(f"--density-sheet: {options.density_sheet!r} is not one of {', '.join(DENSITY_SHEETS)}")
     poly = _poly(scene, "--density")
-    lo, hi = np.full(3, -half), np.full(3, half)
     if options.solid_given:
         if options.density_sheet != "wall":
             raise UsageError("--density-sheet: a solid's density is solved for its level; drop --density-sheet")
@@ -199,4 +210,4 @@ def resolve(scene: Scene, options: DesignOptions, half: float, scale: float | No
     if not value < 0.5 * period:
         raise UsageError(f"--density: {target:g} needs a wall of {value:.4g} world units, past half a period; "
                          "give a smaller --density")
-    return Resolved(scene, Design("wall", value, value, None, -half, half), ("wall", value, reached), target)
+    return Resolved(scene, Design("wall", value, value, None, *faces(None)), ("wall", value, reached), target)

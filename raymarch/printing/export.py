@@ -26,18 +26,19 @@ from ..model.meshing import MAX_RESOLUTION, MESH_EXTRA, Grid, Mesh, bodies, buil
 from ..model.polys import scene_poly
 from ..model.scene import Scene
 from ..model.values import is_real, to_float
-from ..model.walls import Design, design_field, sample_grid
+from ..model.walls import Design, box_axes, design_field, sample_grid
 from .design import DesignOptions, Resolved, resolve
 from .measure import RAY_POINTS, Feature, Measures, drop_small_bodies, measure, mesh_area
 
-__all__ = ["DEFAULT_RESOLUTION", "MeshExport", "check_mesh_support", "mesh_box", "mesh_scale", "mesh_scene",
+__all__ = ["DEFAULT_RESOLUTION", "MeshExport", "check_mesh_support", "mesh_box", "mesh_grid", "mesh_scale",
+           "mesh_scene",
            "export_mesh", "report", "report_json"]
 
 #: Surface points the walls and channels of a design sheet are measured from, not refined around
 #: the shortest: its field (a closest point by Newton's method per point) costs some ten times the
 #: level field's, and its wall is the design's by construction, which these rays check.
 DESIGN_RAYS = 4_000
-#: Grid points per side of the box when none is asked for.
+#: Grid points per side of the cube (along the longest side of a box) when none is asked for.
 DEFAULT_RESOLUTION = 128
 
 
@@ -78,15 +79,47 @@ def check_mesh_support() -> None:
         raise UsageError(f"export-mesh needs scikit-image for marching cubes: {MESH_EXTRA}") from None
 
 
-def mesh_box(scene: Scene) -> float:
-    """Half-size B of the box [−B, B]³ meshed: the scene's clip box, which must be finite."""
-    if scene.box is not None:
-        raise UsageError("--box: export-mesh meshes the cube of --bounds (B or cell) so far; give --bounds B")
-    half = scene.clip_half_size()
-    if half is None:
+def mesh_box(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """The low and high corners of the box meshed: the scene's clip box (``--box``, or the cube
+    [−B, B]³ of ``--bounds``), which must be finite."""
+    if scene.box is None and scene.clip_half_size() is None:
         why = "the unbounded lattice cannot be meshed" if scene.bounds is None else f"{scene.surface} has no period cell"
-        raise UsageError(f"--bounds: {why}; give a clip box --bounds B (or 'cell' for a periodic surface)")
-    return half
+        raise UsageError(f"--bounds: {why}; give a clip box --bounds B (or 'cell' for a periodic surface) or "
+                         "--box X0,Y0,Z0,X1,Y1,Z1")
+    box = scene.clip_box()
+    assert box is not None
+    low, high = box
+    if not (np.all(np.isfinite(low)) and np.all(np.isfinite(high)) and np.all(high > low)):
+        raise UsageError(f"--box: {scene.box!r} is not a box with X0 < X1, Y0 < Y1, Z0 < Z1 (finite)")
+    return low, high
+
+
+def mesh_grid(scene: Scene, resolution: int) -> Grid:
+    """The grid the scene's clip box is meshed on: for the cube [−B, B]³ of ``--bounds`` (or a
+    ``--box`` that is that cube) ``resolution`` points per side; for any other box
+    ``resolution`` points along its longest side and as many along the others as keep their
+    step at most that one's (:class:`raymarch.model.meshing.Grid`), the outer points on the faces."""
+    low, high = mesh_box(scene)
+    if _centred_cube(low, high):
+        return Grid(float(high[0]), resolution)
+    return Grid.for_box(low, high, resolution)
+
+
+def _centred_cube(low: np.ndarray, high: np.ndarray) -> bool:
+    return bool(np.all(high == high[0]) and np.all(low == -high))
+
+
+def _field_box(grid: Grid) -> float | tuple[np.ndarray, np.ndarray]:
+    """What the design fields take for the box: the cube's half-size, or the corners."""
+    return grid.half if grid.is_cube else (grid.low, grid.high)
+
+
+def _planes(grid: Grid, scale: float) -> np.ndarray | tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The grid's coordinates as written (float32, scaled): one axis for the cube, three for a box."""
+    if grid.is_cube:
+        return float32_positions(grid.axis(), scale)
+    x, y, z = (float32_positions(a, scale) for a in grid.axes())
+    return x, y, z
 
 
 #: The sizes of one period a printer can hold, in millimetres (1 µm to 100 m): float32 coordinates
@@ -118,31 +151,40 @@ def check_sampling(scene: Scene, resolution: int) -> None:
     if poly is None or not len(poly):
         return
     highest = max(float(abs(c)) for t in poly.terms for c in t.frequency)
-    grid = Grid(mesh_box(scene), resolution)
+    grid = mesh_grid(scene, resolution)
     if grid.step * highest < math.pi:
         return
     needed = math.floor(2.0 * grid.half * highest / math.pi) + 2  # the least N with step * highest < pi
+    option = "--bounds" if scene.box is None else "--box"
+    per = "per side" if grid.is_cube else "along the box's longest side"
     if needed <= MAX_RESOLUTION:
-        raise UsageError(f"--resolution: {resolution} points per side sample the field every {grid.step:.3g}, too coarse for "
-                         f"its frequency {highest:g} (a step below pi/{highest:g} is needed); give --resolution "
-                         f"{needed}..{MAX_RESOLUTION} or a smaller --bounds")
+        raise UsageError(f"--resolution: {resolution} points {per} sample the field every {grid.step:.3g}, too coarse "
+                         f"for its frequency {highest:g} (a step below pi/{highest:g} is needed); give --resolution "
+                         f"{needed}..{MAX_RESOLUTION} or a smaller {option}")
     largest = math.pi * (MAX_RESOLUTION - 1) / (2.0 * highest) * (1.0 - 1e-9)
+    if scene.box is not None:
+        raise UsageError(f"--box: a box whose longest side is {2.0 * grid.half:.6g} is too big to mesh the field "
+                         f"(frequency {highest:g}) without aliasing at --resolution {MAX_RESOLUTION} or less; give a "
+                         f"box whose sides are at most {2.0 * largest:.6g}")
     raise UsageError(f"--bounds: a box of half-size {grid.half:.6g} is too big to mesh the field (frequency {highest:g}) "
                      f"without aliasing at --resolution {MAX_RESOLUTION} or less; give --bounds B with B at most "
                      f"{largest:.6g}")
 
 
-def check_design_sampling(design: Design, field: DrawnField, half: float, resolution: int, option: str,
+def check_design_sampling(design: Design, field: DrawnField, half: float | Grid, resolution: int, option: str,
                           scale: float = 1.0, unit: str = "") -> None:
     """Refuse a grid too coarse for a design sheet's thinnest wall: two grid steps across it at
-    least (a wall of fewer steps loses pieces between the samples). Lengths are said in the file's
-    units (``scale``, ``unit``)."""
+    least (a wall of fewer steps loses pieces between the samples). ``half``: the cube
+    [−half, half]³, or a Grid's box (the step along its longest side). Lengths are said in the
+    file's units (``scale``, ``unit``)."""
+    box = _field_box(half) if isinstance(half, Grid) else half
+    side = 2.0 * (half.half if isinstance(half, Grid) else half)  # the longest side
     thinnest = (min(design.low, design.high) if design.kind == "wall"
-                else 2.0 * min(design.low, design.high) / _steepest(field, half))
-    step = 2.0 * half / (resolution - 1)
+                else 2.0 * min(design.low, design.high) / _steepest(field, box))
+    step = side / (resolution - 1)
     if thinnest >= 2.0 * step:
         return
-    needed = math.ceil(2.0 * 2.0 * half / thinnest) + 1
+    needed = math.ceil(2.0 * side / thinnest) + 1
     if needed <= MAX_RESOLUTION:
         raise UsageError(f"--resolution: {resolution} points per side give a step of {step * scale:.3g}{unit}, too "
                          f"coarse for the thinnest wall {thinnest * scale:.3g}{unit} of {option} (two steps across it "
@@ -151,23 +193,27 @@ def check_design_sampling(design: Design, field: DrawnField, half: float, resolu
                      f"{MAX_RESOLUTION}; give a thicker wall or a smaller box")
 
 
-def _steepest(field: DrawnField, half: float) -> float:
+def _steepest(field: DrawnField, half: float | tuple[np.ndarray, np.ndarray]) -> float:
     """max |∇g| of a level-offset field over a 24³ grid of the box (the wall 2T/|∇f| at its thinnest)."""
-    axis = np.linspace(-half, half, 24)
-    points = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1).reshape(-1, 3)
+    points = np.stack(np.meshgrid(*box_axes(half, 24), indexing="ij"), axis=-1).reshape(-1, 3)
     return max(float(np.linalg.norm(field.gradient(points), axis=-1).max()), 1e-300)
 
 
 def mesh_scene(scene: Scene, resolution: int, sampler: GridSampler | None,
                design: Design | None = None) -> tuple[Mesh, Grid, DrawnField, float, float]:
-    """The mesh of what ``scene`` draws in its clip box from an N³ grid (N = ``resolution``):
-    the mesh, the grid, the field, and the seconds spent sampling and meshing. With a ``design``
-    its float64 field is sampled here (no ``sampler``) instead of the scene's drawn field."""
-    grid = Grid(mesh_box(scene), check_resolution(resolution))
+    """The mesh of what ``scene`` draws in its clip box from its grid (:func:`mesh_grid`, N =
+    ``resolution``): the mesh, the grid, the field, and the seconds spent sampling and meshing.
+    With a ``design`` its float64 field is sampled here (no ``sampler``) instead of the scene's
+    drawn field; so is the drawn field of a box that is not a centred cube (the GPU samples
+    cubic grids only)."""
+    grid = mesh_grid(scene, check_resolution(resolution))
     started = time.perf_counter()
     if design is not None:
-        field = design_field(_design_poly(scene), scene.c, design, grid.half)
-        values = sample_grid(field, (grid.axis(),) * 3)
+        field = design_field(_design_poly(scene), scene.c, design, _field_box(grid))
+        values = sample_grid(field, grid.axes() if not grid.is_cube else (grid.axis(),) * 3)
+    elif not grid.is_cube:
+        field = drawn_field(scene)
+        values = sample_grid(field, grid.axes())
     else:
         assert sampler is not None
         field = drawn_field(scene)
@@ -229,24 +275,28 @@ def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, c
     inputs = list(inputs)
     check_mesh_path(out)
     check_resolution(resolution)
-    half = mesh_box(scene)
+    mesh_box(scene)
+    box_grid = mesh_grid(scene, resolution)
     check_sampling(scene, resolution)
     scale, unit = mesh_scale(scene, cell_size)
     drawn_field(scene)
-    resolved = resolve(scene, design or DesignOptions(), half, scale if cell_size is not None else None)
+    resolved = resolve(scene, design or DesignOptions(), _field_box(box_grid), scale if cell_size is not None else None)
     scene = resolved.scene
     plan = resolved.design
     if plan is not None:
         option = ("--density" if resolved.solved is not None else "--wall" if plan.kind == "wall" and plan.axis is None
                   else "--wall-grade" if plan.kind == "wall" else "--thickness-grade")
-        check_design_sampling(plan, design_field(_design_poly(scene), scene.c, plan, half), half, resolution, option,
-                              scale, " mm" if unit == "mm" else "")
+        check_design_sampling(plan, design_field(_design_poly(scene), scene.c, plan, _field_box(box_grid)), box_grid,
+                              resolution, option, scale, " mm" if unit == "mm" else "")
     check_print_options(scene, out, cell_size, nozzle, min_body, report_path, inputs,
                         "sheet" if plan is not None else None)
     check_mesh_support()
     check_writable(out, inputs=inputs)
     if plan is not None:
         mesh, grid, field, sample_seconds, mesh_seconds = mesh_scene(scene, resolution, None, plan)
+        renderer_name = "numpy (float64)"
+    elif not box_grid.is_cube:
+        mesh, grid, field, sample_seconds, mesh_seconds = mesh_scene(scene, resolution, None)
         renderer_name = "numpy (float64)"
     else:
         with GridSampler(backend=backend) as sampler:
@@ -258,12 +308,12 @@ def export_mesh(scene: Scene, out: Path, resolution: int = DEFAULT_RESOLUTION, c
     started = time.perf_counter()
     points = float32_positions(mesh.vertices, scale)  # what every format writes
     checked = check_mesh(points, mesh.faces, mesh.closed, mesh.grid_index, mesh.grid_axis,
-                         float32_positions(grid.axis(), scale))
+                         _planes(grid, scale))
     if mesh.closed and not checked.valid:
         raise UsageError(f"the mesh at --resolution {resolution} is not a valid solid as written "
                          f"({', '.join(checked.problems())}); try another resolution")
     check_seconds = time.perf_counter() - started
-    distance = float(mesh.distances(field, grid.half).max()) if len(mesh.vertices) else 0.0
+    distance = float(mesh.distances(field, grid).max()) if len(mesh.vertices) else 0.0
     volume = enclosed_volume(mesh.vertices, mesh.faces) if mesh.closed else None
     started = time.perf_counter()
     measures = (measure(mesh, grid, field, dropped, dropped_volume, 0.0 if min_body is None else min_body / scale ** 3,
@@ -327,9 +377,16 @@ def report(result: MeshExport, out: Path) -> list[str]:
         if warning is not None:
             lines.append(f"warning: {warning}")
     lines.extend(_measure_lines(result))
-    side = 2.0 * grid.half * scale
     units = "" if mm else " (world units; --cell-size MM writes millimetres)"
-    lines.append(f"grid {grid.n}^3 over a box {side:.6g}{length} on a side{units}; sampled in {result.sample_seconds:.2f} s "
+    if grid.is_cube:
+        where = f"grid {grid.n}^3 over a box {2.0 * grid.half * scale:.6g}{length} on a side{units}"
+    else:
+        nx, ny, nz = grid.shape
+        corners = " x ".join(f"[{lo * scale:.6g}, {hi * scale:.6g}]" for lo, hi in zip(grid.low, grid.high))
+        steps = ", ".join(f"{h * scale:.4g}" for h in grid.steps)
+        where = (f"grid {nx} x {ny} x {nz} over the box {corners}{length}{units} ({grid.n} points along its longest "
+                 f"side; steps {steps}{length})")
+    lines.append(f"{where}; sampled in {result.sample_seconds:.2f} s "
                  f"on {result.renderer_name}, meshed in {result.mesh_seconds:.2f} s, checked in {result.check_seconds:.2f} s, "
                  f"measured in {result.measure_seconds:.2f} s")
     return lines
@@ -406,6 +463,8 @@ def report_json(result: MeshExport, out: Path, scene: Scene) -> dict[str, Any]:
         "units": {"length": length, "area": area, "volume": volume},
         "unit_note": "millimetres (--cell-size)" if result.unit == "mm" else "model units (no --cell-size given)",
         "resolution": result.grid.n, "box_side": 2.0 * result.grid.half * scale,
+        "box": {"low": [float(x) * scale for x in result.grid.low], "high": [float(x) * scale for x in result.grid.high]},
+        "grid": list(result.grid.shape),
         "triangles": result.triangles, "vertices": int(len(result.mesh.vertices)), "closed": result.mesh.closed,
         "valid": bool(result.mesh.closed and result.check.valid), "bodies": result.bodies,
         "max_vertex_distance": result.max_distance * scale,

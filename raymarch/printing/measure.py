@@ -132,23 +132,36 @@ def mesh_area(vertices: np.ndarray, faces: np.ndarray) -> float:
     return float(0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1).sum())
 
 
-def _quadrature(field: DrawnField, half: float, m: int) -> float:
-    h = 2.0 * half / m
-    axis = -half + h * (np.arange(m) + 0.5)
-    y, x = np.meshgrid(axis, axis, indexing="ij")
+def _quadrature(field: DrawnField, half: "float | Grid", m: int) -> float:
+    if isinstance(half, Grid) and not half.is_cube:
+        # A box: m cells along its longest side, and along each other side the count nearest to
+        # the same cell size (at least one); the smoothing width is the cells' mean size.
+        low, sides = half.low, half.sides
+        counts = [max(1, int(round(m * float(side) / float(sides.max())))) for side in sides]
+        cells = sides / np.array(counts, dtype=np.float64)
+        xs, ys, zs = (low[k] + cells[k] * (np.arange(counts[k]) + 0.5) for k in range(3))
+        h = float(np.cbrt(np.prod(cells)))
+        cell_volume = float(np.prod(cells))
+    else:
+        b = half.half if isinstance(half, Grid) else half
+        h = 2.0 * b / m
+        xs = ys = zs = -b + h * (np.arange(m) + 0.5)
+        cell_volume = h ** 3
+    y, x = np.meshgrid(ys, xs, indexing="ij")
     plane = np.stack([x, y, np.zeros_like(x)], axis=-1)
     total = 0.0
-    for z in axis:
+    for z in zs:
         plane[..., 2] = z
         g, grad = field.evaluate(plane)
         norm = np.maximum(np.linalg.norm(grad, axis=-1), 1e-300)
         total += float(np.clip(0.5 + g / (norm * h), 0.0, 1.0).sum())
-    return total * h ** 3
+    return total * cell_volume
 
 
-def exact_volume(field: DrawnField, half: float, points: int = QUADRATURE_POINTS) -> tuple[float, float]:
-    """The volume of {g > 0} ∩ [−half, half]³ by quadrature on ``points``³ cells, and its error
-    estimated from ``points``/2 (second-order convergence)."""
+def exact_volume(field: DrawnField, half: "float | Grid", points: int = QUADRATURE_POINTS) -> tuple[float, float]:
+    """The volume of {g > 0} ∩ box by quadrature on ``points`` cells along the box's longest side
+    (``half``: the cube [−half, half]³, or a Grid's box), and its error estimated from
+    ``points``/2 (second-order convergence)."""
     fine = _quadrature(field, half, points)
     coarse = _quadrature(field, half, max(points // 2, 4))
     return fine, abs(fine - coarse) / 3.0
@@ -161,9 +174,8 @@ def area_error(field: DrawnField, grid: Grid, area: float, dropped: float) -> fl
     n = max((grid.n + 1) // 2, 8)
     if n >= grid.n:
         return None
-    coarse_grid = Grid(grid.half, n)
-    axis = coarse_grid.axis()
-    points = np.stack(np.meshgrid(axis, axis, axis, indexing="ij"), axis=-1)
+    coarse_grid = grid.coarse(n)
+    points = np.stack(np.meshgrid(*coarse_grid.axes(), indexing="ij"), axis=-1)
     values = field.value(points).astype(np.float32)
     try:
         coarse = build_mesh(values, coarse_grid, field, closed=True)
@@ -182,7 +194,7 @@ def _spread(points: np.ndarray, count: int) -> np.ndarray:
     return points[np.linspace(0, len(points) - 1, count).round().astype(np.int64)]
 
 
-def _chords(field: DrawnField, half: float, starts: np.ndarray, sign: float,
+def _chords(field: DrawnField, box: Grid, starts: np.ndarray, sign: float,
             tolerance: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The chords along the normal from ``starts`` (points on g = 0) through {sign g > 0} to where
     g is 0 again, their far ends inside the box: (starts, lengths, ends) of those found."""
@@ -194,7 +206,7 @@ def _chords(field: DrawnField, half: float, starts: np.ndarray, sign: float,
     norm = np.linalg.norm(grad, axis=-1)
     ok = norm > 1e-3 * lipschitz  # a clear normal
     starts, norm, direction = starts[ok], norm[ok], sign * grad[ok] / norm[ok, None]
-    limit = 2.0 * np.sqrt(3.0) * half
+    limit = 2.0 * np.sqrt(3.0) * box.half if box.is_cube else float(np.linalg.norm(box.sides))
     stop = tolerance * lipschitz
     near = 1e3 * stop  # the march stops this close (in g) on the way down; bisection does the rest
     t = 4.0 * stop / norm  # off the start's own surface: g is about 4 stop there
@@ -248,7 +260,7 @@ def _chords(field: DrawnField, half: float, starts: np.ndarray, sign: float,
     found = np.isfinite(current) & (current < np.inf)
     index, length = index[found], current[found]
     ends = starts[index] + length[:, None] * direction[index]
-    in_box = np.all(np.abs(ends) <= half, axis=1)
+    in_box = box.contains(ends)
     return starts[index][in_box], length[in_box], ends[in_box]
 
 
@@ -260,14 +272,14 @@ def _onto_surface(field: DrawnField, points: np.ndarray) -> np.ndarray:
     return points
 
 
-def thinnest(field: DrawnField, half: float, starts: np.ndarray, inward: bool, tolerance: float,
+def thinnest(field: DrawnField, box: Grid, starts: np.ndarray, inward: bool, tolerance: float,
              spacing: float = 0.0) -> Feature | None:
     """The shortest chord along the normal from ``starts`` (points on g = 0) through {g > 0}
     (``inward``) or {g < 0} to where g is 0 again, with its far end inside the box; None if no
     ray gives one. With a ``spacing`` (of the starts), the best few are then refined: starts
     around each, from ``spacing`` / 2 down, moved onto the surface and traced, keep the least."""
     sign = 1.0 if inward else -1.0
-    begin, length, ends = _chords(field, half, starts, sign, tolerance)
+    begin, length, ends = _chords(field, box, starts, sign, tolerance)
     if not len(length):
         return None
     rays = int(len(length))
@@ -287,9 +299,9 @@ def thinnest(field: DrawnField, half: float, starts: np.ndarray, inward: bool, t
             offsets = radius * (np.cos(angles)[None, :, None] * u[:, None] + np.sin(angles)[None, :, None] * v[:, None])
             candidates = _onto_surface(field, (begin[:, None] + offsets).reshape(-1, 3))
             owner = np.repeat(np.arange(len(begin)), len(angles))
-            fine = np.all(np.abs(candidates) < half, axis=1)
+            fine = box.strictly_inside(candidates)
             candidates, owner = candidates[fine], owner[fine]
-            starts_found, found, far = _chords(field, half, candidates, sign, tolerance)
+            starts_found, found, far = _chords(field, box, candidates, sign, tolerance)
             if len(found):
                 # Map each chord found back to its owner by its start (the chords keep their order).
                 index = {tuple(p): o for p, o in zip(candidates.tolist(), owner.tolist())}
@@ -308,20 +320,19 @@ def measure(mesh: Mesh, grid: Grid, field: DrawnField, dropped: int = 0, dropped
     """The measures of a closed ``mesh`` of ``field``'s solid on ``grid`` (after ``dropped`` pieces
     of ``dropped_volume`` in all were dropped, those below ``min_body``), walls and channels from
     at most ``rays`` surface points (the shortest then ``refine``d around their starts)."""
-    half = grid.half
     volume = enclosed_volume(mesh.vertices, mesh.faces)
-    exact, quadrature_error = exact_volume(field, half, min(QUADRATURE_POINTS, max(64, 2 * (grid.n - 1))))
+    exact, quadrature_error = exact_volume(field, grid, min(QUADRATURE_POINTS, max(64, 2 * (grid.n - 1))))
     exact -= dropped_volume  # the pieces dropped from the mesh are not in the exact solid either
     area = mesh_area(mesh.vertices, mesh.faces)
     labels = body_labels(mesh.faces, len(mesh.vertices))
     volumes = body_volumes(mesh.vertices, mesh.faces, labels)
     tolerance = 1e-6 * grid.step
-    inside = np.all(np.abs(mesh.vertices) < half, axis=1)
+    inside = grid.strictly_inside(mesh.vertices)
     starts = _spread(mesh.vertices[mesh.on_level & inside], rays)
     return Measures(
         volume=volume, volume_error=abs(volume - exact) + quadrature_error, exact_volume=exact,
-        area=area, area_error=area_error(field, grid, area, min_body), box_volume=(2.0 * half) ** 3,
-        wall=thinnest(field, half, starts, True, tolerance, grid.step if refine else 0.0),
-        channel=thinnest(field, half, starts, False, tolerance, grid.step if refine else 0.0),
+        area=area, area_error=area_error(field, grid, area, min_body), box_volume=grid.volume,
+        wall=thinnest(field, grid, starts, True, tolerance, grid.step if refine else 0.0),
+        channel=thinnest(field, grid, starts, False, tolerance, grid.step if refine else 0.0),
         bodies=int(len(volumes)), body_volumes=tuple(sorted(map(float, volumes), reverse=True)),
         dropped=dropped, dropped_volume=dropped_volume, tolerance=tolerance)
