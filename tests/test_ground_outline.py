@@ -8,6 +8,8 @@ from raymarch.gl.renderer import Renderer
 from raymarch.model.camera import Camera
 from raymarch.model.scene import Scene
 
+import reference as ref
+
 SIZE = (96, 72)
 # Looking down at the box from above and aside, the key light straight overhead: the shadow of
 # the drawn geometry on the ground is the box's footprint where a vertical line meets the surface.
@@ -22,15 +24,9 @@ def renderer():
 
 
 def rays(camera: Camera, size: tuple[int, int]) -> np.ndarray:
-    """Unit ray directions of the pixel centres, (H, W, 3) float64, row 0 at the top (as the AOVs)."""
-    forward, right, up = (np.asarray(v, dtype=np.float64) for v in camera.basis())
-    w, h = size
-    x = (np.arange(w) + 0.5) / w * 2.0 - 1.0
-    y = (np.arange(h)[::-1] + 0.5) / h * 2.0 - 1.0
-    t = camera.tan_half_fov()
-    film_x, film_y = np.meshgrid(x * t * w / h, y * t)
-    d = forward + film_x[..., None] * right + film_y[..., None] * up
-    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+    """Unit ray directions of the pixel centres, (H, W, 3) float64, row 0 at the top (as the AOVs):
+    tests/reference.py's pinhole camera."""
+    return ref.rays(camera.eye, camera.target, camera.up, camera.fov, *size)[1]
 
 
 def schwarz_meets_vertical(x: np.ndarray, y: np.ndarray, b: float) -> np.ndarray:

@@ -27,6 +27,8 @@ import numpy as np
 import pytest
 from raymarch import Camera, Scene
 
+import reference as ref
+
 SIZE = (96, 96)
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 MARGIN = 0.08  # relative difference of mean luminance between every two face groups
@@ -51,15 +53,9 @@ def srgb_to_linear64(c) -> np.ndarray:
 
 
 def rays(camera: Camera, size: tuple[int, int]) -> np.ndarray:
-    """Unit ray directions through the pixel centres, (H, W, 3) float64, row 0 at the top."""
-    forward, right, up = camera.basis()
-    w, h = size
-    x = (np.arange(w) + 0.5) / w * 2.0 - 1.0
-    y = (np.arange(h)[::-1] + 0.5) / h * 2.0 - 1.0
-    t = camera.tan_half_fov()
-    film_x, film_y = np.meshgrid(x * t * w / h, y * t)
-    d = forward + film_x[..., None] * right + film_y[..., None] * up
-    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+    """Unit ray directions through the pixel centres, (H, W, 3) float64, row 0 at the top
+    (tests/reference.py's pinhole camera)."""
+    return ref.rays(camera.eye, camera.target, camera.up, camera.fov, *size)[1]
 
 
 def unit(v) -> np.ndarray:
