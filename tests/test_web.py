@@ -22,6 +22,7 @@ from raymarch.gl.ids import OUTPUT_COLOR, OUTPUT_LINEAR
 from raymarch.gl.shaders import load_source, with_defines
 from raymarch.gl.uniforms import shader_surface
 from raymarch.io.metadata import png_metadata, read_png_metadata, reproduce_command
+from raymarch.model.polys import default_color_range
 from raymarch.model.surfaces import SOLID_SURFACES, SURFACES, TEXTURED_SURFACES
 from raymarch.web.page import model_tables, page_scene, plain_uniforms, render_html, tracing_dict, webgl_source
 
@@ -203,6 +204,10 @@ def random_scene(rng: random.Random) -> Scene:
         fields["cap_color"] = tuple(rng.random() for _ in range(3))
     if rng.random() < 0.3:
         fields["color_by"], fields["color_range"] = rng.choice(["x", "z"]), (-1.5, 2.5)
+    if rng.random() < 0.25:  # any axis-aligned clip box instead of the cube (--box needs the default bounds)
+        low = [rng.uniform(-6.0, 3.0) for _ in range(3)]
+        fields["box"] = (*low, *(x + rng.choice([0.25, rng.uniform(0.1, 8.0)]) for x in low))
+        fields["bounds"] = "cell"
     if name in TEXTURED_SURFACES and "thickness" not in fields and "solid" not in fields and rng.random() < 0.5:
         if name == "triple-cos":
             fields.update(s=1.0, h=rng.uniform(0.1, 1.9))
@@ -307,6 +312,8 @@ VIEWS = {
     "lattice": (Scene(bounds=None, fog=0.02), Camera(eye=(30.3, 12.1, 2.2), target=(20.0, 0.5, 1.0), fov=70.0), 1),
     "transparent": (Scene(transparent=True, c=-0.4), Camera(eye=(-6.0, 7.0, 5.0)), 2),
     "curvature": (page_scene(Scene(surface="schwarz-d", color_by="mean-curvature")), Camera(eye=(6.0, 7.0, 5.0)), 1),
+    "box": (Scene(surface="gyroid", solid="positive", box=(-1.0, 0.5, -2.0, 2.5, 4.0, 1.25)),
+            Camera(eye=(5.5, -3.0, 3.5), target=(0.75, 2.25, -0.375)), 1),
 }
 
 
@@ -726,6 +733,81 @@ def test_the_page_refuses_what_python_refuses_and_stays_usable(page, tmp_path, c
     # Still usable: a good change after the refused one is drawn.
     assert scene_of(set_view(page, c=0.25)).c == 0.25
     assert page.evaluate("raymarch.settings().size") == list(SIZE)
+
+
+# Boxes the page refuses with Python's words: (the page's change, the render options Python is given).
+REFUSED_BOXES = [
+    ({"box": "0,0,0,0,1,1"}, ["--box=0,0,0,0,1,1"]),
+    ({"box": "1,0,0,-1,1,1"}, ["--box=1,0,0,-1,1,1"]),
+    ({"box": "0,0,0,2e9,1,1"}, ["--box=0,0,0,2e9,1,1"]),
+    ({"box": "0,0,0,1,1"}, ["--box=0,0,0,1,1"]),
+    ({"box": "a,0,0,1,1,1"}, ["--box=a,0,0,1,1,1"]),
+    ({"box": "0,0,0,1,1,nan"}, ["--box=0,0,0,1,1,nan"]),
+    ({"box": "-pi,0,0,pi/2,1,-1"}, ["--box=-pi,0,0,pi/2,1,-1"]),
+    ({"box": "0,0,0,1,1,1", "bounds": 3}, ["--box=0,0,0,1,1,1", "--bounds", "3"]),
+    ({"box": "0,0,0,1,1,1", "bounds": "none"}, ["--box=0,0,0,1,1,1", "--bounds", "none"]),
+]
+
+
+@pytest.mark.parametrize("changes,options", REFUSED_BOXES, ids=[" ".join(o) for _, o in REFUSED_BOXES])
+def test_the_page_refuses_bad_boxes_with_pythons_words(page, tmp_path, changes, options, capsys):
+    out = tmp_path / "x.png"
+    assert main(["render", "-q", *options, "-o", str(out)]) == 2 and not out.exists()
+    python_line = capsys.readouterr().err.strip().splitlines()[-1]
+    reset(page)
+    set_view(page, box=[-1.0, 0.5, -2.0, 2.5, 4.0, 1.25])
+    before = page.evaluate("raymarch.state()")
+    message = page.evaluate("changes => { try { raymarch.set(changes); return null; } catch (e) { return e.message; } }", changes)
+    assert python_line == "raymarch render: error: " + message.replace("--box: ", "argument --box: ", "argument" in python_line)
+    assert page.evaluate("raymarch.state()") == before  # a refused box changes nothing
+    assert scene_of(set_view(page, c=0.25)).c == 0.25  # and the page stays usable
+    assert page.evaluate("raymarch.settings().size") == list(SIZE)
+
+
+def test_a_box_and_the_cube_replace_each_other_in_the_page_and_the_link(browser, page, page_path):
+    reset(page)
+    box = [-1.0, 0.5, -2.0, 2.5, 4.0, 1.25]
+    assert scene_of(set_view(page, bounds=3.0)).bounds == 3.0
+    state = set_view(page, box=",".join(map(str, box)), color_by="y", eye=[7.0, -6.0, 5.0])  # the box replaces the cube
+    scene = scene_of(state)
+    assert scene == Scene(box=tuple(box), color_by="y", color_range=default_color_range(Scene(box=tuple(box), color_by="y")))
+    assert scene.color_range == (0.5, 4.0)  # the box's extent on y, as Python's default colour range
+    page.wait_for_function("location.hash.includes('box=-1.0,0.5,-2.0,2.5,4.0,1.25') && location.hash.includes('eye=7.0,-6.0,5.0')")
+    other = open_page(browser, page_path, page.evaluate("location.hash"))  # (page.url may lag a replaced state)
+    assert other.evaluate("raymarch.state()") == state
+    other.close()
+    # The panel: the box's entry and field, and the cube given replaces the box.
+    assert page.locator("select[name=bounds]").input_value() == "corners" and page.locator("input[name=box-value]").is_visible()
+    assert page.locator("input[name=bounds-value]").is_hidden()
+    page.fill("input[name=box-value]", "0,0,0,1,2,pi")
+    page.press("input[name=box-value]", "Enter")
+    wait_ready(page)
+    assert page.evaluate("raymarch.state().scene.box") == [0.0, 0.0, 0.0, 1.0, 2.0, math.pi]
+    page.select_option("select[name=bounds]", "box")
+    wait_ready(page)
+    scene = scene_of(page.evaluate("raymarch.state()"))
+    assert scene.box is None and scene.bounds == Scene().clip_half_size()  # the cube of the period cell it was in
+    assert page.locator("input[name=box-value]").is_hidden()
+    page.select_option("select[name=bounds]", "corners")
+    wait_ready(page)
+    scene = scene_of(page.evaluate("raymarch.state()"))
+    half = Scene().clip_half_size()
+    assert scene.box == (-half, -half, -half, half, half, half) and scene.bounds == "cell"
+    assert scene_of(set_view(page, bounds="none")).box is None
+    reset(page)
+
+
+def test_a_page_written_with_a_box_opens_on_it(browser, tmp_path):
+    scene = Scene(surface="gyroid", box=(-1.0, 0.5, -2.0, 2.5, 4.0, 1.25), color_by="x")
+    page = open_page(browser, write_page(tmp_path, scene=scene))
+    check = page.evaluate("raymarch.selfCheck()")
+    assert check["missing"] == [] and check["worst"] < 1e-12, check
+    assert scene_of(page.evaluate("raymarch.state()")) == page_scene(scene)
+    assert page.locator("select[name=bounds]").input_value() == "corners"
+    assert page.locator("input[name=box-value]").input_value() == "-1.0,0.5,-2.0,2.5,4.0,1.25"
+    assert page.locator("select[name=bounds] option[value=corners]").text_content() == "box -1..2.5 × 0.5..4 × -2..1.25"
+    assert not page.problems, page.problems
+    page.close()
 
 
 def test_true_distance_is_drawn_where_python_draws_it(page, renderer):

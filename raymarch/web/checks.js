@@ -180,6 +180,63 @@ export function checkBounds(value, limits) {
     return half;
 }
 
+/** repr(text) of a Python str, for the command line's refusals. */
+function pyStr(text) {
+    const quote = text.includes("'") && !text.includes('"') ? '"' : "'";
+    const body = text.replace(/\\/g, "\\\\").replace(/\n/g, "\\n").replace(/\r/g, "\\r").replace(/\t/g, "\\t");
+    return quote + (quote === "'" ? body.replace(/'/g, "\\'") : body) + quote;
+}
+
+/** raymarch.model.values.parse_number: decimals, pi, and products and quotients of them (2pi, -3pi/4); null for anything else. */
+export function parseOptionNumber(text) {
+    let t = String(text).trim().toLowerCase().replace(/π/g, "pi").replace(/ /g, "");
+    let sign = 1.0;
+    if (t !== "" && "+-".includes(t[0])) { sign = t[0] === "-" ? -1.0 : 1.0; t = t.slice(1); }
+    const factor = /(\d+\.?\d*(?:e[-+]?\d+)?|\.\d+(?:e[-+]?\d+)?|pi)/y;
+    let value = null, position = 0, operator = "*";
+    while (position < t.length) {
+        factor.lastIndex = position;
+        const match = factor.exec(t);
+        if (!match) break;
+        const x = match[1] === "pi" ? Math.PI : parseFloat(match[1]);
+        value = value === null ? x : operator === "*" ? value * x : x ? value / x : Infinity;
+        position = factor.lastIndex;
+        operator = "*";
+        if (position < t.length && "*/".includes(t[position])) {
+            operator = t[position];
+            position += 1;
+            if (position === t.length) { value = null; break; }
+        }
+    }
+    if (value === null || position !== t.length || t === "") return null;
+    value *= sign;
+    return Number.isFinite(value) ? value : null;
+}
+
+/** raymarch.cli.options.parse_box for text, then raymarch.model.scene._check_box: six finite numbers, low below high. */
+export function checkBox(value, limits) {
+    if (value === null || value === undefined || (typeof value === "string" && ["none", ""].includes(value.trim().toLowerCase()))) return null;
+    let corners = value;
+    if (typeof value === "string") {
+        corners = value.split(",").map(parseOptionNumber);
+        if (corners.includes(null)) throw new OptionError("box", `${pyStr(value)} is not X0,Y0,Z0,X1,Y1,Z1 (six numbers, which may use pi)`);
+        if (corners.length !== 6) throw new OptionError("box", `${pyStr(value)} must have six numbers X0,Y0,Z0,X1,Y1,Z1`);
+    }
+    const numbers = Array.isArray(corners) && corners.length <= 16 && corners.every((x) => typeof x === "number");
+    let shown = numbers ? `(${corners.map(pyRepr).join(", ")})` : showValue(value);  // a tuple of floats, as the option reads it
+    if (shown.length > 60) shown = `${shown.slice(0, 57)}...`;
+    if (!numbers || corners.length !== 6 || !corners.every(Number.isFinite)) {
+        throw new OptionError("box", `${shown} is not six finite numbers X0,Y0,Z0,X1,Y1,Z1`);
+    }
+    if (!corners.every((x) => Math.abs(x) <= limits.bounds)) {
+        throw new OptionError("box", `${shown}: each corner coordinate must be within +-${limits.bounds_text}`);
+    }
+    if (![0, 1, 2].every((i) => corners[i] < corners[i + 3])) {
+        throw new OptionError("box", `${shown} is empty: each low corner coordinate must be below its high one (x0 < x1, y0 < y1, z0 < z1)`);
+    }
+    return corners.slice();
+}
+
 export function checkLight(value) {
     if (value === null || value === undefined) return null;
     if (typeof value === "string" && ["camera", "none", ""].includes(value.trim().toLowerCase())) return null;

@@ -27,8 +27,8 @@ import { Fitter } from "./viewport.js";
 
 // What other code imports from explorer.js, wherever it now lives.
 export {
-    aoSamples, basis, blendWeights, cameraLight, cameraUniforms, clipHalfSize, featureScale, frameUniforms, period, pixelAngle,
-    prelude, sceneUniforms, selfCheck, shaderEye, shaderSurface, srgbToLinear, tanHalfFov, toleranceFor, tracingUniforms, variant,
+    aoSamples, basis, blendWeights, boxUniforms, cameraLight, cameraUniforms, clipBox, clipHalfSize, featureScale, frameUniforms,
+    period, pixelAngle, prelude, sceneUniforms, selfCheck, shaderEye, shaderSurface, srgbToLinear, tanHalfFov, toleranceFor, tracingUniforms, variant,
     withDefines,
 } from "./model.js";
 export { encodePng, pngMetadata, pyJson, pyRepr, reproduceCommand, shellQuote } from "./metadata.js";

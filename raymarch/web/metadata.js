@@ -69,19 +69,22 @@ export function shellQuote(text) {
 /** raymarch.model.declare._spell: a declared field's option and value, by the way its kind is written. */
 function spellOption(option, kind, value) {
     if (kind === "bool") return value ? option : `--no-${option.slice(2)}`;
-    if (kind === "color" || kind === "vector" || kind === "pair") return `${option}=${value.map(pyRepr).join(",")}`;
+    if (kind === "color" || kind === "vector" || kind === "pair" || kind === "box") return `${option}=${value.map(pyRepr).join(",")}`;
     if (kind === "real") return `${option} ${pyRepr(real(value))}`;
     if (kind === "text" || kind === "texture") return `${option} ${shellQuote(String(value))}`;
     return `${option} ${value}`;
 }
 
 /** The fields stored as they are spelled themselves ("own"): the scene's surface parameters where its
- * surface reads them, the clip bounds and the sky (raymarch.model.scene._parameter, _spell_bounds,
+ * surface reads them, the clip bounds (none with a box) and the sky (raymarch.model.scene._parameter, _spell_bounds,
  * _spell_background). Any other "own" field (the sky's bottom, transparency) is spelled by one of these. */
 const OWN_SPELLING = {
     parameter: (model, scene, param) => (model.surfaces[scene.surface].parameters.includes(param.name)
         ? [`${param.option} ${pyRepr(real(scene[param.name]))}`] : []),
-    bounds: (model, scene, param) => [`${param.option} ${scene.bounds === null ? "none" : typeof scene.bounds === "number" ? pyRepr(scene.bounds) : scene.bounds}`],
+    bounds: (model, scene, param) => {
+        if (scene.box !== null && scene.box !== undefined) return [];  // the box replaces the cube (--box)
+        return [`${param.option} ${scene.bounds === null ? "none" : typeof scene.bounds === "number" ? pyRepr(scene.bounds) : scene.bounds}`];
+    },
     sky_top: (model, scene, param) => {
         const vec = (v) => v.map(pyRepr).join(",");
         const bottom = declaration(model, "scene", "sky_bottom");

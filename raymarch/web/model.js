@@ -18,13 +18,28 @@ export function period(model, scene) {
     return p;
 }
 
-/** Scene.clip_half_size. */
+/** Scene.clip_half_size: the cube of bounds (a scene with a box asks clipBox). */
 export function clipHalfSize(model, scene) {
     if (scene.bounds === "cell") {
         const p = period(model, scene);
         return p === null ? null : p / 2.0;
     }
     return scene.bounds;
+}
+
+/** Scene.clip_box: the low and high corners of the box, or of the cube of bounds; null unbounded. */
+export function clipBox(model, scene) {
+    if (scene.box !== null && scene.box !== undefined) return [scene.box.slice(0, 3), scene.box.slice(3, 6)];
+    const half = clipHalfSize(model, scene);
+    return half === null ? null : [[-half, -half, -half], [half, half, half]];
+}
+
+/** raymarch.gl.uniforms.box_uniforms: the clip box's centre and half-sizes, and its largest half-size (-1: none). */
+export function boxUniforms(box) {
+    if (box === null) return { u_bounds: -1.0, u_box_center: [0.0, 0.0, 0.0], u_box_half: [0.0, 0.0, 0.0] };
+    const [low, high] = box;
+    const half = high.map((x, i) => (x - low[i]) / 2.0);
+    return { u_bounds: Math.max(...half), u_box_center: low.map((x, i) => (x + high[i]) / 2.0), u_box_half: half };
 }
 
 /** raymarch.gl.uniforms.shader_surface: surfaces drawn through the nodal engine are SURFACE_NODAL. */
@@ -70,7 +85,7 @@ export function shaderEye(model, scene, camera) {
     let eye = camera.eye.slice();
     let cells = [0.0, 0.0, 0.0];
     const p = period(model, scene);
-    if (clipHalfSize(model, scene) === null && p !== null) {
+    if (clipBox(model, scene) === null && p !== null) {
         cells = eye.map((x) => roundHalfEven(x / p));
         eye = eye.map((x, i) => x - p * cells[i]);
     }
@@ -107,10 +122,10 @@ export function declaredUniforms(model, owner, values) {
 
 /** raymarch.gl.uniforms.scene_uniforms: the declared ones, and those computed from several fields. */
 export function sceneUniforms(model, scene) {
-    const bounds = clipHalfSize(model, scene);
     const p = real(scene.p);
     return {
         ...declaredUniforms(model, "scene", scene),
+        ...boxUniforms(clipBox(model, scene)),
         u_surface: shaderSurface(model, scene),
         u_solid_sign: scene.solid === "positive" ? 1.0 : scene.solid === "negative" ? -1.0 : 0.0,
         u_caps: capped(model, scene),
@@ -118,7 +133,6 @@ export function sceneUniforms(model, scene) {
         u_blend_weights: blendWeights(model, scene),
         u_power: Number.isFinite(p) ? p : 1.0,
         u_power_inf: !Number.isFinite(p),
-        u_bounds: bounds === null ? -1.0 : bounds,
         u_period: period(model, scene) || 0.0,
         u_feature_scale: featureScale(model, scene),
         u_ao_radius: scene.ao_radius === null || scene.ao_radius === undefined ? featureScale(model, scene) : scene.ao_radius,

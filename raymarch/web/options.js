@@ -1,10 +1,10 @@
 // raymarch's explorer: what Explorer.set accepts. Render's options read one by one, then the
 // checks of Scene.__post_init__ that a change can break, and where a pattern may be worn.
 
-import { OptionError, checkBounds, checkDeclared, checkLight, checkParameter, parseSize, toBackground, toColor, toFinite, toNumber,
+import { OptionError, checkBounds, checkBox, checkDeclared, checkLight, checkParameter, parseSize, toBackground, toColor, toFinite, toNumber,
          toVector } from "./checks.js";
 import { capped, declaration, declared } from "./declared.js";
-import { clipHalfSize, period } from "./model.js";
+import { clipBox, period } from "./model.js";
 import { TAU, clamp, has } from "./vec.js";
 
 /** The names set takes: the declared scene and camera fields, then the rest of render's options it takes. */
@@ -43,6 +43,8 @@ export function readChanges(explorer, changes) {
             }
         } else if (key === "bounds") {
             scene.bounds = checkBounds(value, model.limits);
+        } else if (key === "box") {
+            scene.box = checkBox(value, model.limits);
         } else if (key === "texture") {
             const text = value === null ? "none" : String(value);
             if (text.toLowerCase() === "none" || text === "") wanted = null;
@@ -80,6 +82,13 @@ export function readChanges(explorer, changes) {
         }
     };
     for (const [key, value] of Object.entries(changes || {})) apply(key, value);
+    // raymarch.cli.options.scene_and_camera: a box given replaces the cube (with bounds given too, checkScene
+    // refuses any but cell), and a cube given replaces the box.
+    if (given.has("box") && scene.box !== null) {
+        if (!given.has("bounds")) scene.bounds = "cell";
+    } else if (given.has("bounds")) {
+        scene.box = null;
+    }
     return { scene, camera, size, ssaa, wanted, given };
 }
 
@@ -111,13 +120,22 @@ export function checkScene(model, scene, given) {
         if (given.has("color_by")) throw new OptionError("color_by", `curvatures are exact for ${surfacesWhere(model, "curvatures")}, not ${scene.surface}`);
         scene.color_by = "side";
     }
+    if (scene.box !== null && scene.box !== undefined && scene.bounds !== "cell") {
+        throw new OptionError("box", "give one of --box and --bounds: the box replaces the cube");
+    }
     if (scene.color_by !== "side" && scene.color_range === null) {
         // raymarch.model.polys.default_color_range for x, y and z; curvatures and distances need sampling in Python.
         if (model.curvature_colors.includes(scene.color_by) || scene.color_by === "true-distance") {
             throw new OptionError("color_range", `give LOW,HIGH for --color-by ${scene.color_by} (raymarch export-html finds it)`);
         }
-        const half = clipHalfSize(model, scene) || (period(model, scene) || TAU) / 2.0;
-        scene.color_range = [-half, half];
+        const box = clipBox(model, scene);
+        const axis = ["x", "y", "z"].indexOf(scene.color_by);
+        if (box !== null && axis >= 0) {
+            scene.color_range = [box[0][axis], box[1][axis]];  // the box's extent on that axis
+        } else {
+            const half = box !== null ? Math.max(...box.flat().map(Math.abs)) : (period(model, scene) || TAU) / 2.0;
+            scene.color_range = [-half, half];
+        }
     }
 }
 

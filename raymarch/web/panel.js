@@ -4,7 +4,7 @@
 import { describeRange } from "./checks.js";
 import { declared } from "./declared.js";
 import { pyRepr } from "./metadata.js";
-import { cameraLight, clipHalfSize } from "./model.js";
+import { cameraLight, clipBox, clipHalfSize } from "./model.js";
 import { allowedTexture, surfacesWhere } from "./options.js";
 import { recordControl } from "./record.js";
 import { real } from "./vec.js";
@@ -98,6 +98,14 @@ function buildPanel(explorer) {
               "two fingers: pinch to zoom, move to pan · f: fullscreen" }));
 }
 
+/** The bounds selector's entry for any axis-aligned box (--box), with its extent once one is set. */
+const CORNERS_LABEL = "box x0..x1 × y0..y1 × z0..z1";
+
+/** A number short enough for a label: at most four significant digits. */
+function shortNumber(x) {
+    return String(Number(x.toPrecision(4)));
+}
+
 /** The surface, its parameters, sheet or solid, and the clip bounds. */
 function surfaceControls(explorer, surface) {
     const model = explorer.model;
@@ -135,14 +143,20 @@ function surfaceControls(explorer, surface) {
     c.solidRow = labelledRow("draw", c.solid);
     c.thicknessRow = labelledRow("thickness", c.thickness, c.thicknessBox);
     surface.append(c.solidRow, c.thicknessRow);
-    c.boundsMode = selectControl(explorer, "bounds", [["cell", "one period cell"], ["none", "unbounded lattice"], ["box", "box [-B, B]³"]], (v) => {
+    c.boundsMode = selectControl(explorer, "bounds", [["cell", "one period cell"], ["none", "unbounded lattice"], ["box", "box [-B, B]³"],
+                                                      ["corners", CORNERS_LABEL]], (v) => {
         const scene = explorer.scene;
-        if (v === "box") explorer.set({ bounds: typeof scene.bounds === "number" ? scene.bounds : (clipHalfSize(model, scene) || 2 * scene.r) });
+        const half = scene.box === null && typeof scene.bounds === "number" ? scene.bounds : (clipHalfSize(model, scene) || 2 * scene.r);
+        if (v === "box") explorer.set({ bounds: half });
+        else if (v === "corners") explorer.set({ box: (clipBox(model, scene) || [[-half, -half, -half], [half, half, half]]).flat() });
         else explorer.set({ bounds: v });
     });
     c.boundsBox = element("input", { type: "text", name: "bounds-value", className: "rm-value", size: "7", "aria-label": "half-size B of the box" });
     c.boundsBox.addEventListener("change", () => tryChange(explorer, () => explorer.set({ bounds: c.boundsBox.value })));
-    surface.append(labelledRow("bounds", c.boundsMode, c.boundsBox));
+    c.cornersBox = element("input", { type: "text", name: "box-value", className: "rm-value", size: "24",
+                                      "aria-label": "the box's corners X0,Y0,Z0,X1,Y1,Z1" });
+    c.cornersBox.addEventListener("change", () => tryChange(explorer, () => explorer.set({ box: c.cornersBox.value })));
+    surface.append(labelledRow("bounds", c.boundsMode, c.boundsBox, c.cornersBox));
 }
 
 /** The pattern worn on the {4,6} tiling, its mode and kind, and the colour classes. */
@@ -261,9 +275,14 @@ export function syncPanel(explorer, all = false) {
     put(c.solid, s.thickness > 0 ? "sheet" : s.solid === null ? "none" : s.solid);
     put(c.thickness, String(s.thickness));
     put(c.thicknessBox, pyRepr(s.thickness));
-    put(c.boundsMode, s.bounds === null ? "none" : s.bounds === "cell" ? "cell" : "box");
-    c.boundsBox.hidden = typeof s.bounds !== "number";
+    const box = s.box === null || s.box === undefined ? null : s.box;
+    put(c.boundsMode, box !== null ? "corners" : s.bounds === null ? "none" : s.bounds === "cell" ? "cell" : "box");
+    c.boundsBox.hidden = box !== null || typeof s.bounds !== "number";
     if (typeof s.bounds === "number") put(c.boundsBox, pyRepr(s.bounds));
+    c.cornersBox.hidden = box === null;
+    c.boundsMode.querySelector("option[value=corners]").textContent = box === null ? CORNERS_LABEL
+        : `box ${[0, 1, 2].map((i) => `${shortNumber(box[i])}..${shortNumber(box[i + 3])}`).join(" × ")}`;
+    if (box !== null) put(c.cornersBox, box.map(pyRepr).join(","));
     put(c.textureMode, s.texture_mode);
     put(c.textureKind, s.texture_kind);
     put(c.colors, String(s.colors));
