@@ -45,7 +45,8 @@ def register_command(commands: Any) -> None:
     export.add_argument("-o", "--output", type=parse_name, required=True, metavar="OUT",
                         help="the mesh file: .stl (binary), .ply (binary), .obj or .3mf (millimetres)")
     export.add_argument("--resolution", type=int, default=DEFAULT_RESOLUTION, metavar="N",
-                        help=f"grid points per side of the clip box (default {DEFAULT_RESOLUTION}; "
+                        help=f"grid points per side of the clip cube, or along the longest side of a --box (the "
+                             f"other sides get as many as keep the step at most that one's; default {DEFAULT_RESOLUTION}; "
                              f"{MIN_RESOLUTION}..{MAX_RESOLUTION}: the samples take N^3 x 4 bytes)")
     export.add_argument("--cell-size", type=parse_real, metavar="MM",
                         help="the size of one period in millimetres: coordinates are written in mm "
