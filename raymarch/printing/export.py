@@ -179,6 +179,7 @@ def check_design_sampling(design: Design, field: DrawnField, half: float | Grid,
     file's units (``scale``, ``unit``)."""
     box = _field_box(half) if isinstance(half, Grid) else half
     side = 2.0 * (half.half if isinstance(half, Grid) else half)  # the longest side
+    per = "along the box's longest side" if isinstance(half, Grid) and not half.is_cube else "per side"
     thinnest = (min(design.low, design.high) if design.kind == "wall"
                 else 2.0 * min(design.low, design.high) / _steepest(field, box))
     step = side / (resolution - 1)
@@ -186,7 +187,7 @@ def check_design_sampling(design: Design, field: DrawnField, half: float | Grid,
         return
     needed = math.ceil(2.0 * side / thinnest) + 1
     if needed <= MAX_RESOLUTION:
-        raise UsageError(f"--resolution: {resolution} points per side give a step of {step * scale:.3g}{unit}, too "
+        raise UsageError(f"--resolution: {resolution} points {per} give a step of {step * scale:.3g}{unit}, too "
                          f"coarse for the thinnest wall {thinnest * scale:.3g}{unit} of {option} (two steps across it "
                          f"are needed); give --resolution {needed}..{MAX_RESOLUTION}")
     raise UsageError(f"{option}: its thinnest wall {thinnest * scale:.3g}{unit} needs --resolution {needed}, past "
