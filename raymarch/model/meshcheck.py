@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["MeshCheck", "check_mesh", "float32_positions"]
+__all__ = ["MeshCheck", "bodies", "check_mesh", "closed_and_oriented", "enclosed_volume", "float32_positions"]
 
 _EPS = float(np.finfo(np.float64).eps)
 #: Pairs of triangles tested at once (memory: some hundred bytes a pair).
@@ -360,3 +360,42 @@ def check_mesh(points: np.ndarray, faces: np.ndarray, closed: bool, grid_index: 
     volume = float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
     return MeshCheck(closed, len(faces), len(merged), coincident, int(degenerate.sum()), open_edges, overused,
                      misoriented, pinched, off_grid, intersecting, volume)
+
+
+# -- topology and volume of a mesh (float64, as built) ----------------------------------------------
+def bodies(faces: np.ndarray, vertex_count: int) -> int:
+    """How many connected pieces the triangles make (sharing vertices)."""
+    if len(faces) == 0:
+        return 0
+    from scipy.sparse import coo_matrix  # installed with scikit-image, the mesh extra
+    from scipy.sparse.csgraph import connected_components
+
+    rows = np.concatenate([faces[:, 0], faces[:, 1]])
+    cols = np.concatenate([faces[:, 1], faces[:, 2]])
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(vertex_count, vertex_count))
+    used = np.zeros(vertex_count, dtype=bool)
+    used[faces.ravel()] = True
+    _, labels = connected_components(graph, directed=False)
+    return int(len(np.unique(labels[used])))
+
+
+def closed_and_oriented(faces: np.ndarray) -> bool:
+    """Whether every edge is shared by exactly two triangles that run along it in opposite
+    directions: a closed surface, consistently oriented (no check of vertex links)."""
+    if len(faces) == 0:
+        return False
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
+    if np.any(directed[:, 0] == directed[:, 1]):
+        return False
+    count = int(directed.max()) + 1
+    keys = np.sort(directed[:, 0] * count + directed[:, 1])
+    if np.any(keys[1:] == keys[:-1]):
+        return False  # an edge run twice the same way: non-manifold or misoriented
+    # Then every edge has its reverse exactly when the reversed edges are the same set.
+    return bool(np.array_equal(keys, np.sort(directed[:, 1] * count + directed[:, 0])))
+
+
+def enclosed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
+    """The signed volume a closed mesh encloses (positive for outward normals)."""
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)

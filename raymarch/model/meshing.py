@@ -2,12 +2,10 @@
 field, caps on the box faces, and every vertex moved onto the exact geometry in float64 along its
 grid edge.
 
-The solid of a sheet or a solid scene is S = {g > 0} ∩ box, g the drawn field
-(:mod:`raymarch.model.fields`), the box the cube [−B, B]³ or any axis-aligned box [low, high].
-Its boundary has two kinds of pieces: the level set g = 0 inside the box, and the caps, the parts
-of the box faces where g > 0. The mesh is built from samples of g on a grid whose outer layers
-lie exactly on the box faces (:class:`Grid`: N points per side of the cube; N along a box's
-longest side, and as many along the others as keep their step at most that one's):
+The solid of a sheet or a solid scene is S = {g > 0} ∩ box (the cube [−B, B]³ or any box), g
+the drawn field (:mod:`raymarch.model.fields`). Its boundary is the level set g = 0 inside the
+box and the caps, the parts of the box faces where g > 0. The mesh is built from samples of g on
+a grid whose outer layers lie exactly on the box faces (:class:`Grid`):
 
 1. Marching cubes (scikit-image, Lewiner) of g over the grid gives the level set inside the box,
    an open surface whose boundary lies on the box faces, in the face planes.
@@ -32,13 +30,13 @@ written. A bare surface gives step 1 and 3 only: an open mesh.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import UsageError, install_hint
 from .fields import DrawnField
+from .meshcheck import bodies, closed_and_oriented, enclosed_volume
 
 __all__ = ["EDGE_MARGIN", "MAX_RESOLUTION", "MIN_RESOLUTION", "MESH_EXTRA", "Grid", "Mesh", "check_resolution",
            "build_mesh", "bodies", "closed_and_oriented", "enclosed_volume"]
@@ -69,89 +67,45 @@ def check_resolution(value: object) -> int:
     return value
 
 
+def _box_shape(sides: np.ndarray, n: int) -> tuple[int, ...]:
+    h = float(sides.max()) / (n - 1)
+    return tuple(n if side == sides.max() else max(2, int(np.ceil(side / h - 1e-9)) + 1) for side in sides)
+
+
 @dataclass(frozen=True)
 class Grid:
-    """Grid points on a box whose outer layers lie exactly on the box faces: the cube
-    [−half, half]³ with ``n`` points per side, or with ``box`` (x0, y0, z0, x1, y1, z1) any
-    axis-aligned box, ``n`` points along its longest side (whose step h = side / (n − 1)) and
-    along each other side the fewest points whose step is at most h, ceil(side / h) + 1 (at least
-    2): every step is h or a little less (within a factor (k − 1) / k for k intervals), and the
-    first and last points of every axis lie exactly on the box faces. ``half`` is half the
-    longest side for a box."""
+    """Grid points on a box, the first and last of every axis exactly on its faces: the cube
+    [−half, half]³ with ``n`` per side, or (``box`` = (x0, y0, z0, x1, y1, z1), :meth:`for_box`)
+    any box with ``n`` along its longest side 2·half, of step h = 2·half / (n − 1), and along each
+    other side L the fewest whose step is at most h, ⌈L / h⌉ + 1 (at least 2)."""
 
     half: float
     n: int
-    box: tuple[float, float, float, float, float, float] | None = None
+    box: tuple[float, ...] | None = None
 
     @classmethod
     def for_box(cls, low: np.ndarray, high: np.ndarray, n: int) -> "Grid":
         """The grid of ``n`` points along the longest side of the box [low, high]."""
-        low, high = np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64)
-        if not np.all(high > low):
-            raise ValueError(f"a box needs low < high on every axis, not {low} .. {high}")
         box = tuple(float(x) for x in (*low, *high))
-        return cls(0.5 * float(np.max(high - low)), n, box)  # type: ignore[arg-type]
+        return cls(0.5 * max(box[k + 3] - box[k] for k in range(3)), n, box)
 
-    @property
-    def low(self) -> np.ndarray:
-        """The box's low corner (float64)."""
-        return np.full(3, -self.half) if self.box is None else np.array(self.box[:3], dtype=np.float64)
-
-    @property
-    def high(self) -> np.ndarray:
-        """The box's high corner (float64)."""
-        return np.full(3, self.half) if self.box is None else np.array(self.box[3:], dtype=np.float64)
-
-    @property
-    def is_cube(self) -> bool:
-        """Whether this is the centred cube [−half, half]³ with ``n`` points per side."""
-        return self.box is None
-
-    @property
-    def sides(self) -> np.ndarray:
-        """The box's side lengths."""
-        return self.high - self.low
-
-    @property
-    def shape(self) -> tuple[int, int, int]:
-        """Grid points along x, y and z."""
-        if self.box is None:
-            return (self.n,) * 3
-        sides = self.sides
-        longest = float(sides.max())
-        h = longest / (self.n - 1)
-        return tuple(self.n if side == longest else max(2, math.ceil(side / h - 1e-9) + 1)  # type: ignore[return-value]
-                     for side in map(float, sides))
-
-    @property
-    def step(self) -> float:
-        """Distance between neighbouring grid points: along the longest side (the largest)."""
-        return 2.0 * self.half / (self.n - 1)
-
-    @property
-    def steps(self) -> np.ndarray:
-        """The step along each axis (all ``step`` for the cube)."""
-        if self.box is None:
-            return np.full(3, self.step)
-        return self.sides / (np.array(self.shape, dtype=np.float64) - 1.0)
-
-    @property
-    def extent(self) -> float:
-        """The largest |coordinate| of the box (``half`` for the cube)."""
-        return self.half if self.box is None else float(np.max(np.abs(self.box)))
-
-    @property
-    def volume(self) -> float:
-        """The box's volume."""
-        return (2.0 * self.half) ** 3 if self.box is None else float(np.prod(self.sides))
+    is_cube = property(lambda self: self.box is None, doc="Whether this is the cube [−half, half]³.")
+    low = property(lambda self: np.full(3, -self.half) if self.box is None else np.array(self.box[:3]),
+                   doc="The low corner (float64).")
+    high = property(lambda self: np.full(3, self.half) if self.box is None else np.array(self.box[3:]),
+                    doc="The high corner (float64).")
+    sides = property(lambda self: self.high - self.low, doc="The side lengths.")
+    shape = property(lambda self: (self.n,) * 3 if self.box is None else _box_shape(self.sides, self.n),
+                     doc="Grid points along x, y and z.")
+    step = property(lambda self: 2.0 * self.half / (self.n - 1), doc="The step along the longest side (the largest).")
+    steps = property(lambda self: self.sides / (np.array(self.shape) - 1.0), doc="The step along each axis.")
+    extent = property(lambda self: float(np.max(np.abs([self.low, self.high]))), doc="The largest |coordinate|.")
+    volume = property(lambda self: (2.0 * self.half) ** 3 if self.box is None else float(np.prod(self.sides)),
+                      doc="The box's volume.")
 
     def axis(self, k: int = 0) -> np.ndarray:
         """The coordinates of the grid points along axis ``k``, float64, the ends exactly on the faces."""
-        if self.box is None:
-            axis = -self.half + self.step * np.arange(self.n, dtype=np.float64)
-            axis[0], axis[-1] = -self.half, self.half
-            return axis
-        low, high, count = self.box[k], self.box[k + 3], self.shape[k]
+        low, high, count = float(self.low[k]), float(self.high[k]), self.shape[k]
         axis = low + (high - low) / (count - 1) * np.arange(count, dtype=np.float64)
         axis[0], axis[-1] = low, high
         return axis
@@ -163,51 +117,13 @@ class Grid:
     def at(self, index: np.ndarray) -> np.ndarray:
         """World positions of whole grid indices (V, 3), float64."""
         index = np.asarray(index, dtype=np.int64).reshape(-1, 3)
-        if self.box is None:
-            return self.axis()[index]
         return np.stack([self.axis(k)[index[:, k]] for k in range(3)], axis=-1)
 
     def positions(self, index: np.ndarray) -> np.ndarray:
-        """World positions of (fractional) grid indices (V, 3), float64; whole end indices are exactly on the faces."""
+        """World positions of (fractional) grid indices (V, 3), float64; whole end indices exactly on the faces."""
         index = np.asarray(index, dtype=np.float64)
-        if self.box is None:
-            points = -self.half + self.step * index
-            points[index == 0] = -self.half
-            points[index == self.n - 1] = self.half
-            return points
-        low, high, steps = self.low, self.high, self.steps
-        last = np.array(self.shape, dtype=np.float64) - 1.0
-        points = low + steps * index
-        points = np.where(index == 0, low, np.where(index == last, high, points))
-        return points
-
-    def inside(self, points: np.ndarray) -> np.ndarray:
-        """Per point, its distance inside the box (negative outside): min over axes of the distance to the faces."""
-        if self.box is None:
-            return self.half - np.abs(points).max(axis=-1)
-        return np.minimum(points - self.low, self.high - points).min(axis=-1)
-
-    def strictly_inside(self, points: np.ndarray) -> np.ndarray:
-        """Per point, whether it lies strictly inside the box."""
-        if self.box is None:
-            return np.all(np.abs(points) < self.half, axis=-1)
-        return np.all((points > self.low) & (points < self.high), axis=-1)
-
-    def contains(self, points: np.ndarray) -> np.ndarray:
-        """Per point, whether it lies in the closed box."""
-        if self.box is None:
-            return np.all(np.abs(points) <= self.half, axis=-1)
-        return np.all((points >= self.low) & (points <= self.high), axis=-1)
-
-    def on_faces(self, points: np.ndarray) -> np.ndarray:
-        """(V, 3): which points lie exactly in a face plane, per axis."""
-        if self.box is None:
-            return np.abs(points) == self.half
-        return (points == self.low) | (points == self.high)
-
-    def coarse(self, n: int) -> "Grid":
-        """The grid of the same box with ``n`` points along its longest side."""
-        return Grid(self.half, n, self.box)
+        low, high, last = self.low, self.high, np.array(self.shape) - 1.0
+        return np.where(index == 0, low, np.where(index == last, high, low + self.steps * index))
 
 
 @dataclass(frozen=True)
@@ -228,57 +144,18 @@ class Mesh:
     grid_axis: np.ndarray
 
     def distances(self, field: DrawnField, half: "float | Grid") -> np.ndarray:
-        """Per vertex, the first-order distance from the exact geometry: for a closed mesh from
-        the boundary of the solid {g > 0} ∩ box (``half``: the cube [−half, half]³, or a Grid's
-        box), |min(g/|∇g|, distance inside the box)| (0 on a cap, where g ≥ 0 on a box face);
-        for an open one from the surface, |g|/|∇g|, plus how far a vertex lies outside the box."""
+        """Per vertex, the first-order distance from the exact geometry: for a closed mesh from the
+        boundary of {g > 0} ∩ box (the cube [−half, half]³ or a Grid's), |min(g/|∇g|, depth in the box)|
+        (0 on a cap); for an open one from the surface, |g|/|∇g|, plus how far it lies outside the box."""
         if len(self.vertices) == 0:
             return np.zeros(0)
         value, grad = field.evaluate(self.vertices)
         level = value / np.maximum(np.linalg.norm(grad, axis=-1), 1e-300)
         box = half if isinstance(half, Grid) else Grid(float(half), 2)
-        inside = box.inside(self.vertices)
+        inside = np.minimum(self.vertices - box.low, box.high - self.vertices).min(axis=-1)
         if self.closed:
             return np.abs(np.minimum(level, inside))
         return np.abs(level) + np.maximum(-inside, 0.0)
-
-
-def bodies(faces: np.ndarray, vertex_count: int) -> int:
-    """How many connected pieces the triangles make (sharing vertices)."""
-    if len(faces) == 0:
-        return 0
-    from scipy.sparse import coo_matrix  # installed with scikit-image, the mesh extra
-    from scipy.sparse.csgraph import connected_components
-
-    rows = np.concatenate([faces[:, 0], faces[:, 1]])
-    cols = np.concatenate([faces[:, 1], faces[:, 2]])
-    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(vertex_count, vertex_count))
-    used = np.zeros(vertex_count, dtype=bool)
-    used[faces.ravel()] = True
-    _, labels = connected_components(graph, directed=False)
-    return int(len(np.unique(labels[used])))
-
-
-def closed_and_oriented(faces: np.ndarray) -> bool:
-    """Whether every edge is shared by exactly two triangles that run along it in opposite
-    directions: a closed surface, consistently oriented (no check of vertex links)."""
-    if len(faces) == 0:
-        return False
-    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]).astype(np.int64)
-    if np.any(directed[:, 0] == directed[:, 1]):
-        return False
-    count = int(directed.max()) + 1
-    keys = np.sort(directed[:, 0] * count + directed[:, 1])
-    if np.any(keys[1:] == keys[:-1]):
-        return False  # an edge run twice the same way: non-manifold or misoriented
-    # Then every edge has its reverse exactly when the reversed edges are the same set.
-    return bool(np.array_equal(keys, np.sort(directed[:, 1] * count + directed[:, 0])))
-
-
-def enclosed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
-    """The signed volume a closed mesh encloses (positive for outward normals)."""
-    a, b, c = (vertices[faces[:, i]] for i in range(3))
-    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
 
 
 def _off_zero(values: np.ndarray, field: DrawnField, step: float) -> None:
@@ -393,8 +270,7 @@ def _face(values: np.ndarray, axis: int, side: int) -> np.ndarray:
 
 
 def _linear(index: np.ndarray, shape: tuple[int, ...], along: "int | np.ndarray" = 0) -> np.ndarray:
-    """Linear keys of grid points (V, 3) of a grid of ``shape`` (or, with ``along``, of the grid
-    edges along that axis from them)."""
+    """Linear keys of grid points (V, 3) of a grid of ``shape`` (with ``along``: of its edges along that axis)."""
     nx, ny, nz = shape
     return ((along * nx + index[:, 0]) * ny + index[:, 1]) * nz + index[:, 2]
 
@@ -630,7 +506,7 @@ def build_mesh(values: np.ndarray, grid: Grid, field: DrawnField, closed: bool) 
         mc_vertices, mc_faces = np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
     last = np.array(grid.shape) - 1
     level_points, lower, axis = _level_vertices(mc_vertices, values, grid, field)
-    on_box = grid.on_faces(level_points)
+    on_box = (level_points == grid.low) | (level_points == grid.high)
     if not closed:
         return Mesh(level_points, mc_faces, np.ones(len(level_points), bool), on_box, False, lower, axis)
     cap_faces, corner_index = _caps(values, mc_vertices, mc_faces, len(mc_vertices))

@@ -174,7 +174,7 @@ def area_error(field: DrawnField, grid: Grid, area: float, dropped: float) -> fl
     n = max((grid.n + 1) // 2, 8)
     if n >= grid.n:
         return None
-    coarse_grid = grid.coarse(n)
+    coarse_grid = Grid(grid.half, n, grid.box)
     points = np.stack(np.meshgrid(*coarse_grid.axes(), indexing="ij"), axis=-1)
     values = field.value(points).astype(np.float32)
     try:
@@ -186,6 +186,10 @@ def area_error(field: DrawnField, grid: Grid, area: float, dropped: float) -> fl
     if dropped > 0.0:
         coarse, _, _ = drop_small_bodies(coarse, dropped)
     return abs(area - mesh_area(coarse.vertices, coarse.faces)) / 3.0
+
+
+def _strictly_inside(box: Grid, points: np.ndarray) -> np.ndarray:
+    return np.all((points > box.low) & (points < box.high), axis=1)
 
 
 def _spread(points: np.ndarray, count: int) -> np.ndarray:
@@ -260,7 +264,7 @@ def _chords(field: DrawnField, box: Grid, starts: np.ndarray, sign: float,
     found = np.isfinite(current) & (current < np.inf)
     index, length = index[found], current[found]
     ends = starts[index] + length[:, None] * direction[index]
-    in_box = box.contains(ends)
+    in_box = np.all((ends >= box.low) & (ends <= box.high), axis=1)
     return starts[index][in_box], length[in_box], ends[in_box]
 
 
@@ -299,7 +303,7 @@ def thinnest(field: DrawnField, box: Grid, starts: np.ndarray, inward: bool, tol
             offsets = radius * (np.cos(angles)[None, :, None] * u[:, None] + np.sin(angles)[None, :, None] * v[:, None])
             candidates = _onto_surface(field, (begin[:, None] + offsets).reshape(-1, 3))
             owner = np.repeat(np.arange(len(begin)), len(angles))
-            fine = box.strictly_inside(candidates)
+            fine = _strictly_inside(box, candidates)
             candidates, owner = candidates[fine], owner[fine]
             starts_found, found, far = _chords(field, box, candidates, sign, tolerance)
             if len(found):
@@ -327,7 +331,7 @@ def measure(mesh: Mesh, grid: Grid, field: DrawnField, dropped: int = 0, dropped
     labels = body_labels(mesh.faces, len(mesh.vertices))
     volumes = body_volumes(mesh.vertices, mesh.faces, labels)
     tolerance = 1e-6 * grid.step
-    inside = grid.strictly_inside(mesh.vertices)
+    inside = _strictly_inside(grid, mesh.vertices)
     starts = _spread(mesh.vertices[mesh.on_level & inside], rays)
     return Measures(
         volume=volume, volume_error=abs(volume - exact) + quadrature_error, exact_volume=exact,
