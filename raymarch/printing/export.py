@@ -345,11 +345,12 @@ def _title(scene: Scene, design: Design | None = None, scale: float = 1.0, unit:
     name = scene.formula if scene.surface == "formula" else scene.surface
     if design is not None:
         return f"raymarch: {name}, the sheet of {design.describe(scale, ' ' + unit)} on f = {scene.c:g}"
-    if scene.thickness > 0.0:
-        return f"raymarch: {name}, the sheet |f - c| < {scene.thickness:g} at c = {scene.c:g}"
-    if scene.solid is not None:
-        return f"raymarch: {name}, the solid f {'>' if scene.solid == 'positive' else '<'} {scene.c:g}"
-    return f"raymarch: {name}, the surface f = {scene.c:g}"
+    region = scene.region
+    if region.kind == "sheet":
+        return f"raymarch: {name}, the sheet |f - c| < {region.half_width:g} at c = {region.level:g}"
+    if region.kind == "solid":
+        return f"raymarch: {name}, the solid f {'>' if region.sign > 0 else '<'} {region.level:g}"
+    return f"raymarch: {name}, the surface f = {region.level:g}"
 
 
 def report(result: MeshExport, out: Path) -> list[str]:
