@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from PIL import Image
 from raymarch.cli.main import main as raymarch
 from raymarch.io.exr import read_exr
 
@@ -27,7 +28,14 @@ def test_every_aov_in_one_exr_matches_the_npy_files(tmp_path: Path) -> None:
     hit = np.isfinite(channels["depth"])
     assert np.allclose(np.linalg.norm(normal[hit], axis=-1), 1.0, atol=1e-4) and np.all(np.isnan(normal[~hit]))
     colour = channels["RGB"] if "RGB" in channels else np.stack([channels[c] for c in "RGB"], axis=-1)
-    assert colour.dtype == np.float32 and 0.0 <= colour.min() and colour.max() <= 1.0
+    # Linear radiance, not clipped: a highlight and the rim may pass 1, as in any HDR file; shown
+    # through the sRGB curve with clipping it is the PNG the same command writes.
+    assert colour.dtype == np.float32 and 0.0 <= colour.min() and np.all(np.isfinite(colour))
+    png = tmp_path / "color.png"
+    assert raymarch(["render", *VIEW, "-o", str(png)]) == 0
+    shown = np.clip(colour, 0.0, 1.0)
+    srgb = np.where(shown <= 0.0031308, 12.92 * shown, 1.055 * shown ** (1.0 / 2.4) - 0.055) * 255.0
+    assert np.max(np.abs(srgb - np.asarray(Image.open(png).convert("RGB"), dtype=np.float64))) <= 1.0
 
 
 def test_several_aovs_need_an_exr(tmp_path: Path, capsys) -> None:

@@ -186,6 +186,7 @@ CHANGES: dict[str, tuple[list[str], list[str]]] = {
     "p": (["--surface", "lame", "--bounds", "3"], ["--p", "3"]),
     "blend": (["--surface", "minimal-p"], ["--blend", "0.5"]),
     "bounds": ([], ["--bounds", "2"]),
+    "box": ([], ["--box=-1,-2,-1.5,2,1,1.5"]),
     "color_by": ([], ["--color-by", "x"]),
     "colormap": (["--color-by", "x"], ["--colormap", "magma"]),
     "color_range": (["--color-by", "x"], ["--color-range", "0,1"]),
