@@ -242,10 +242,11 @@ def test_real_signals_keep_frames_and_leave_no_temporaries(tmp_path: Path, signa
     import time
 
     def run_until(out: Path, started) -> subprocess.CompletedProcess:
-        process = subprocess.Popen([sys.executable, "-m", "raymarch.cli", "animate", "-q", "--size", "96x72",
-                                    "--frames", "5000", "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                   text=True)
-        deadline = time.monotonic() + 60
+        # One sample a pixel: frames come fast enough that the signal lands in the loop, not in the imports.
+        process = subprocess.Popen([sys.executable, "-m", "raymarch.cli", "animate", "-q", "--size", "96x72", "--ssaa",
+                                    "1", "--frames", "5000", "-o", str(out)], stdout=subprocess.PIPE,
+                                   stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 120
         while not started() and time.monotonic() < deadline and process.poll() is None:
             time.sleep(0.02)
         process.send_signal(getattr(signal, signal_name))

@@ -719,7 +719,7 @@ def test_sigint_during_the_loop_is_not_lost(display, monkeypatch, capsys, releas
 
     def update(self, dt):
         calls.append(dt)
-        if len(calls) == 2:
+        if len(calls) == 1:  # the first frame's input: a still view may wait for events after it
             signal.raise_signal(signal.SIGINT)
         real_update(self, dt)
 
@@ -727,7 +727,7 @@ def test_sigint_during_the_loop_is_not_lost(display, monkeypatch, capsys, releas
     handler = signal.getsignal(signal.SIGINT)
     assert cli.main(["view", "--size", "64x48"]) == 130  # no --frames: only Ctrl-C ends it
     assert signal.getsignal(signal.SIGINT) is handler  # the handler is given back
-    assert "interrupted" in capsys.readouterr().err and 2 <= len(calls) <= 3
+    assert "interrupted" in capsys.readouterr().err and 1 <= len(calls) <= 2
     (viewer,) = released
     assert viewer.window is None and viewer.ctx is None
 
