@@ -243,9 +243,12 @@ def test_real_signals_keep_frames_and_leave_no_temporaries(tmp_path: Path, signa
 
     def run_until(out: Path, started) -> subprocess.CompletedProcess:
         # One sample a pixel: frames come fast enough that the signal lands in the loop, not in the imports.
+        # The child starts with the signals at their defaults, as from a terminal: a runner started
+        # in the background passes SIGINT on ignored, and an ignored signal stays ignored.
         process = subprocess.Popen([sys.executable, "-m", "raymarch.cli", "animate", "-q", "--size", "96x72", "--ssaa",
                                     "1", "--frames", "5000", "-o", str(out)], stdout=subprocess.PIPE,
-                                   stderr=subprocess.PIPE, text=True)
+                                   stderr=subprocess.PIPE, text=True, restore_signals=True,
+                                   preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         deadline = time.monotonic() + 120
         while not started() and time.monotonic() < deadline and process.poll() is None:
             time.sleep(0.02)

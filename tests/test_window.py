@@ -724,8 +724,14 @@ def test_sigint_during_the_loop_is_not_lost(display, monkeypatch, capsys, releas
         real_update(self, dt)
 
     monkeypatch.setattr(Controller, "update", update)
-    handler = signal.getsignal(signal.SIGINT)
-    assert cli.main(["view", "--size", "64x48"]) == 130  # no --frames: only Ctrl-C ends it
+    # As at a terminal: a runner started in the background inherits SIGINT ignored, and an ignored
+    # SIGINT stays ignored (the view would then wait for a Ctrl-C that never comes).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        handler = signal.getsignal(signal.SIGINT)
+        assert cli.main(["view", "--size", "64x48"]) == 130  # no --frames: only Ctrl-C ends it
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert signal.getsignal(signal.SIGINT) is handler  # the handler is given back
     assert "interrupted" in capsys.readouterr().err and 1 <= len(calls) <= 2
     (viewer,) = released
