@@ -20,8 +20,21 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 IN_CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
+#: What admesh must not find: nothing to fix or remove.
+ADMESH_ZERO = ("Degenerate facets", "Edges fixed", "Facets removed", "Facets added", "Facets reversed",
+               "Backwards edges", "Normals fixed")
+
+
+def judge(what: str, found: object) -> None:
+    """A missing outside judge skips here and fails in CI."""
+    if found is None:
+        message = f"{what} is not installed (pip install manifold3d; apt-get install admesh)"
+        if IN_CI:
+            pytest.fail(f"{message}: CI must have it")
+        pytest.skip(message)
 
 
 # -- reading -----------------------------------------------------------------------------------------

@@ -18,7 +18,7 @@ from raymarch.model.scene import Scene
 from raymarch.model.walls import sample_grid
 from raymarch.printing.export import export_mesh
 
-from mesh_checks import IN_CI, admesh_report, check_file, face_to_face, manifold3d_status, merge, read_soup
+from mesh_checks import ADMESH_ZERO, admesh_report, check_file, face_to_face, judge, manifold3d_status, merge, read_soup
 from reference_nodal import BUILTINS as REFERENCE
 
 pytest.importorskip("skimage")
@@ -32,18 +32,9 @@ THICKNESS = 0.35
 CELL = 10.0
 SCALE = CELL / (2.0 * np.pi)  # mm per world unit of the gyroid's 2 pi period
 N = 36
-ADMESH_ZERO = ("Degenerate facets", "Edges fixed", "Facets removed", "Facets added", "Facets reversed",
-               "Backwards edges", "Normals fixed")
 SHAPES = {"solid": ("--solid", "positive"), "sheet": ("--thickness", str(THICKNESS))}
 
 
-def judge(what: str, found: object) -> None:
-    """A missing outside judge skips here and fails in CI."""
-    if found is None:
-        message = f"{what} is not installed (pip install manifold3d; apt-get install admesh)"
-        if IN_CI:
-            pytest.fail(f"{message}: CI must have it")
-        pytest.skip(message)
 
 
 def export(tmp_path: Path, capsys, name: str, *options: str, resolution: int = N) -> tuple[Path, str, dict]:

@@ -19,22 +19,13 @@ from raymarch.model.meshcheck import check_mesh, float32_positions
 from raymarch.model.scene import Scene
 from raymarch.printing.export import export_mesh, report
 
-from mesh_checks import IN_CI, Defects, admesh_report, check_file, manifold3d_status, merge, read_soup
+from mesh_checks import ADMESH_ZERO, Defects, admesh_report, check_file, judge, manifold3d_status, merge, read_soup
 
 pytest.importorskip("skimage")
 
 #: What admesh must not find: nothing to fix or remove.
-ADMESH_ZERO = ("Degenerate facets", "Edges fixed", "Facets removed", "Facets added", "Facets reversed",
-               "Backwards edges", "Normals fixed")
 
 
-def judge(what: str, found: object) -> None:
-    """A missing outside judge skips here and fails in CI."""
-    if found is None:
-        message = f"{what} is not installed (pip install manifold3d; apt-get install admesh)"
-        if IN_CI:
-            pytest.fail(f"{message}: CI must have it")
-        pytest.skip(message)
 
 
 _made: dict[tuple, tuple[Path, str]] = {}
