@@ -23,7 +23,6 @@ from mesh_checks import ADMESH_ZERO, Defects, admesh_report, check_file, judge, 
 
 pytest.importorskip("skimage")
 
-#: What admesh must not find: nothing to fix or remove.
 
 
 
